@@ -1,0 +1,1 @@
+"""Numerical core of irl_msd_ros: pure numpy/scipy, never rclpy (see irl-msd-math.md)."""
