@@ -52,7 +52,14 @@ For MSD-ACL the reference policy moves: iteration ``i`` minimises
 and ``q0 = pi_i`` the step interpolates between keeping ``pi_i`` (``beta = 0``, exactly:
 a reward that is ``alpha log pi_i`` alone reproduces ``pi_i``) and the literal update
 (``beta = 1``); accepting only ``J_i(pi) < J_i(pi_i) = sum KL(p_i || q)`` makes the state
-mismatch ``sum_t KL(p_t || q_t)`` decrease monotonically.
+mismatch ``sum_t KL(p_t || q_t)`` decrease monotonically.  That guarantee needs the
+state terms to be a descent direction, which clipping can break: on the default task
+(known statistics, sigma0^2 = 1e3) no step size decreases ``J_i`` at iteration 2, where
+the literal step raises ``sum KL(p || q)`` from 44.78 to 45.82 and then converges
+steadily (within 1% of the expert's expected reward after 20 iterations).  MSD-ACL
+therefore defaults to the literal step (stable with centred clipping for sigma0^2 in
+[10, 1000], math section 6); the literal rule still stops with status ``'diverged'`` if
+an iterate cannot be evaluated or its objective is not finite.
 
 Convergence: the relative fixed-point residual ``|theta_new - theta| / |theta_new|``
 (max over ``S`` and ``l``) below ``tolerance`` for MSD-REG; for MSD-ACL, whose iterates
@@ -86,8 +93,9 @@ class MsdOptions:
     """Weight of the policy KL (the temperature of the soft backward pass)."""
     ignore_velocities: bool = False
     """Match only the marginals of the positions (eq. 4.8)."""
-    step: str = 'adaptive'
-    """``'adaptive'``, ``'fixed'`` or ``'literal'``."""
+    step: str | None = None
+    """``'adaptive'``, ``'fixed'`` or ``'literal'``; ``None`` picks ``'adaptive'`` for
+    MSD-REG and ``'literal'`` for MSD-ACL (module docstring)."""
     damping: float = 0.05
     """Step for ``step='fixed'``; initial step for ``'adaptive'`` MSD-REG."""
     min_step: float = 1e-6
@@ -103,6 +111,9 @@ class MsdOptions:
         if self.method not in METHODS:
             raise ValueError(f'unknown method {self.method!r}; expected one of '
                              f'{", ".join(METHODS)}')
+        if self.step is None:
+            object.__setattr__(self, 'step',
+                               'adaptive' if self.method == 'msd-reg' else 'literal')
         if self.step not in STEP_RULES:
             raise ValueError(f'unknown step rule {self.step!r}; expected one of '
                              f'{", ".join(STEP_RULES)}')

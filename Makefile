@@ -1,0 +1,40 @@
+# Two commands set everything up on a fresh machine: `make demo` and `make test`.
+# Both create the virtual environment (pinned dependencies) when it is missing.
+SHELL := /bin/bash
+PYTHON ?= python3
+VENV ?= .venv
+VPY := $(VENV)/bin/python
+STAMP := $(VENV)/.installed
+
+# Network rule: every process that may initialise ROS 2 stays on loopback, in its own
+# DDS domain.
+export ROS_AUTOMATIC_DISCOVERY_RANGE := LOCALHOST
+export ROS_DOMAIN_ID ?= 42
+export PYTHONDONTWRITEBYTECODE := 1
+
+.PHONY: demo test bench lint clean venv
+
+venv: $(STAMP)
+
+$(STAMP): requirements/base.txt requirements/test.txt requirements/ros.txt setup.py
+	test -x $(VPY) || $(PYTHON) -m venv $(VENV)
+	$(VPY) -m pip install --quiet --disable-pip-version-check \
+		-r requirements/ros.txt -r requirements/test.txt
+	$(VPY) -m pip install --quiet --disable-pip-version-check --no-deps -e .
+	touch $(STAMP)
+
+demo: $(STAMP)
+	$(VENV)/bin/irl-msd infer --task default --known --method msd-reg --sigma0-sq 1e4
+	$(VENV)/bin/irl-msd infer --task default --simulate 7 --seed 0 --ignore-velocities
+
+test: $(STAMP)
+	$(VPY) -m pytest -q test
+
+bench: $(STAMP)
+	$(VPY) benchmarks/bench_core.py
+
+lint: $(STAMP)
+	$(VPY) -m flake8 irl_msd_ros test benchmarks
+
+clean:
+	rm -rf $(VENV) build install log *.egg-info

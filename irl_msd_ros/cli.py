@@ -1,0 +1,307 @@
+# Copyright 2026 The irl_msd_ros authors
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+"""
+The ``irl-msd`` command line.
+
+``irl-msd infer --task FILE|default (--known | --simulate N --seed S) [options]`` learns
+a reward from the demonstrator of a task and prints the critical steps; ``--json OUT``
+writes the full result.  User errors exit with status 2 and one line on stderr.
+"""
+
+import argparse
+import json
+import sys
+import time
+
+import numpy as np
+
+from irl_msd_ros.core.expert import make_expert, sample_demonstrations
+from irl_msd_ros.core.extraction import extract_goals
+from irl_msd_ros.core.irl_msd import irl_msd, MsdOptions
+from irl_msd_ros.core.maxent_irl import maxent_irl, MaxEntOptions
+from irl_msd_ros.core.targets import estimate_targets
+from irl_msd_ros.core.task import resolve_task
+
+METHOD_CHOICES = ('msd-reg', 'msd-acl', 'maxcausalent')
+DEFAULT_SIGMA0_SQ = {'msd-reg': 1e4, 'msd-acl': 1e3}
+DEFAULT_ITERATIONS = {'msd-reg': 1000, 'msd-acl': 1000, 'maxcausalent': 10000}
+
+
+class UserError(Exception):
+    """A problem with the command line or its inputs (exit status 2)."""
+
+
+class _Parser(argparse.ArgumentParser):
+    def error(self, message):
+        raise UserError(message)
+
+
+def _positive_float(text: str) -> float:
+    try:
+        value = float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f'expected a number, got {text!r}') from None
+    if not np.isfinite(value) or value <= 0:
+        raise argparse.ArgumentTypeError(f'expected a positive number, got {text!r}')
+    return value
+
+
+def _count(text: str) -> int:
+    try:
+        value = int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f'expected an integer, got {text!r}') from None
+    if value < 0:
+        raise argparse.ArgumentTypeError(f'expected a non-negative integer, got {text!r}')
+    return value
+
+
+def build_parser() -> argparse.ArgumentParser:
+    """The argument parser of ``irl-msd``."""
+    parser = _Parser(prog='irl-msd', description='Online intention inference by IRL-MSD.')
+    commands = parser.add_subparsers(dest='command', metavar='COMMAND', parser_class=_Parser)
+    commands.required = True
+    infer = commands.add_parser('infer', help='learn a reward from demonstrations')
+    add_solver_arguments(infer)
+    source = infer.add_mutually_exclusive_group(required=True)
+    source.add_argument('--known', action='store_true',
+                        help="use the expert's exact state statistics")
+    source.add_argument('--simulate', type=_count, metavar='N',
+                        help='draw N expert demonstrations (with --seed)')
+    infer.add_argument('--seed', type=int, default=None,
+                       help='seed of the simulated demonstrations (required with --simulate)')
+    return parser
+
+
+def add_solver_arguments(parser: argparse.ArgumentParser) -> None:
+    """Options shared by every inference source."""
+    parser.add_argument('--task', default='default',
+                        help="task file (YAML/JSON) or 'default' (the thesis task)")
+    parser.add_argument('--method', default='msd-reg',
+                        help=f'one of {", ".join(METHOD_CHOICES)} (default msd-reg)')
+    parser.add_argument('--sigma0-sq', type=_positive_float, default=None,
+                        help='variance of the reference policy q0 (default 1e4 for '
+                        'msd-reg, 1e3 for msd-acl)')
+    parser.add_argument('--alpha', type=_positive_float, default=1.0,
+                        help='weight of the policy KL (default 1)')
+    parser.add_argument('--ignore-velocities', action='store_true',
+                        help='match position marginals only (eq. 4.8)')
+    parser.add_argument('--iterations', type=_count, default=None,
+                        help='maximum iterations (default 1000 for MSD, 10000 for '
+                        'maxcausalent)')
+    parser.add_argument('--step', default=None, choices=('adaptive', 'fixed', 'literal'),
+                        help='MSD step rule (default: adaptive for msd-reg, literal for '
+                        'msd-acl)')
+    parser.add_argument('--damping', type=_positive_float, default=0.05,
+                        help="MSD step for --step fixed (default 0.05)")
+    parser.add_argument('--tolerance', type=_positive_float, default=None,
+                        help='convergence tolerance (solver default when omitted)')
+    parser.add_argument('--shrinkage', default='oas',
+                        help="covariance shrinkage of sampled targets: 'oas', 'none' or a "
+                        'number in [0, 1] (default oas)')
+    parser.add_argument('--json', metavar='OUT', default=None,
+                        help="write the result as JSON ('-' for stdout)")
+    parser.add_argument('--quiet', action='store_true', help='no progress lines')
+
+
+def _shrinkage(text: str):
+    if text in ('oas', 'none'):
+        return text
+    try:
+        value = float(text)
+    except ValueError:
+        raise UserError(f"--shrinkage: expected 'oas', 'none' or a number, got {text!r}")
+    if not 0.0 <= value <= 1.0:
+        raise UserError(f'--shrinkage: must be in [0, 1], got {text}')
+    return value
+
+
+class Progress:
+    """A periodic progress line on stderr (at most one per second)."""
+
+    def __init__(self, total: int, enabled: bool, label: str):
+        self.total, self.enabled, self.label = total, enabled, label
+        self.start = self.last = time.monotonic()
+
+    def __call__(self, iteration: int, record: dict) -> None:
+        now = time.monotonic()
+        if not self.enabled or (now - self.last < 1.0 and iteration < self.total):
+            return
+        self.last = now
+        value = record.get('objective', record.get('dual'))
+        extra = ''
+        if 'expected_true_reward' in record:
+            extra = f', expected true reward {record["expected_true_reward"]:.6g}'
+        print(f'{self.label}: iteration {iteration}/{self.total}, objective {value:.6g}'
+              f'{extra} ({now - self.start:.1f} s)', file=sys.stderr, flush=True)
+
+
+def run_inference(task, targets, args, *, source: dict, expert=None) -> dict:
+    """
+    Run the chosen method on ``targets`` and build the JSON result.
+
+    :param task: the :class:`~irl_msd_ros.core.task.Task` (dynamics, projection).
+    :param targets: ``q_t``.
+    :param args: parsed solver options.
+    :param source: description of where the targets came from (goes into the JSON).
+    :param expert: the task's expert when its true reward is known.
+    :return: the JSON-ready result.
+    """
+    method = args.method
+    if method not in METHOD_CHOICES:
+        raise UserError(f'unknown method {method!r}; expected one of '
+                        f'{", ".join(METHOD_CHOICES)}')
+    iterations = DEFAULT_ITERATIONS[method] if args.iterations is None else args.iterations
+    true_reward = task.true_reward() if expert is not None else None
+    dynamics = task.dynamics()
+    progress = Progress(iterations, not args.quiet, method)
+    started = time.perf_counter()
+    if method == 'maxcausalent':
+        kwargs = {} if args.tolerance is None else {'tolerance': args.tolerance}
+        options = MaxEntOptions(ignore_velocities=args.ignore_velocities,
+                                max_iterations=iterations, **kwargs)
+        result = maxent_irl(dynamics, task.initial_mean, task.initial_cov, targets,
+                            np.diag(task.action_cost), options, true_reward=true_reward,
+                            callback=progress)
+        sigma0_sq = None
+        objective = result.history['dual']
+    else:
+        sigma0_sq = args.sigma0_sq or DEFAULT_SIGMA0_SQ[method]
+        kwargs = {} if args.tolerance is None else {'tolerance': args.tolerance}
+        options = MsdOptions(method=method, sigma0_sq=sigma0_sq, alpha=args.alpha,
+                             ignore_velocities=args.ignore_velocities, step=args.step,
+                             damping=min(args.damping, 1.0), max_iterations=iterations,
+                             **kwargs)
+        result = irl_msd(dynamics, task.initial_mean, task.initial_cov, targets, options,
+                         true_reward=true_reward, callback=progress)
+        objective = result.history['objective']
+    elapsed = time.perf_counter() - started
+    goals = extract_goals(result.state_cost, result.state_linear, task.projection)
+    output = {
+        'method': method, 'iterations': result.iterations, 'converged': result.converged,
+        'status': result.status, 'horizon': task.horizon, 'joints': task.joints,
+        'task_dims': task.task_dims, 'sigma0_sq': sigma0_sq, 'alpha': args.alpha,
+        'ignore_velocities': bool(args.ignore_velocities),
+        'goals_task': goals.goals_task.tolist(),
+        'weights_task': goals.weights_task.tolist(),
+        'weight_trace': goals.weight_trace.tolist(),
+        'critical_steps': list(goals.critical_steps),
+        'history': {'objective': list(objective)},
+        'source': source, 'wall_time_s': elapsed,
+    }
+    if expert is not None:
+        learned = result.history['expected_true_reward']
+        output['expected_reward'] = {'learned_controller': learned[-1],
+                                     'expert': expert.expected_reward}
+        output['history']['expected_reward'] = list(learned)
+        output['true_via_points'] = [
+            {'step': via.step, 'goal': via.goal.tolist(), 'weight': via.weight.tolist()}
+            for via in task.via_points]
+    return output
+
+
+def format_table(result: dict, task) -> str:
+    """The human-readable summary of a result."""
+    true_goals = {via.step: via.goal for via in task.via_points}
+    steps = sorted(set(result['critical_steps']) | set(true_goals))
+    d = result['task_dims']
+    lines = [f"{result['method']}: {result['iterations']} iterations, status "
+             f"{result['status']}, {result['wall_time_s']:.2f} s",
+             f"critical steps (learned): {result['critical_steps'] or 'none'}"]
+    header = f"{'step':>5} {'learned task-space goal':>{12 * d}} {'weight tr':>11}"
+    if true_goals:
+        header += f" {'true goal':>{12 * d}}"
+    lines.append(header)
+    for step in steps:
+        goal = result['goals_task'][step - 1]
+        row = f'{step:>5} ' + ''.join(f'{x:>12.5f}' for x in goal) + \
+            f" {result['weight_trace'][step - 1]:>11.4g}"
+        if step in true_goals:
+            row += ' ' + ''.join(f'{x:>12.5f}' for x in true_goals[step])
+        if step not in result['critical_steps']:
+            row += '  (not detected as critical)'
+        lines.append(row)
+    if 'expected_reward' in result:
+        learned = result['expected_reward']['learned_controller']
+        expert = result['expected_reward']['expert']
+        gap = (expert - learned) / abs(expert)
+        lines.append(f'expected true reward: learned controller {learned:.2f}, expert '
+                     f'{expert:.2f} (gap {100 * gap:.3f}%)')
+    return '\n'.join(lines)
+
+
+def command_infer(args) -> int:
+    """``irl-msd infer``."""
+    try:
+        task = resolve_task(args.task)
+    except ValueError as error:
+        raise UserError(str(error)) from None
+    if not task.via_points:
+        raise UserError(f'task {args.task}: --known and --simulate need via points '
+                        '(the true reward of the demonstrator)')
+    expert = make_expert(task)
+    if args.known:
+        targets = expert.marginals
+        source = {'kind': 'known'}
+    else:
+        if args.seed is None:
+            raise UserError('--simulate needs --seed')
+        if args.simulate < 2:
+            raise UserError(f'--simulate: need at least 2 demonstrations, got {args.simulate}')
+        demos = sample_demonstrations(expert, args.simulate, args.seed)
+        targets = estimate_targets(demos.states, shrinkage=_shrinkage(args.shrinkage))
+        source = {'kind': 'simulate', 'demonstrations': args.simulate, 'seed': args.seed,
+                  'shrinkage': args.shrinkage}
+    try:
+        result = run_inference(task, targets, args, source=source, expert=expert)
+    except ValueError as error:
+        raise UserError(str(error)) from None
+    print(format_table(result, task))
+    write_json(result, args.json)
+    return 0
+
+
+def write_json(result: dict, path: str | None) -> None:
+    """Write ``result`` to ``path`` ('-' = stdout); nothing when ``path`` is None."""
+    if path is None:
+        return
+    text = json.dumps(result, indent=1, allow_nan=True)
+    if path == '-':
+        print(text)
+        return
+    try:
+        with open(path, 'w', encoding='utf-8') as stream:
+            stream.write(text + '\n')
+    except OSError as error:
+        raise UserError(f'--json {path}: {error.strerror or error}') from None
+
+
+def main(argv=None) -> int:
+    """Entry point of the ``irl-msd`` console script."""
+    parser = build_parser()
+    try:
+        args = parser.parse_args(argv)
+        if args.command == 'infer':
+            return command_infer(args)
+        raise UserError(f'unknown command {args.command!r}')
+    except UserError as error:
+        print(f'irl-msd: error: {error}', file=sys.stderr)
+        return 2
+    except KeyboardInterrupt:
+        print('irl-msd: interrupted', file=sys.stderr)
+        return 130
+
+
+if __name__ == '__main__':
+    sys.exit(main())

@@ -1,0 +1,33 @@
+from glob import glob
+
+from setuptools import find_packages, setup
+
+package_name = 'irl_msd_ros'
+
+setup(
+    name=package_name,
+    version='0.1.0',
+    packages=find_packages(exclude=['test']),
+    data_files=[
+        ('share/ament_index/resource_index/packages', ['resource/' + package_name]),
+        ('share/' + package_name, ['package.xml']),
+        ('share/' + package_name + '/tasks', glob('irl_msd_ros/tasks/*.yaml')),
+    ],
+    package_data={package_name: ['tasks/*.yaml']},
+    install_requires=['setuptools', 'numpy', 'scipy', 'PyYAML', 'mcap'],
+    zip_safe=True,
+    maintainer='irl_msd_ros authors',
+    maintainer_email='irl-msd-ros@users.noreply.github.com',
+    description='Online intention inference for robot arms by IRL-MSD (inverse '
+                'reinforcement learning by matching state distributions), with a '
+                'MaxCausalEnt-IRL baseline.',
+    license='Apache-2.0',
+    extras_require={
+        'test': ['pytest', 'hypothesis', 'flake8', 'rosbags', 'mcap-ros2-support'],
+    },
+    entry_points={
+        'console_scripts': [
+            'irl-msd = irl_msd_ros.cli:main',
+        ],
+    },
+)

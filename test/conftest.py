@@ -1,0 +1,41 @@
+# Copyright 2026 The irl_msd_ros authors
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+"""Shared fixtures: the default task and its expert, hypothesis profiles, ROS isolation."""
+
+import os
+
+from hypothesis import settings
+import pytest
+
+# Network rule: any ROS 2 context a test starts stays on loopback, in its own domain.
+os.environ['ROS_AUTOMATIC_DISCOVERY_RANGE'] = 'LOCALHOST'
+os.environ.setdefault('ROS_DOMAIN_ID', '44')
+
+settings.register_profile('ci', derandomize=True, deadline=None, max_examples=50,
+                          print_blob=True)
+settings.register_profile('dev', deadline=None, max_examples=50)
+settings.load_profile('ci' if os.environ.get('CI') else
+                      os.environ.get('HYPOTHESIS_PROFILE', 'ci'))
+
+
+@pytest.fixture(scope='session')
+def task():
+    from irl_msd_ros.core.task import DEFAULT_TASK
+    return DEFAULT_TASK
+
+
+@pytest.fixture(scope='session')
+def expert(task):
+    from irl_msd_ros.core.expert import make_expert
+    return make_expert(task)
