@@ -138,8 +138,8 @@ class MsdState:
 
     S: FloatArray
     """State cost on the kept dimensions, shape ``(T, k, k)``."""
-    l: FloatArray  # noqa: E741 - the math file's name
-    """Linear state term on the kept dimensions, shape ``(T, k)``."""
+    linear: FloatArray
+    """Linear state term ``l_t`` on the kept dimensions, shape ``(T, k)``."""
     reference: LinearGaussianPolicy
     """``q0`` (fixed for MSD-REG, the latest policy for MSD-ACL)."""
     step: float
@@ -185,7 +185,7 @@ class _Targets:
 @dataclass
 class _Evaluation:
     S: FloatArray
-    l: FloatArray  # noqa: E741
+    lin: FloatArray
     reference: LinearGaussianPolicy
     reward: QuadraticReward | None = None
     policy: LinearGaussianPolicy | None = None
@@ -238,7 +238,7 @@ def state_terms(targets: _Targets, marginals: GaussianSequence, *, clip: bool = 
     S = 0.5 * (targets.precision - precision_p)
     l_q = np.einsum('tij,tj->ti', targets.precision, targets.mean)
     l_p = np.einsum('tij,tj->ti', precision_p, mean_p)
-    l = l_q - l_p  # noqa: E741
+    lin = l_q - l_p
     c = 0.5 * (logdet_p - targets.logdet
                - np.einsum('ti,ti->t', targets.mean, l_q) + np.einsum('ti,ti->t', mean_p, l_p))
     if clip:
@@ -250,21 +250,21 @@ def state_terms(targets: _Targets, marginals: GaussianSequence, *, clip: bool = 
                                  np.swapaxes(vectors, 1, 2))
             change = clipped - S
             shift = np.einsum('tij,tj->ti', change, mean_p)
-            l = l + 2.0 * shift  # noqa: E741
+            lin = lin + 2.0 * shift
             c = c - np.einsum('ti,ti->t', mean_p, shift)
             S = clipped
     if skip_first:
-        S[0], l[0], c[0] = 0.0, 0.0, 0.0
-    return S, l, c
+        S[0], lin[0], c[0] = 0.0, 0.0, 0.0
+    return S, lin, c
 
 
-def build_reward(S: FloatArray, l: FloatArray, c: FloatArray, keep: np.ndarray,
+def build_reward(S: FloatArray, lin: FloatArray, c: FloatArray, keep: np.ndarray,
                  reference: LinearGaussianPolicy, alpha: float,
                  n_state: int) -> QuadraticReward:
     """
     The quadratic reward of ``theta = (S, l, c)`` plus ``alpha log q0`` (math section 3).
 
-    :param S: shape ``(T, k, k)``; :param l: shape ``(T, k)``; :param c: shape ``(T,)``.
+    :param S: shape ``(T, k, k)``; :param lin: shape ``(T, k)``; :param c: shape ``(T,)``.
     :param keep: the kept state dimensions, shape ``(k,)``.
     :param reference: ``q0``, ``T - 1`` steps.
     """
@@ -280,7 +280,7 @@ def build_reward(S: FloatArray, l: FloatArray, c: FloatArray, keep: np.ndarray,
     M[idx] = S
     M[:-1, :n, :n] += 0.5 * alpha * np.swapaxes(K0, 1, 2) @ PK
     linear = np.zeros((T, n))
-    linear[:, keep] = l
+    linear[:, keep] = lin
     linear[:-1] -= alpha * np.einsum('tji,tj->ti', K0, Pk)
     M[:, :n, -1] = M[:, -1, :n] = -0.5 * linear
     F = -0.5 * alpha * np.swapaxes(PK, 1, 2)               # (T-1, n, m)
@@ -310,8 +310,8 @@ def msd_reward(targets: GaussianSequence, marginals: GaussianSequence,
     n = targets.dim
     keep = np.arange(n) if keep is None else np.asarray(keep)
     prepared = _prepare_targets(targets, keep, 0.0)
-    S, l, c = state_terms(prepared, marginals, clip=clip, skip_first=False)
-    return build_reward(S, l, c - 1.0, keep, reference, alpha, n)
+    S, lin, c = state_terms(prepared, marginals, clip=clip, skip_first=False)
+    return build_reward(S, lin, c - 1.0, keep, reference, alpha, n)
 
 
 def _relative_change(new: FloatArray, old: FloatArray) -> float:
@@ -360,11 +360,11 @@ def irl_msd(dynamics: LinearGaussianDynamics, initial_mean, initial_cov,
     k_dim = keep.size
 
     if warm_start is not None:
-        if warm_start.S.shape != (T, k_dim, k_dim) or warm_start.l.shape != (T, k_dim) \
+        if warm_start.S.shape != (T, k_dim, k_dim) or warm_start.linear.shape != (T, k_dim) \
                 or warm_start.reference.K.shape != (T - 1, m, n):
             raise ValueError('warm_start does not fit this problem (horizon, state size '
                              'or ignore_velocities changed)')
-        S0, l0 = warm_start.S, warm_start.l
+        S0, l0 = warm_start.S, warm_start.linear
         reference = warm_start.reference if acl else reference_policy(
             T, n, m, options.sigma0_sq)
         beta = float(np.clip(warm_start.step, options.min_step, 1.0))
@@ -373,10 +373,10 @@ def irl_msd(dynamics: LinearGaussianDynamics, initial_mean, initial_cov,
         reference = reference_policy(T, n, m, options.sigma0_sq)
         beta = 1.0 if acl else options.damping
 
-    def evaluate(S, l, c, ref) -> _Evaluation:  # noqa: E741
-        ev = _Evaluation(S, l, ref)
+    def evaluate(S, lin, c, ref) -> _Evaluation:
+        ev = _Evaluation(S, lin, ref)
         try:
-            ev.reward = build_reward(S, l, c, keep, ref, alpha, n)
+            ev.reward = build_reward(S, lin, c, keep, ref, alpha, n)
             ev.policy = soft_backward_pass(dynamics, ev.reward, alpha).policy
             ev.marginals = state_marginals(dynamics, ev.policy, initial_mean, initial_cov)
             ev.state_mismatch, policy_kl = _objective_parts(prepared, ev.marginals,
@@ -429,11 +429,11 @@ def irl_msd(dynamics: LinearGaussianDynamics, initial_mean, initial_cov,
             reference_value = current.state_mismatch
         else:
             residual = max(_relative_change(S_new, current.S),
-                           _relative_change(l_new, current.l))
+                           _relative_change(l_new, current.lin))
             if residual < options.tolerance:
                 status = 'converged'
                 break
-            anchor_S, anchor_l, anchor_c = current.S, current.l, zero_c
+            anchor_S, anchor_l, anchor_c = current.S, current.lin, zero_c
             ref = current.reference
             reference_value = current.objective
         if options.step == 'literal':
@@ -478,23 +478,23 @@ def irl_msd(dynamics: LinearGaussianDynamics, initial_mean, initial_cov,
 
     if current.error:
         # keep the solver's last good answer out of reach: report what diverged
-        return MsdResult(current.reward, *_embed(current.S, current.l, keep, n),
+        return MsdResult(current.reward, *_embed(current.S, current.lin, keep, n),
                          current.policy, current.marginals, iterations, False, 'diverged',
                          history, None)
-    S_full, l_full = _embed(current.S, current.l, keep, n)
-    state = MsdState(current.S, current.l,
+    S_full, l_full = _embed(current.S, current.lin, keep, n)
+    state = MsdState(current.S, current.lin,
                      current.policy if acl else current.reference, beta)
     return MsdResult(current.reward, S_full, l_full, current.policy, current.marginals,
                      iterations, status == 'converged', status, history, state)
 
 
-def _embed(S: FloatArray, l: FloatArray, keep: np.ndarray,  # noqa: E741
+def _embed(S: FloatArray, lin: FloatArray, keep: np.ndarray,
            n: int) -> tuple[FloatArray, FloatArray]:
     T = S.shape[0]
     S_full = np.zeros((T, n, n))
     S_full[np.ix_(np.arange(T), keep, keep)] = S
     l_full = np.zeros((T, n))
-    l_full[:, keep] = l
+    l_full[:, keep] = lin
     return S_full, l_full
 
 

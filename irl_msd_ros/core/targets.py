@@ -75,7 +75,8 @@ def regularize_covariances(cov: FloatArray, count: int, *, shrinkage='oas',
     scale = np.maximum(variance.max(axis=1), 1e-300)
     if isinstance(shrinkage, str):
         if shrinkage == 'oas':
-            std = np.sqrt(np.maximum(variance, 1e-300 * scale[:, None]))
+            std = np.sqrt(variance)
+            std = np.where(std > 0.0, std, 1.0)  # a zero-variance dimension is uncorrelated
             correlation = cov / std[:, :, None] / std[:, None, :]
             lam = oas_shrinkage(correlation, count)
         elif shrinkage == 'none':
