@@ -79,6 +79,8 @@ from irl_msd_ros.core.types import (
 
 METHODS = ('msd-reg', 'msd-acl')
 STEP_RULES = ('adaptive', 'fixed', 'literal')
+STEP_GROWTH = 1.25
+"""Factor on the adaptive step after an accepted trial (a rejected one halves it)."""
 
 
 @dataclass(frozen=True)
@@ -186,7 +188,7 @@ class _Targets:
 class _Evaluation:
     S: FloatArray
     lin: FloatArray
-    reference: LinearGaussianPolicy
+    reference: 'ReferenceTerms'
     reward: QuadraticReward | None = None
     policy: LinearGaussianPolicy | None = None
     marginals: GaussianSequence | None = None
@@ -241,7 +243,7 @@ def state_terms(targets: _Targets, marginals: GaussianSequence, *, clip: bool = 
     lin = l_q - l_p
     c = 0.5 * (logdet_p - targets.logdet
                - np.einsum('ti,ti->t', targets.mean, l_q) + np.einsum('ti,ti->t', mean_p, l_p))
-    if clip:
+    if clip and not _all_above_floor(S, targets.floor):
         eigenvalues, vectors = np.linalg.eigh(S)
         low = eigenvalues < targets.floor[:, None]
         if np.any(low):
@@ -258,42 +260,81 @@ def state_terms(targets: _Targets, marginals: GaussianSequence, *, clip: bool = 
     return S, lin, c
 
 
-def build_reward(S: FloatArray, lin: FloatArray, c: FloatArray, keep: np.ndarray,
-                 reference: LinearGaussianPolicy, alpha: float,
-                 n_state: int) -> QuadraticReward:
-    """
-    The quadratic reward of ``theta = (S, l, c)`` plus ``alpha log q0`` (math section 3).
+@dataclass(frozen=True)
+class ReferenceTerms:
+    """The part of the reward that comes from ``alpha log q0`` (computed once per ``q0``)."""
 
-    :param S: shape ``(T, k, k)``; :param lin: shape ``(T, k)``; :param c: shape ``(T,)``.
-    :param keep: the kept state dimensions, shape ``(k,)``.
-    :param reference: ``q0``, ``T - 1`` steps.
+    policy: LinearGaussianPolicy
+    M: FloatArray
+    """``alpha log q0`` as ``-z'Mz``, shape ``(T, n+m+1, n+m+1)`` (zero at step ``T``)."""
+    precision: FloatArray
+    """``Sigma_0^{-1}``, shape ``(T-1, m, m)``."""
+    logdet: FloatArray
+    """``log|Sigma_0|``, shape ``(T-1,)``."""
+
+
+def reference_terms(reference: LinearGaussianPolicy, alpha: float,
+                    n_state: int) -> ReferenceTerms:
     """
-    T = S.shape[0]
+    ``alpha log q0(a|s)`` as a quadratic (math section 3).
+
+    ``H = (alpha/2) Sigma_0^{-1}``, ``F = -(alpha/2) K0' Sigma_0^{-1}``,
+    ``h = alpha Sigma_0^{-1} k0``, ``R += (alpha/2) K0' Sigma_0^{-1} K0``,
+    ``r -= alpha K0' Sigma_0^{-1} k0``.
+    """
+    T = reference.horizon
     m = reference.K.shape[1]
     n = n_state
+    try:
+        chol = np.linalg.cholesky(reference.cov)
+    except np.linalg.LinAlgError:
+        raise ValueError('reference policy: a covariance is not positive definite') from None
+    logdet = 2.0 * np.log(np.einsum('tii->ti', chol)).sum(axis=1)
     precision0 = symmetrize(np.linalg.inv(reference.cov))
     K0, k0 = reference.K, reference.k
     PK = precision0 @ K0                                   # (T-1, m, n)
     Pk = np.einsum('tij,tj->ti', precision0, k0)           # (T-1, m)
     M = np.zeros((T, n + m + 1, n + m + 1))
-    idx = np.ix_(np.arange(T), keep, keep)
-    M[idx] = S
-    M[:-1, :n, :n] += 0.5 * alpha * np.swapaxes(K0, 1, 2) @ PK
-    linear = np.zeros((T, n))
-    linear[:, keep] = lin
-    linear[:-1] -= alpha * np.einsum('tji,tj->ti', K0, Pk)
-    M[:, :n, -1] = M[:, -1, :n] = -0.5 * linear
+    M[:-1, :n, :n] = 0.5 * alpha * np.swapaxes(K0, 1, 2) @ PK
+    linear = -alpha * np.einsum('tji,tj->ti', K0, Pk)
+    M[:-1, :n, -1] = M[:-1, -1, :n] = -0.5 * linear
     F = -0.5 * alpha * np.swapaxes(PK, 1, 2)               # (T-1, n, m)
     M[:-1, :n, n:-1] = F
     M[:-1, n:-1, :n] = np.swapaxes(F, 1, 2)
     M[:-1, n:-1, n:-1] = 0.5 * alpha * precision0
-    h = alpha * Pk
-    M[:-1, n:-1, -1] = M[:-1, -1, n:-1] = -0.5 * h
-    constant = np.array(c, dtype=np.float64)
-    constant[:-1] += alpha * (-0.5 * (m * LOG_2PI + np.linalg.slogdet(reference.cov)[1])
-                              - 0.5 * np.einsum('ti,ti->t', k0, Pk))
-    M[:, -1, -1] = -constant
-    return QuadraticReward(M, n)
+    M[:-1, n:-1, -1] = M[:-1, -1, n:-1] = -0.5 * alpha * Pk
+    M[:-1, -1, -1] = alpha * (0.5 * (m * LOG_2PI + logdet)
+                              + 0.5 * np.einsum('ti,ti->t', k0, Pk))
+    return ReferenceTerms(reference, symmetrize(M), precision0, logdet)
+
+
+def _all_above_floor(S: FloatArray, floor: FloatArray) -> bool:
+    """Whether every ``S_t - floor_t I`` is positive definite (a cheap pre-test for eigh)."""
+    try:
+        np.linalg.cholesky(S - floor[:, None, None] * np.eye(S.shape[1]))
+    except np.linalg.LinAlgError:
+        return False
+    return True
+
+
+def build_reward(S: FloatArray, lin: FloatArray, c: FloatArray, keep: np.ndarray,
+                 reference: ReferenceTerms, n_state: int) -> QuadraticReward:
+    """
+    The quadratic reward of ``theta = (S, l, c)`` plus ``alpha log q0`` (math section 3).
+
+    :param S: shape ``(T, k, k)``; :param lin: shape ``(T, k)``; :param c: shape ``(T,)``.
+    :param keep: the kept state dimensions, shape ``(k,)``.
+    :param reference: :func:`reference_terms` of ``q0``.
+    """
+    M = reference.M.copy()
+    T = M.shape[0]
+    M[np.ix_(np.arange(T), keep, keep)] += S
+    M[:, keep, -1] -= 0.5 * lin
+    M[:, -1, keep] -= 0.5 * lin
+    M[:, -1, -1] -= c
+    if not np.all(np.isfinite(M)):
+        raise ValueError('the reward is not finite')
+    return QuadraticReward.trusted(M, n_state)
 
 
 def msd_reward(targets: GaussianSequence, marginals: GaussianSequence,
@@ -311,7 +352,7 @@ def msd_reward(targets: GaussianSequence, marginals: GaussianSequence,
     keep = np.arange(n) if keep is None else np.asarray(keep)
     prepared = _prepare_targets(targets, keep, 0.0)
     S, lin, c = state_terms(prepared, marginals, clip=clip, skip_first=False)
-    return build_reward(S, lin, c - 1.0, keep, reference, alpha, n)
+    return build_reward(S, lin, c - 1.0, keep, reference_terms(reference, alpha, n), n)
 
 
 def _relative_change(new: FloatArray, old: FloatArray) -> float:
@@ -367,16 +408,17 @@ def irl_msd(dynamics: LinearGaussianDynamics, initial_mean, initial_cov,
         S0, l0 = warm_start.S, warm_start.linear
         reference = warm_start.reference if acl else reference_policy(
             T, n, m, options.sigma0_sq)
+        reference = reference_terms(reference, alpha, n)
         beta = float(np.clip(warm_start.step, options.min_step, 1.0))
     else:
         S0, l0 = np.zeros((T, k_dim, k_dim)), np.zeros((T, k_dim))
-        reference = reference_policy(T, n, m, options.sigma0_sq)
+        reference = reference_terms(reference_policy(T, n, m, options.sigma0_sq), alpha, n)
         beta = 1.0 if acl else options.damping
 
-    def evaluate(S, lin, c, ref) -> _Evaluation:
+    def evaluate(S, lin, c, ref: ReferenceTerms) -> _Evaluation:
         ev = _Evaluation(S, lin, ref)
         try:
-            ev.reward = build_reward(S, lin, c, keep, ref, alpha, n)
+            ev.reward = build_reward(S, lin, c, keep, ref, n)
             ev.policy = soft_backward_pass(dynamics, ev.reward, alpha).policy
             ev.marginals = state_marginals(dynamics, ev.policy, initial_mean, initial_cov)
             ev.state_mismatch, policy_kl = _objective_parts(prepared, ev.marginals,
@@ -425,7 +467,7 @@ def irl_msd(dynamics: LinearGaussianDynamics, initial_mean, initial_cov,
             residual = np.nan
             anchor_S, anchor_l, anchor_c = (np.zeros_like(S_new), np.zeros_like(l_new),
                                             np.zeros_like(c_new))
-            ref = current.policy
+            ref = reference_terms(current.policy, alpha, n)
             reference_value = current.state_mismatch
         else:
             residual = max(_relative_change(S_new, current.S),
@@ -453,7 +495,7 @@ def irl_msd(dynamics: LinearGaussianDynamics, initial_mean, initial_cov,
                     break
                 tolerance = 1e-13 * abs(reference_value)
                 if trial.objective <= reference_value + tolerance:
-                    beta = min(1.0, 2.0 * step)
+                    beta = min(1.0, STEP_GROWTH * step)
                     break
                 step *= 0.5
                 if step < options.min_step:
@@ -483,7 +525,7 @@ def irl_msd(dynamics: LinearGaussianDynamics, initial_mean, initial_cov,
                          history, None)
     S_full, l_full = _embed(current.S, current.lin, keep, n)
     state = MsdState(current.S, current.lin,
-                     current.policy if acl else current.reference, beta)
+                     current.reference.policy, beta)
     return MsdResult(current.reward, S_full, l_full, current.policy, current.marginals,
                      iterations, status == 'converged', status, history, state)
 
@@ -500,7 +542,7 @@ def _embed(S: FloatArray, lin: FloatArray, keep: np.ndarray,
 
 def _objective_parts(targets: _Targets, marginals: GaussianSequence,
                      policy: LinearGaussianPolicy,
-                     reference: LinearGaussianPolicy) -> tuple[float, float]:
+                     terms: 'ReferenceTerms') -> tuple[float, float]:
     """``(sum_t KL(p~_t || q~_t), sum_{t<T} E_p KL(pi_t || q0_t))`` in closed form."""
     keep = targets.keep
     k_dim = keep.size
@@ -511,14 +553,14 @@ def _objective_parts(targets: _Targets, marginals: GaussianSequence,
                       + np.einsum('ti,tij,tj->t', diff, targets.precision, diff)
                       - k_dim + targets.logdet - np.linalg.slogdet(cov_p)[1])
     m = policy.K.shape[1]
-    precision0 = np.linalg.inv(reference.cov)
+    reference = terms.policy
+    precision0 = terms.precision
     dK = policy.K - reference.K
     dmean = np.einsum('tij,tj->ti', dK, marginals.mean[:-1]) + policy.k - reference.k
     spread = dK @ marginals.cov[:-1] @ np.swapaxes(dK, 1, 2)
     policy_kl = 0.5 * (np.einsum('tij,tji->t', precision0, policy.cov + spread)
                        + np.einsum('ti,tij,tj->t', dmean, precision0, dmean) - m
-                       + np.linalg.slogdet(reference.cov)[1]
-                       - np.linalg.slogdet(policy.cov)[1])
+                       + terms.logdet - np.linalg.slogdet(policy.cov)[1])
     return float(state_kl.sum()), float(policy_kl.sum())
 
 

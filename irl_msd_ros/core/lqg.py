@@ -31,6 +31,7 @@ matrices) is computed for all steps at once after the loop.
 from dataclasses import dataclass
 
 import numpy as np
+from scipy.linalg import lapack
 
 from irl_msd_ros.core.types import (
     FloatArray, GaussianSequence, LinearGaussianDynamics, LinearGaussianPolicy,
@@ -105,27 +106,26 @@ def backward_pass(dynamics: LinearGaussianDynamics, reward: QuadraticReward, *,
     # are added after the loop: they do not change the gains).
     W = np.empty((T, n + 1, n + 1))
     W[-1] = reward.M[-1][np.r_[0:n, n + m]][:, np.r_[0:n, n + m]]
-    gains = np.empty((T - 1, m, n + 1))
-    Q_aa = np.empty((T - 1, m, m))
-    solve = np.linalg.solve
+    solution = np.empty((T - 1, m, n + 1))
+    chol = np.empty((T - 1, m, m))
+    dposv = lapack.dposv
     for t in range(T - 2, -1, -1):
         Q = Mz[t] + GT @ (W[t + 1] @ G)
-        Q += Q.T
-        Q *= 0.5
-        Q_aa[t] = Q[:m, :m]
-        try:
-            gain = solve(Q[:m, :m], Q[:m, m:])
-        except np.linalg.LinAlgError:
-            raise ValueError(f'Q_aa is singular at step {t + 1}') from None
-        np.negative(gain, out=gains[t])
-        Wt = Q[m:, m:] - Q[m:, :m] @ gain
-        np.add(Wt, Wt.T, out=W[t])
-        W[t] *= 0.5
-    Q_aa_eigenvalues = np.linalg.eigvalsh(Q_aa)
-    if np.any(Q_aa_eigenvalues[:, 0] <= 0.0):
-        bad = int(np.flatnonzero(Q_aa_eigenvalues[:, 0] <= 0.0)[-1])
-        raise ValueError(f'Q_aa is not positive definite at step {bad + 1}: the reward '
-                         'is not concave in the action')
+        # dposv reads one triangle of Q_aa (so Q_aa is symmetric by construction), solves
+        # Q_aa X = Q_ax by Cholesky and reports a Q_aa that is not positive definite.
+        c, x, info = dposv(Q[:m, :m], Q[:m, m:], lower=1)
+        if info != 0:
+            raise ValueError(f'Q_aa is not positive definite at step {t + 1}: the reward '
+                             'is not concave in the action')
+        solution[t] = x
+        chol[t] = c
+        Wt = Q[m:, m:] - Q[:m, m:].T @ x
+        Wt += Wt.T
+        Wt *= 0.5
+        W[t] = Wt
+    gains = -solution
+    chol = np.tril(chol)  # dposv leaves the other triangle of its input in place
+    Q_aa = chol @ np.swapaxes(chol, 1, 2)
     P = W[:, :n, :n]
     p = -2.0 * W[:, :n, n]
     # Constants: the expectation of V_{t+1} over the noise adds -tr(P_{t+1} Sigma_dyn);
@@ -135,8 +135,10 @@ def backward_pass(dynamics: LinearGaussianDynamics, reward: QuadraticReward, *,
         cov = np.zeros((T - 1, m, m))
     else:
         cov = symmetrize(0.5 * alpha * np.linalg.inv(Q_aa))
+        # log|Sigma_pi| = m log(alpha / 2) - log|Q_aa|, with log|Q_aa| from the factor
+        logdet_qaa = 2.0 * np.log(np.einsum('tii->ti', chol)).sum(axis=1)
         step_constant = step_constant + 0.5 * alpha * (
-            m * LOG_2PI + np.linalg.slogdet(cov)[1])
+            m * (LOG_2PI + np.log(0.5 * alpha)) - logdet_qaa)
     v = -W[:, n, n].copy()
     v[:-1] += np.cumsum(step_constant[::-1])[::-1]
     policy = LinearGaussianPolicy(gains[:, :, :n], gains[:, :, n], cov)

@@ -209,6 +209,14 @@ class QuadraticReward:
         object.__setattr__(self, 'n_state', n)
 
     @classmethod
+    def trusted(cls, M: FloatArray, n_state: int) -> 'QuadraticReward':
+        """Wrap ``M`` built by the core itself (already symmetric), skipping validation."""
+        reward = object.__new__(cls)
+        object.__setattr__(reward, 'M', M)
+        object.__setattr__(reward, 'n_state', n_state)
+        return reward
+
+    @classmethod
     def from_terms(cls, R, r, H, F=None, h=None, c=None) -> 'QuadraticReward':
         """
         Build from the thesis' terms.
