@@ -74,28 +74,17 @@ def test_msd_reward_is_log_density_difference(task, expert):
 
 
 def test_literal_msd_reg_first_iterate_then_divergence(task, expert):
+    first = goals(solve(task, expert.marginals, sigma0_sq=1e3, step='literal',
+                        max_iterations=1), task)
+    assert first.goals_task[24, 0] == pytest.approx(10.00202, abs=1e-3)
+    assert first.goals_task[49, 0] == pytest.approx(19.99888, abs=1e-3)
     result = solve(task, expert.marginals, sigma0_sq=1e3, step='literal', max_iterations=8)
-    first = goals_at(result, task, iterations=1)
-    assert first[25][0] == pytest.approx(10.00202, abs=1e-3)
-    assert first[50][0] == pytest.approx(19.99888, abs=1e-3)
     g = gaps(result, expert)
     assert g[1] == pytest.approx(0.12325, abs=1e-4)
     # iteration 2 is already several times worse, and the error then grows without bound
+    # (the reference reports ~2.3e3 at iteration 2 itself: see README)
     assert g[2] > 4 * g[1]
     assert g[-1] > 1e6
-
-
-def goals_at(result, task, iterations):
-    rerun = irl_msd(task.dynamics(), task.initial_mean, task.initial_cov,
-                    result.marginals if iterations is None else _targets_of(task),
-                    MsdOptions(sigma0_sq=1e3, step='literal', max_iterations=iterations))
-    g = goals(rerun, task)
-    return {25: g.goals_task[24], 50: g.goals_task[49]}
-
-
-def _targets_of(task):
-    from irl_msd_ros.core.expert import make_expert
-    return make_expert(task).marginals
 
 
 @pytest.mark.parametrize('sigma0_sq,gap,tolerance', [

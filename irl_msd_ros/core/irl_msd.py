@@ -72,10 +72,10 @@ from typing import Callable
 import numpy as np
 
 from irl_msd_ros.core.lqg import (
-    LOG_2PI, soft_backward_pass, state_marginals)
+    expected_rewards, LOG_2PI, soft_backward_pass, state_marginals)
 from irl_msd_ros.core.types import (
     as_float_array, FloatArray, GaussianSequence, LinearGaussianDynamics,
-    LinearGaussianPolicy, QuadraticReward, symmetrize)
+    LinearGaussianPolicy, precision_and_logdet, QuadraticReward, symmetrize)
 
 METHODS = ('msd-reg', 'msd-acl')
 STEP_RULES = ('adaptive', 'fixed', 'literal')
@@ -143,7 +143,8 @@ class MsdState:
     linear: FloatArray
     """Linear state term ``l_t`` on the kept dimensions, shape ``(T, k)``."""
     reference: LinearGaussianPolicy
-    """``q0`` (fixed for MSD-REG, the latest policy for MSD-ACL)."""
+    """The ``q0`` that produced the last iterate (for MSD-ACL the policy before it; MSD-REG
+    rebuilds ``q0`` from ``sigma0_sq``, so a warm start may change it)."""
     step: float
     """The adaptive step the solve ended with."""
 
@@ -201,12 +202,7 @@ class _Evaluation:
 def _prepare_targets(targets: GaussianSequence, keep: np.ndarray,
                      clip_floor: float) -> _Targets:
     marginal = targets.marginal(keep)
-    try:
-        chol = np.linalg.cholesky(marginal.cov)
-    except np.linalg.LinAlgError:
-        raise ValueError('targets: a covariance is not positive definite') from None
-    logdet = 2.0 * np.log(np.einsum('tii->ti', chol)).sum(axis=1)
-    precision = symmetrize(np.linalg.inv(marginal.cov))
+    precision, logdet = precision_and_logdet(marginal.cov, 'targets')
     floor = clip_floor * np.linalg.eigvalsh(precision)[:, -1]
     return _Targets(keep, marginal.mean, precision, logdet, floor)
 
@@ -285,12 +281,7 @@ def reference_terms(reference: LinearGaussianPolicy, alpha: float,
     T = reference.horizon
     m = reference.K.shape[1]
     n = n_state
-    try:
-        chol = np.linalg.cholesky(reference.cov)
-    except np.linalg.LinAlgError:
-        raise ValueError('reference policy: a covariance is not positive definite') from None
-    logdet = 2.0 * np.log(np.einsum('tii->ti', chol)).sum(axis=1)
-    precision0 = symmetrize(np.linalg.inv(reference.cov))
+    precision0, logdet = precision_and_logdet(reference.cov, 'reference policy')
     K0, k0 = reference.K, reference.k
     PK = precision0 @ K0                                   # (T-1, m, n)
     Pk = np.einsum('tij,tj->ti', precision0, k0)           # (T-1, m)
@@ -567,7 +558,6 @@ def _objective_parts(targets: _Targets, marginals: GaussianSequence,
 def _hard_controller_scores(dynamics, ev: _Evaluation, true_reward: QuadraticReward,
                             initial_mean, initial_cov) -> tuple[float, float]:
     """Expected true and learned return of the hard controller of ``ev.reward``."""
-    from irl_msd_ros.core.lqg import expected_rewards
     if ev.policy is None:
         return float('nan'), float('nan')
     hard = ev.policy.deterministic()

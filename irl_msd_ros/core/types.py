@@ -80,6 +80,23 @@ def check_positive_definite(matrices: FloatArray, name: str) -> None:
             f'(smallest eigenvalue {eigenvalues[bad[0], 0]:.3g})')
 
 
+def precision_and_logdet(cov: FloatArray, name: str) -> tuple[FloatArray, FloatArray]:
+    """
+    Inverses and log-determinants of a stack of covariances.
+
+    :param cov: shape ``(..., k, k)``, symmetric positive definite.
+    :param name: used in the error message.
+    :return: ``(cov^{-1}`` symmetrised, ``log|cov|)``.
+    :raises ValueError: when a covariance is not positive definite.
+    """
+    try:
+        chol = np.linalg.cholesky(cov)
+    except np.linalg.LinAlgError:
+        raise ValueError(f'{name}: a covariance is not positive definite') from None
+    logdet = 2.0 * np.log(np.einsum('...ii->...i', chol)).sum(axis=-1)
+    return symmetrize(np.linalg.inv(cov)), logdet
+
+
 @dataclass(frozen=True)
 class LinearGaussianDynamics:
     """Time-invariant dynamics ``s' = A s + B a + b + eps``, ``eps ~ N(0, noise)``."""
