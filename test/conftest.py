@@ -14,6 +14,7 @@
 """Shared fixtures: the default task and its expert, hypothesis profiles, ROS isolation."""
 
 import os
+import sys
 
 from hypothesis import settings
 import pytest
@@ -21,6 +22,9 @@ import pytest
 # Network rule: any ROS 2 context a test starts stays on loopback, in its own domain.
 os.environ['ROS_AUTOMATIC_DISCOVERY_RANGE'] = 'LOCALHOST'
 os.environ.setdefault('ROS_DOMAIN_ID', '44')
+# the venv made by the Makefile is an ament prefix (message .msg/.json files); on a ROS
+# system AMENT_PREFIX_PATH is already set by sourcing its setup file
+os.environ.setdefault('AMENT_PREFIX_PATH', sys.prefix)
 
 settings.register_profile('ci', derandomize=True, deadline=None, max_examples=50,
                           print_blob=True)
