@@ -87,6 +87,20 @@ def test_literal_msd_reg_first_iterate_then_divergence(task, expert):
     assert g[-1] > 1e6
 
 
+@pytest.mark.parametrize('sigma0_sq,stable,unstable', [(1e4, 0.125, 0.135),
+                                                       (1e3, 0.13, 0.145)])
+def test_damping_threshold_matches_reference_eigenvalue(task, expert, sigma0_sq, stable,
+                                                        unstable):
+    """Fixed damping converges below 2/(1 - lambda_min): 0.132 (1e4), 0.139 (1e3)."""
+    converging = solve(task, expert.marginals, sigma0_sq=sigma0_sq, step='fixed',
+                       damping=stable, max_iterations=600)
+    assert converging.converged
+    oscillating = solve(task, expert.marginals, sigma0_sq=sigma0_sq, step='fixed',
+                        damping=unstable, max_iterations=600)
+    assert not oscillating.converged
+    assert oscillating.history['residual'][-1] > 0.1
+
+
 @pytest.mark.parametrize('sigma0_sq,gap,tolerance', [
     (1e3, 0.181, 0.005), (1e4, 0.0362, 0.001), (1e5, 0.0229, 0.001)])
 @pytest.mark.parametrize('step', ['adaptive', 'fixed'])
