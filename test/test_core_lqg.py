@@ -16,7 +16,7 @@
 from hypothesis import given, strategies as st
 from irl_msd_ros.core.expert import simulate
 from irl_msd_ros.core.lqg import (
-    expected_rewards, expected_value, hard_backward_pass, policy_entropies,
+    expected_return, expected_rewards, expected_value, hard_backward_pass, policy_entropies,
     soft_backward_pass, state_marginals)
 from irl_msd_ros.core.types import LinearGaussianDynamics, QuadraticReward
 import numpy as np
@@ -98,6 +98,8 @@ def test_soft_value_is_expected_reward_plus_causal_entropy(alpha):
     np.testing.assert_allclose(expected_value(hard, m1, S1),
                                expected_rewards(reward, hard_marginals, hard.policy).sum(),
                                rtol=1e-10)
+    np.testing.assert_allclose(expected_return(dyn, reward, hard.policy, m1, S1),
+                               expected_value(hard, m1, S1), rtol=1e-10)
 
 
 def test_forward_pass_and_expected_reward_match_monte_carlo():
