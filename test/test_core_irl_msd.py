@@ -122,11 +122,26 @@ def test_stabilised_msd_reg_fixed_point(task, expert, sigma0_sq, gap, tolerance,
 def test_adaptive_step_never_increases_the_objective(task, expert):
     result = solve(task, expert.marginals, sigma0_sq=1e4, max_iterations=300)
     objective = np.array(result.history['objective'])
+    assert not any(result.history['fallback'])
     assert np.all(np.diff(objective) <= 1e-12 * np.abs(objective[1:]))
     # and it ends where the fixed damping ends (the fixed point does not depend on beta)
     fixed = solve(task, expert.marginals, sigma0_sq=1e4, step='fixed', max_iterations=2000)
     np.testing.assert_allclose(result.state_linear, fixed.state_linear, rtol=1e-5,
                                atol=1e-6 * np.abs(fixed.state_linear).max())
+
+
+@pytest.mark.parametrize('seed', [0, 1])
+def test_adaptive_step_on_sampled_full_state_targets(task, expert, seed):
+    """Clipping acts at this fixed point: the rule falls back to damping and still converges."""
+    targets = estimate_targets(sample_demonstrations(expert, 7, seed=seed).states)
+    adaptive = solve(task, targets, sigma0_sq=1e4, max_iterations=2000)
+    fixed = solve(task, targets, sigma0_sq=1e4, step='fixed', max_iterations=2000)
+    assert adaptive.converged and fixed.converged
+    np.testing.assert_allclose(adaptive.state_linear, fixed.state_linear, rtol=1e-4,
+                               atol=1e-5 * np.abs(fixed.state_linear).max())
+    objective = np.array(adaptive.history['objective'])
+    monotone = ~np.array(adaptive.history['fallback'][1:])
+    assert np.all(np.diff(objective)[monotone] <= 1e-12 * np.abs(objective[1:][monotone]))
 
 
 def test_first_literal_iterate_is_sparser_than_fixed_point(task, expert):

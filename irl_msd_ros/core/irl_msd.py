@@ -56,8 +56,9 @@ mismatch ``sum_t KL(p_t || q_t)`` decrease monotonically.  That guarantee needs 
 state terms to be a descent direction, which clipping can break: on the default task
 (known statistics, sigma0^2 = 1e3) no step size decreases ``J_i`` at iteration 2, where
 the literal step raises ``sum KL(p || q)`` from 44.78 to 45.82 and then converges
-steadily (within 1% of the expert's expected reward after 20 iterations).  MSD-ACL
-therefore defaults to the literal step (stable with centred clipping for sigma0^2 in
+steadily (within 1% of the expert's expected reward after 20 iterations, against 51 for
+the adaptive rule, which falls back to damped steps 17 times).  MSD-ACL therefore
+defaults to the literal step (stable with centred clipping for sigma0^2 in
 [10, 1000], math section 6); the literal rule still stops with status ``'diverged'`` if
 an iterate cannot be evaluated or its objective is not finite.
 
@@ -100,8 +101,9 @@ class MsdOptions:
     MSD-REG and ``'literal'`` for MSD-ACL (module docstring)."""
     damping: float = 0.05
     """Step for ``step='fixed'``; initial step for ``'adaptive'`` MSD-REG."""
-    min_step: float = 1e-6
-    """The adaptive line search gives up (status ``'stalled'``) below this step."""
+    min_step: float = 0.01
+    """Below this step the adaptive line search gives up for the iteration and takes the
+    fixed ``damping`` step instead (flagged in ``history['fallback']``)."""
     clip_floor: float = 1e-9
     """Eigenvalue floor of ``S_t``, relative to the largest eigenvalue of
     ``Sigma_q~^{-1}`` at that step."""
@@ -167,7 +169,7 @@ class MsdResult:
     iterations: int
     converged: bool
     status: str
-    """``'converged'``, ``'max_iterations'``, ``'stalled'`` or ``'diverged'``."""
+    """``'converged'``, ``'max_iterations'`` or ``'diverged'``."""
     history: dict = field(default_factory=dict)
     """Per accepted iterate ``0..iterations``: ``objective``, ``residual``, ``step`` and,
     when the true reward was given, ``expected_true_reward`` and
@@ -424,18 +426,22 @@ def irl_msd(dynamics: LinearGaussianDynamics, initial_mean, initial_cov,
             ev.error = ev.error or 'non-finite objective'
         return ev
 
-    history = {'objective': [], 'residual': [], 'step': [], 'state_mismatch': []}
+    history = {'objective': [], 'residual': [], 'step': [], 'state_mismatch': [],
+               'fallback': []}
     if true_reward is not None:
         history['expected_true_reward'] = []
         history['expected_learned_reward'] = []
 
-    def record(i: int, ev: _Evaluation, residual: float, step: float) -> None:
+    def record(i: int, ev: _Evaluation, residual: float, step: float,
+               fallback: bool = False) -> None:
+        history['fallback'].append(bool(fallback))
         history['objective'].append(float(ev.objective))
         history['state_mismatch'].append(float(ev.state_mismatch))
         history['residual'].append(float(residual))
         history['step'].append(float(step))
         entry = {key: values[-1] for key, values in history.items()
-                 if key not in ('expected_true_reward', 'expected_learned_reward')}
+                 if key not in ('expected_true_reward', 'expected_learned_reward',
+                                'fallback')}
         if true_reward is not None:
             true_value, learned_value = _hard_controller_scores(
                 dynamics, ev, true_reward, initial_mean, initial_cov)
@@ -446,6 +452,7 @@ def irl_msd(dynamics: LinearGaussianDynamics, initial_mean, initial_cov,
             callback(i, entry)
 
     zero_c = np.zeros(T)
+    fallbacks = recorded_fallbacks = 0
     current = evaluate(S0, l0, zero_c, reference)
     if current.error:
         raise ValueError(f'the initial reward cannot be evaluated: {current.error}')
@@ -493,8 +500,13 @@ def irl_msd(dynamics: LinearGaussianDynamics, initial_mean, initial_cov,
                     trial = None
                     break
             if trial is None:
-                status = 'stalled'
-                break
+                # No step decreases J: where clipping acts, the clipped proposal need not
+                # be a descent direction, and near the fixed point the decrease falls below
+                # J's round-off.  Take the fixed damping step instead (flagged).
+                fallbacks += 1
+                step = options.damping
+                trial = evaluate(anchor_S + step * (S_new - anchor_S),
+                                 anchor_l + step * (l_new - anchor_l), c_new, ref)
             if trial.error:
                 status = 'diverged'
                 current = trial
@@ -502,7 +514,8 @@ def irl_msd(dynamics: LinearGaussianDynamics, initial_mean, initial_cov,
         previous_mismatch = current.state_mismatch
         current = trial
         iterations = iteration
-        record(iteration, current, residual, step)
+        record(iteration, current, residual, step, fallback=fallbacks > recorded_fallbacks)
+        recorded_fallbacks = fallbacks
         if acl:
             decrease = previous_mismatch - current.state_mismatch
             if abs(decrease) <= options.tolerance * max(current.state_mismatch, 1e-300):
