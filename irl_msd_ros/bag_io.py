@@ -29,17 +29,30 @@ Exact CDR: with Fast DDS ``rclpy.serialization.serialize_message`` returns an up
 buffer with trailing bytes after the payload, which ``rosbags`` rejects; the writer stores
 the exact CDR length, computed by walking the message type (:func:`cdr_size`).
 
-Status: groundwork for the bag issue (writer and reader of our own bags); the reader of
-unfinished bags, ``bag recover`` and the bag CLI are not written yet.
+Reading (:class:`BagReader`) is always a bounded streaming read of the MCAP records, so
+the same code reads finished bags, bags recorded by rosbag2 (a directory with
+``metadata.yaml``, or a bare ``.mcap``) and bags whose writer died (no summary, no
+footer): every complete message before the damage is returned and the reader reports
+where and why it stopped.  It never trusts a declared length: no record may be longer
+than what is left of the file, compressed chunks may not claim more than 1 GiB or 1000x
+their size, and nothing in a bag is executed (``metadata.yaml`` is read with
+``yaml.safe_load`` and only its file names are used, which must stay inside the bag).
 """
 
+from dataclasses import dataclass
 import importlib
 import json
 import os
 from pathlib import Path
+import struct
+import sys
 import time
 
+from mcap.exceptions import McapError
+from mcap.records import Channel, Chunk, Footer, Message, Schema
+from mcap.stream_reader import breakup_chunk, StreamReader
 from mcap.writer import CompressionType, Writer
+import yaml
 
 ROS_DISTRO = 'jazzy'
 SEPARATOR = '=' * 80
@@ -70,9 +83,19 @@ def message_class(type_name: str):
         raise ValueError(f'unknown message type {type_name!r}') from None
 
 
+class BagError(ValueError):
+    """A bag cannot be read or written as asked (the message names the problem)."""
+
+
 def _share_directory(package: str) -> Path:
-    from ament_index_python.packages import get_package_share_directory
-    return Path(get_package_share_directory(package))
+    """``share/<package>`` in ``AMENT_PREFIX_PATH`` or, failing that, this Python prefix."""
+    prefixes = [p for p in os.environ.get('AMENT_PREFIX_PATH', '').split(os.pathsep) if p]
+    for prefix in prefixes + [sys.prefix]:
+        path = Path(prefix) / 'share' / package
+        if (path / 'package.xml').exists() or (path / 'msg').is_dir():
+            return path
+    raise BagError(f'message package {package!r} not found (AMENT_PREFIX_PATH is '
+                   f'{os.environ.get("AMENT_PREFIX_PATH", "unset")!r})')
 
 
 def schema_text(type_name: str) -> str:
@@ -188,8 +211,11 @@ class BagWriter:
     def __init__(self, path: str | Path):
         self.path = Path(path)
         if self.path.exists():
-            raise ValueError(f'bag {self.path} already exists')
-        self.path.mkdir(parents=True)
+            raise BagError(f'bag {self.path} already exists')
+        try:
+            self.path.mkdir(parents=True)
+        except OSError as error:
+            raise BagError(f'bag {self.path}: {error.strerror or error}') from None
         self.file_name = f'{self.path.name}_0.mcap'
         self._stream = open(self.path / self.file_name, 'wb')
         # chunk_size=1: every message closes its own chunk, so it reaches the file at once
@@ -197,6 +223,7 @@ class BagWriter:
                               compression=CompressionType.NONE)
         self._writer.start(profile='ros2', library='irl_msd_ros')
         self._stream.flush()
+        self.bytes_written = self._stream.tell()
         self._topics: dict[str, dict] = {}
         self._first_ns = None
         self._last_ns = None
@@ -204,15 +231,26 @@ class BagWriter:
         self._closed = False
 
     def add_topic(self, topic: str, type_name: str,
-                  offered_qos_profiles: str = RELIABLE_TRANSIENT_LOCAL_QOS) -> None:
-        """Register a topic of ``pkg/msg/Type`` (idempotent for the same type)."""
+                  offered_qos_profiles: str = RELIABLE_TRANSIENT_LOCAL_QOS, *,
+                  schema: bytes | None = None, hash_string: str | None = None) -> None:
+        """
+        Register a topic of ``pkg/msg/Type`` (idempotent for the same type).
+
+        :param schema: ``ros2msg`` schema text; built from the installed ``.msg`` files
+            when omitted.
+        :param hash_string: ``RIHS01_...`` type hash; read from the installed ``.json``
+            when omitted.
+        """
         if topic in self._topics:
             if self._topics[topic]['type'] != type_name:
                 raise ValueError(f'topic {topic} already has type {self._topics[topic]["type"]}')
             return
-        schema_id = self._writer.register_schema(
-            name=type_name, encoding='ros2msg', data=schema_text(type_name).encode())
-        hash_string = type_hash(type_name)
+        if schema is None:
+            schema = schema_text(type_name).encode()
+        if hash_string is None:
+            hash_string = type_hash(type_name)
+        schema_id = self._writer.register_schema(name=type_name, encoding='ros2msg',
+                                                 data=schema)
         channel_id = self._writer.register_channel(
             topic=topic, message_encoding='cdr', schema_id=schema_id,
             metadata={'offered_qos_profiles': offered_qos_profiles,
@@ -239,6 +277,7 @@ class BagWriter:
                                  publish_time=publish, data=bytes(data),
                                  sequence=self.message_count)
         self._stream.flush()
+        self.bytes_written = self._stream.tell()
         entry['count'] += 1
         self.message_count += 1
         self._first_ns = now if self._first_ns is None else min(self._first_ns, now)
@@ -291,3 +330,286 @@ class BagWriter:
             stream.flush()
             os.fsync(stream.fileno())
         os.replace(temporary, self.path / 'metadata.yaml')
+
+
+MAX_CHUNK_BYTES = 1 << 30
+MAX_COMPRESSION_RATIO = 1000
+
+
+@dataclass
+class TopicInfo:
+    """What a bag holds on one topic."""
+
+    name: str
+    type_name: str
+    count: int = 0
+    offered_qos_profiles: str = ''
+    type_hash: str = ''
+    schema: bytes = b''
+    first_ns: int | None = None
+    last_ns: int | None = None
+
+
+@dataclass(frozen=True)
+class BagMessage:
+    """One stored message: exact CDR bytes and its times (nanoseconds)."""
+
+    topic: str
+    type_name: str
+    log_time_ns: int
+    publish_time_ns: int
+    data: bytes
+
+
+class _BoundedFile:
+    """
+    A read-only file whose reads never ask for more than what is left of it.
+
+    (Not an ``io`` class on purpose: ``mcap`` would wrap it in a ``BufferedReader``, which
+    allocates the full requested size before reading.)
+    """
+
+    def __init__(self, stream, size: int):
+        self._stream = stream
+        self._size = size
+
+    def read(self, n: int = -1) -> bytes:
+        left = self._size - self._stream.tell()
+        if n is None or n < 0 or n > left:
+            n = max(left, 0)
+        return self._stream.read(n)
+
+    def tell(self) -> int:
+        return self._stream.tell()
+
+
+def bag_files(path: str | Path) -> list[Path]:
+    """
+    The MCAP files of a bag: a bare ``.mcap``, or a directory (its ``metadata.yaml``
+    ``relative_file_paths`` when present and valid, else its ``*.mcap`` files).
+
+    :raises BagError: when there is no such bag.
+    """
+    path = Path(path)
+    if path.is_file():
+        return [path]
+    if not path.is_dir():
+        raise BagError(f'bag {path}: no such file or directory')
+    files = []
+    metadata = path / 'metadata.yaml'
+    if metadata.is_file() and metadata.stat().st_size < (1 << 20):
+        try:
+            info = yaml.safe_load(metadata.read_text(encoding='utf-8'))
+            names = info['rosbag2_bagfile_information']['relative_file_paths']
+            for name in names:
+                candidate = (path / str(name)).resolve()
+                if path.resolve() in candidate.parents and candidate.is_file():
+                    files.append(candidate)
+        except (yaml.YAMLError, UnicodeDecodeError, KeyError, TypeError):
+            files = []
+    if not files:
+        files = sorted(p for p in path.glob('*.mcap') if p.is_file())
+    if not files:
+        raise BagError(f'bag {path}: no .mcap file in the directory')
+    return files
+
+
+class BagReader:
+    """
+    Stream the messages of a bag (see the module docstring).
+
+    After iterating :meth:`messages`, :attr:`complete` tells whether every file ended
+    with a valid footer, :attr:`problem` says where and why reading stopped otherwise,
+    and :attr:`topics` describes every topic seen.
+
+    :param path: a bag directory or a ``.mcap`` file.
+    """
+
+    def __init__(self, path: str | Path):
+        self.path = Path(path)
+        self.files = bag_files(path)
+        self.topics: dict[str, TopicInfo] = {}
+        self.complete = True
+        self.problem = ''
+        self.message_count = 0
+
+    def messages(self, topics=None):
+        """
+        Yield :class:`BagMessage` in file order, optionally only of ``topics``.
+
+        :raises BagError: when a file is not MCAP at all, or its channels contradict
+            each other (the same id with another topic or schema).
+        """
+        wanted = None if topics is None else set(topics)
+        for file_path in self.files:
+            yield from self._file_messages(file_path, wanted)
+
+    def _file_messages(self, file_path: Path, wanted):
+        try:
+            size = file_path.stat().st_size
+            raw = open(file_path, 'rb')
+        except OSError as error:
+            raise BagError(f'{file_path}: {error.strerror or error}') from None
+        with raw:
+            if size < 8 or raw.read(8) != b'\x89MCAP0\r\n':
+                raise BagError(f'{file_path}: not an MCAP file')
+            raw.seek(0)
+            reader = StreamReader(_BoundedFile(raw, size), emit_chunks=True,
+                                  record_size_limit=size)
+            schemas: dict[int, Schema] = {}
+            channels: dict[int, Channel] = {}
+            footer = False
+            try:
+                for record in reader.records:
+                    if isinstance(record, Chunk):
+                        records = self._chunk_records(record, file_path)
+                    else:
+                        records = [record]
+                    for item in records:
+                        if isinstance(item, Footer):
+                            footer = True
+                        message = self._handle(item, schemas, channels, file_path)
+                        if message is not None and (wanted is None or
+                                                    message.topic in wanted):
+                            yield message
+            except BagError:
+                raise
+            except (McapError, struct.error, ValueError, UnicodeDecodeError, EOFError,
+                    MemoryError, OSError) as error:
+                where = raw.tell()
+                self.complete = False
+                reason = type(error).__name__ if not str(error) else str(error)
+                self.problem = (f'{file_path.name}: stopped at byte {where} of {size} '
+                                f'({reason}); the messages before it were read')
+                return
+            if not footer:
+                self.complete = False
+                self.problem = f'{file_path.name}: the file ends without a footer'
+
+    def _chunk_records(self, chunk: Chunk, file_path: Path):
+        if chunk.uncompressed_size > MAX_CHUNK_BYTES or (
+                chunk.compression and chunk.uncompressed_size >
+                MAX_COMPRESSION_RATIO * max(len(chunk.data), 1)):
+            raise ValueError(f'a chunk claims {chunk.uncompressed_size} bytes')
+        if chunk.compression not in ('', 'zstd', 'lz4'):
+            raise ValueError(f'unknown chunk compression {chunk.compression!r}')
+        # the data are in memory now, so the records inside cannot over-read
+        return breakup_chunk(chunk)
+
+    def _handle(self, item, schemas, channels, file_path: Path):
+        if isinstance(item, Schema):
+            known = schemas.get(item.id)
+            if known is not None and (known.name, known.data) != (item.name, item.data):
+                raise BagError(f'{file_path}: schema id {item.id} is defined twice, '
+                               'differently')
+            schemas[item.id] = item
+            return None
+        if isinstance(item, Channel):
+            known = channels.get(item.id)
+            if known is not None and (known.topic, known.schema_id) != \
+                    (item.topic, item.schema_id):
+                raise BagError(f'{file_path}: channel id {item.id} is defined twice, '
+                               'differently')
+            channels[item.id] = item
+            schema = schemas.get(item.schema_id)
+            type_name = schema.name if schema is not None else ''
+            info = self.topics.get(item.topic)
+            if info is None:
+                self.topics[item.topic] = TopicInfo(
+                    item.topic, type_name, 0, item.metadata.get('offered_qos_profiles', ''),
+                    item.metadata.get('topic_type_hash', ''),
+                    schema.data if schema is not None else b'')
+            elif info.type_name != type_name:
+                raise BagError(f'{file_path}: topic {item.topic} has two types, '
+                               f'{info.type_name or "none"} and {type_name or "none"}')
+            return None
+        if isinstance(item, Message):
+            channel = channels.get(item.channel_id)
+            if channel is None:
+                raise ValueError(f'a message refers to unknown channel {item.channel_id}')
+            info = self.topics[channel.topic]
+            info.count += 1
+            info.first_ns = item.log_time if info.first_ns is None else \
+                min(info.first_ns, item.log_time)
+            info.last_ns = item.log_time if info.last_ns is None else \
+                max(info.last_ns, item.log_time)
+            self.message_count += 1
+            return BagMessage(channel.topic, info.type_name, item.log_time,
+                              item.publish_time, item.data)
+        return None
+
+
+def check_topic(reader: BagReader, topic: str, type_name: str) -> None:
+    """
+    Raise :class:`BagError` unless ``topic`` is in the bag with type ``type_name``.
+
+    Call it after reading (the topics are known then).
+    """
+    info = reader.topics.get(topic)
+    if info is None:
+        listed = ', '.join(sorted(reader.topics)) or 'none'
+        raise BagError(f'bag {reader.path}: no topic {topic} (topics: {listed})')
+    if not info.type_name:
+        raise BagError(f'bag {reader.path}: topic {topic} has no schema')
+    if info.type_name != type_name:
+        raise BagError(f'bag {reader.path}: topic {topic} has type {info.type_name}, '
+                       f'expected {type_name}')
+    if info.count == 0:
+        raise BagError(f'bag {reader.path}: no messages on {topic}')
+
+
+def deserialize(message: BagMessage):
+    """The ROS message object of a stored message (raises ``BagError`` if malformed)."""
+    from rclpy.serialization import deserialize_message
+    cls = message_class(message.type_name)
+    try:
+        return deserialize_message(message.data, cls)
+    except Exception as error:  # noqa: B902 - the C deserializer raises various types
+        raise BagError(f'a {message.type_name} message on {message.topic} cannot be '
+                       f'deserialized ({type(error).__name__})') from None
+
+
+def bag_info(path: str | Path) -> dict:
+    """Topics, types, counts, duration and completeness, like ``ros2 bag info``."""
+    reader = BagReader(path)
+    for _ in reader.messages():
+        pass
+    starts = [t.first_ns for t in reader.topics.values() if t.first_ns is not None]
+    ends = [t.last_ns for t in reader.topics.values() if t.last_ns is not None]
+    files = [{'path': str(f), 'size': f.stat().st_size} for f in reader.files]
+    return {
+        'path': str(path), 'files': files, 'message_count': reader.message_count,
+        'start_ns': min(starts) if starts else None,
+        'end_ns': max(ends) if ends else None,
+        'duration_ns': (max(ends) - min(starts)) if starts else 0,
+        'complete': reader.complete, 'problem': reader.problem,
+        'topics': [{'name': t.name, 'type': t.type_name, 'count': t.count,
+                    'serialization_format': 'cdr'} for t in reader.topics.values()],
+    }
+
+
+def recover_bag(source: str | Path, target: str | Path) -> dict:
+    """
+    Rewrite a (possibly unfinished) bag as a finished, indexed bag.
+
+    Every complete message is kept with its times, topic, schema, QoS and type hash.
+
+    :return: ``{'messages': count, 'complete': bool, 'problem': str}`` of the source.
+    """
+    reader = BagReader(source)
+    writer = BagWriter(target)
+    try:
+        for message in reader.messages():
+            if message.topic not in writer._topics:
+                info = reader.topics[message.topic]
+                if not info.type_name:
+                    raise BagError(f'topic {message.topic} has no schema')
+                writer.add_topic(message.topic, info.type_name,
+                                 info.offered_qos_profiles or RELIABLE_TRANSIENT_LOCAL_QOS,
+                                 schema=info.schema, hash_string=info.type_hash or None)
+            writer.write(message.topic, message.data, message.log_time_ns,
+                         message.publish_time_ns)
+    finally:
+        writer.close()
+    return {'messages': reader.message_count, 'complete': reader.complete,
+            'problem': reader.problem}

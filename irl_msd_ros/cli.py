@@ -14,9 +14,14 @@
 """
 The ``irl-msd`` command line.
 
-``irl-msd infer --task FILE|default (--known | --simulate N --seed S) [options]`` learns
-a reward from the demonstrator of a task and prints the critical steps; ``--json OUT``
-writes the full result.  User errors exit with status 2 and one line on stderr.
+- ``irl-msd infer [BAG] --task FILE|default (--known | --simulate N --seed S) [options]``
+  learns a reward from a bag of demonstrations or from the demonstrator of a task and
+  prints the critical steps; ``--json OUT`` writes the full result.
+- ``irl-msd simulate --task FILE|default --demos N --seed S --out BAG`` records expert
+  demonstrations as a rosbag2-compatible bag.
+- ``irl-msd bag info BAG`` and ``irl-msd bag recover IN OUT``.
+
+User errors (bad arguments, files, bags) exit with status 2 and one line on stderr.
 """
 
 import argparse
@@ -73,14 +78,39 @@ def build_parser() -> argparse.ArgumentParser:
     commands = parser.add_subparsers(dest='command', metavar='COMMAND', parser_class=_Parser)
     commands.required = True
     infer = commands.add_parser('infer', help='learn a reward from demonstrations')
+    infer.add_argument('bag', nargs='?', default=None,
+                       help='a bag (directory or .mcap) of demonstrations')
+    infer.add_argument('--topic', default='/demonstrations',
+                       help='topic of the demonstrations in BAG (default /demonstrations)')
     add_solver_arguments(infer)
-    source = infer.add_mutually_exclusive_group(required=True)
+    source = infer.add_mutually_exclusive_group()
     source.add_argument('--known', action='store_true',
                         help="use the expert's exact state statistics")
     source.add_argument('--simulate', type=_count, metavar='N',
                         help='draw N expert demonstrations (with --seed)')
     infer.add_argument('--seed', type=int, default=None,
                        help='seed of the simulated demonstrations (required with --simulate)')
+    simulate = commands.add_parser('simulate', help='record expert demonstrations to a bag')
+    simulate.add_argument('--task', default='default',
+                          help="task file (YAML/JSON) or 'default'")
+    simulate.add_argument('--demos', type=_count, required=True, metavar='N',
+                          help='number of demonstrations')
+    simulate.add_argument('--seed', type=int, required=True, help='random seed')
+    simulate.add_argument('--out', required=True, metavar='BAG',
+                          help='bag directory to create')
+    simulate.add_argument('--topic', default='/demonstrations',
+                          help='topic (default /demonstrations)')
+    bag = commands.add_parser('bag', help='inspect or repair bags')
+    bag_commands = bag.add_subparsers(dest='bag_command', metavar='ACTION',
+                                      parser_class=_Parser)
+    bag_commands.required = True
+    info = bag_commands.add_parser('info', help='topics, types, counts and duration')
+    info.add_argument('bag')
+    info.add_argument('--json', action='store_true', help='print JSON instead of text')
+    recover = bag_commands.add_parser('recover',
+                                      help='rewrite an unfinished bag as a finished one')
+    recover.add_argument('source', metavar='IN')
+    recover.add_argument('target', metavar='OUT')
     return parser
 
 
@@ -247,22 +277,28 @@ def command_infer(args) -> int:
         task = resolve_task(args.task)
     except ValueError as error:
         raise UserError(str(error)) from None
-    if not task.via_points:
-        raise UserError(f'task {args.task}: --known and --simulate need via points '
-                        '(the true reward of the demonstrator)')
-    expert = make_expert(task)
-    if args.known:
-        targets = expert.marginals
-        source = {'kind': 'known'}
+    expert = make_expert(task) if task.via_points else None
+    if args.bag is not None:
+        if args.known or args.simulate is not None:
+            raise UserError('give either a BAG or --known/--simulate, not both')
+        states = read_demonstrations(args.bag, args.topic, task)
+        targets = estimate_targets(states, shrinkage=_shrinkage(args.shrinkage))
+        source = {'kind': 'bag', 'bag': str(args.bag), 'topic': args.topic,
+                  'demonstrations': int(states.shape[0]), 'shrinkage': args.shrinkage}
     else:
-        if args.seed is None:
-            raise UserError('--simulate needs --seed')
-        if args.simulate < 2:
-            raise UserError(f'--simulate: need at least 2 demonstrations, got {args.simulate}')
-        demos = sample_demonstrations(expert, args.simulate, args.seed)
-        targets = estimate_targets(demos.states, shrinkage=_shrinkage(args.shrinkage))
-        source = {'kind': 'simulate', 'demonstrations': args.simulate, 'seed': args.seed,
-                  'shrinkage': args.shrinkage}
+        if not args.known and args.simulate is None:
+            raise UserError('give a BAG, --known or --simulate N')
+        if expert is None:
+            raise UserError(f'task {args.task}: --known and --simulate need via points '
+                            '(the true reward of the demonstrator)')
+        if args.known:
+            targets = expert.marginals
+            source = {'kind': 'known'}
+        else:
+            states = simulated_states(expert, args.simulate, args.seed)
+            targets = estimate_targets(states, shrinkage=_shrinkage(args.shrinkage))
+            source = {'kind': 'simulate', 'demonstrations': args.simulate,
+                      'seed': args.seed, 'shrinkage': args.shrinkage}
     try:
         result = run_inference(task, targets, args, source=source, expert=expert)
     except ValueError as error:
@@ -270,6 +306,119 @@ def command_infer(args) -> int:
     print(format_table(result, task))
     write_json(result, args.json)
     return 0
+
+
+def simulated_states(expert, count, seed):
+    """States of ``count`` seeded demonstrations, shape ``(N, T, n)``."""
+    if seed is None:
+        raise UserError('--simulate needs --seed')
+    if count < 2:
+        raise UserError(f'need at least 2 demonstrations, got {count}')
+    return sample_demonstrations(expert, count, seed).states
+
+
+def read_demonstrations(path, topic: str, task) -> np.ndarray:
+    """
+    The demonstrations on ``topic`` of a bag, shape ``(N, T, n)``.
+
+    Malformed messages are reported on stderr and skipped; earlier ones are kept.
+    """
+    from irl_msd_ros.bag_io import BagError, BagReader, check_topic, deserialize
+    from irl_msd_ros.conversions import DEMONSTRATION_TYPE, msg_to_demonstration
+    states = []
+    try:
+        reader = BagReader(path)
+        for index, message in enumerate(reader.messages([topic])):
+            if message.type_name != DEMONSTRATION_TYPE:
+                break  # check_topic below names the problem
+            try:
+                demo, _ = msg_to_demonstration(deserialize(message), joints=task.joints,
+                                               horizon=task.horizon, dt=task.dt)
+            except ValueError as error:
+                print(f'irl-msd: warning: message {index} on {topic} skipped: {error}',
+                      file=sys.stderr)
+                continue
+            states.append(demo)
+        check_topic(reader, topic, DEMONSTRATION_TYPE)
+    except BagError as error:
+        raise UserError(str(error)) from None
+    if not reader.complete:
+        print(f'irl-msd: warning: {reader.problem}', file=sys.stderr)
+    if len(states) < 2:
+        raise UserError(f'bag {path}: {len(states)} valid demonstration(s) on {topic}; '
+                        'need at least 2')
+    return np.stack(states)
+
+
+def command_simulate(args) -> int:
+    """``irl-msd simulate``."""
+    from irl_msd_ros.bag_io import BagError, BagWriter
+    from irl_msd_ros.conversions import DEMONSTRATION_TYPE, demonstration_to_msg
+    try:
+        task = resolve_task(args.task)
+    except ValueError as error:
+        raise UserError(str(error)) from None
+    if not task.via_points:
+        raise UserError(f'task {args.task}: simulating needs via points (the true reward)')
+    if args.demos < 1:
+        raise UserError('--demos must be at least 1')
+    demos = sample_demonstrations(make_expert(task), args.demos, args.seed)
+    try:
+        with BagWriter(args.out) as writer:
+            writer.add_topic(args.topic, DEMONSTRATION_TYPE)
+            for states, actions in zip(demos.states, demos.actions):
+                stamp = time.time_ns()
+                writer.write(args.topic, demonstration_to_msg(states, actions, task.dt, stamp),
+                             log_time_ns=stamp)
+    except BagError as error:
+        raise UserError(str(error)) from None
+    print(f'wrote {args.demos} demonstrations of {task.horizon} steps to {args.out} '
+          f'({args.topic})')
+    return 0
+
+
+def command_bag(args) -> int:
+    """``irl-msd bag info`` and ``irl-msd bag recover``."""
+    from irl_msd_ros.bag_io import bag_info, BagError, recover_bag
+    try:
+        if args.bag_command == 'info':
+            info = bag_info(args.bag)
+            if args.json:
+                print(json.dumps(info, indent=1))
+            else:
+                print(format_bag_info(info))
+            return 0
+        summary = recover_bag(args.source, args.target)
+    except BagError as error:
+        raise UserError(str(error)) from None
+    state = 'was complete' if summary['complete'] else f"was damaged: {summary['problem']}"
+    print(f"recovered {summary['messages']} messages into {args.target} (the source "
+          f'{state})')
+    return 0
+
+
+def format_bag_info(info: dict) -> str:
+    """``ros2 bag info``-like text."""
+    def stamp(ns):
+        if ns is None:
+            return 'n/a'
+        return f"{time.strftime('%b %d %Y %H:%M:%S', time.gmtime(ns / 1e9))}." \
+            f'{ns % 1_000_000_000:09d} ({ns // 1_000_000_000}.{ns % 1_000_000_000:09d})'
+    size = sum(f['size'] for f in info['files'])
+    lines = [f"Files:             {', '.join(f['path'] for f in info['files'])}",
+             f'Bag size:          {size / 1024:.1f} KiB',
+             'Storage id:        mcap',
+             f"Duration:          {info['duration_ns'] / 1e9:.9f}s",
+             f"Start:             {stamp(info['start_ns'])}",
+             f"End:               {stamp(info['end_ns'])}",
+             f"Messages:          {info['message_count']}",
+             'Topic information:']
+    for topic in info['topics']:
+        lines.append(f"    Topic: {topic['name']} | Type: {topic['type'] or '(no schema)'} | "
+                     f"Count: {topic['count']} | Serialization Format: cdr")
+    if not info['complete']:
+        lines.append(f"Warning: unfinished or damaged: {info['problem']}")
+    return '\n'.join(lines)
 
 
 def write_json(result: dict, path: str | None) -> None:
@@ -294,6 +443,10 @@ def main(argv=None) -> int:
         args = parser.parse_args(argv)
         if args.command == 'infer':
             return command_infer(args)
+        if args.command == 'simulate':
+            return command_simulate(args)
+        if args.command == 'bag':
+            return command_bag(args)
         raise UserError(f'unknown command {args.command!r}')
     except UserError as error:
         print(f'irl-msd: error: {error}', file=sys.stderr)

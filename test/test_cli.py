@@ -69,7 +69,7 @@ def test_other_methods(capsys, method):
     (['infer', '--known', '--method', 'magic'], 'unknown method'),
     (['infer', '--task', 'nope.yaml', '--known'], 'nope.yaml'),
     (['infer', '--simulate', '5'], '--seed'),
-    (['infer'], 'required'),
+    (['infer'], 'give a BAG, --known or --simulate'),
     (['infer', '--known', '--alpha', '-1'], 'alpha'),
     (['infer', '--simulate', '5', '--seed', '1', '--shrinkage', 'x'], 'shrinkage'),
     (['frobnicate'], 'invalid choice'),
