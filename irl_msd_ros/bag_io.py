@@ -142,47 +142,64 @@ def type_hash(type_name: str) -> str:
     raise ValueError(f'no type hash for {type_name} in {path}')
 
 
-def _align(offset: int, size: int) -> int:
-    return offset + (-offset % size)
+_PLANS: dict[type, tuple] = {}
 
 
-def _field_size(value, field_type: str, offset: int) -> int:
-    if field_type.startswith('sequence<'):
-        inner = field_type[len('sequence<'):-1].split(',')[0]
-        offset = _align(offset, 4) + 4
-        return _elements_size(value, inner, offset)
-    if field_type.endswith(']'):
-        inner = field_type[:field_type.index('[')]
-        return _elements_size(value, inner, offset)
-    return _element_size(value, field_type, offset)
-
-
-def _elements_size(values, inner: str, offset: int) -> int:
-    size = _PRIMITIVE_SIZES.get(inner)
-    if size is not None:
-        count = len(values)
-        return _align(offset, size) + size * count if count else offset
-    for value in values:
-        offset = _element_size(value, inner, offset)
-    return offset
-
-
-def _element_size(value, field_type: str, offset: int) -> int:
-    size = _PRIMITIVE_SIZES.get(field_type)
-    if size is not None:
-        return _align(offset, size) + size
-    if field_type == 'string' or field_type.startswith('string<'):
-        return _align(offset, 4) + 4 + len(value.encode('utf-8')) + 1
-    if field_type.startswith('wstring'):
-        raise ValueError('wstring fields are not supported')
-    return _message_size(value, offset)
+def _plan(cls) -> tuple:
+    """Per message class: ``(attribute, kind, detail)`` for every field, cached."""
+    plan = _PLANS.get(cls)
+    if plan is not None:
+        return plan
+    steps = []
+    for name, field_type in cls.get_fields_and_field_types().items():
+        # the generated classes store field ``x`` in slot ``_x`` (its property adds checks)
+        attribute = f'_{name}' if f'_{name}' in getattr(cls, '__slots__', ()) else name
+        sequence = field_type.startswith('sequence<')
+        inner = field_type[len('sequence<'):-1].split(',')[0] if sequence else field_type
+        array = not sequence and inner.endswith(']')
+        if array:
+            inner = inner[:inner.index('[')]
+        if inner.startswith('wstring'):
+            raise ValueError('wstring fields are not supported')
+        if inner in _PRIMITIVE_SIZES:
+            kind = 'primitive'
+            detail = _PRIMITIVE_SIZES[inner]
+        elif inner == 'string' or inner.startswith('string<'):
+            kind, detail = 'string', None
+        else:
+            kind, detail = 'message', message_class(inner.replace('/', '/msg/', 1)
+                                                    if '/msg/' not in inner else inner)
+        steps.append((attribute, kind, detail, sequence, array))
+    plan = _PLANS[cls] = tuple(steps)
+    return plan
 
 
 def _message_size(message, offset: int) -> int:
-    if not hasattr(message, 'get_fields_and_field_types'):
-        raise ValueError(f'cannot size a CDR field holding {type(message).__name__}')
-    for name, field_type in message.get_fields_and_field_types().items():
-        offset = _field_size(getattr(message, name), field_type, offset)
+    plan = _PLANS.get(type(message))
+    if plan is None:
+        if not hasattr(message, 'get_fields_and_field_types'):
+            raise ValueError(f'cannot size a CDR field holding {type(message).__name__}')
+        plan = _plan(type(message))
+    for attribute, kind, detail, sequence, array in plan:
+        value = getattr(message, attribute)
+        if sequence:
+            offset += (-offset % 4) + 4
+        if sequence or array:
+            if kind == 'primitive':
+                if len(value):
+                    offset += (-offset % detail) + detail * len(value)
+            elif kind == 'string':
+                for item in value:
+                    offset += (-offset % 4) + 5 + len(item.encode('utf-8'))
+            else:
+                for item in value:
+                    offset = _message_size(item, offset)
+        elif kind == 'primitive':
+            offset += (-offset % detail) + detail
+        elif kind == 'string':
+            offset += (-offset % 4) + 5 + len(value.encode('utf-8'))
+        else:
+            offset = _message_size(value, offset)
     return offset
 
 

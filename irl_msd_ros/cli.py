@@ -323,8 +323,8 @@ def read_demonstrations(path, topic: str, task) -> np.ndarray:
 
     Malformed messages are reported on stderr and skipped; earlier ones are kept.
     """
-    from irl_msd_ros.bag_io import BagError, BagReader, check_topic, deserialize
-    from irl_msd_ros.conversions import DEMONSTRATION_TYPE, msg_to_demonstration
+    from irl_msd_ros.bag_io import BagError, BagReader, check_topic
+    from irl_msd_ros.conversions import demonstration_from_cdr, DEMONSTRATION_TYPE
     states = []
     try:
         reader = BagReader(path)
@@ -332,8 +332,8 @@ def read_demonstrations(path, topic: str, task) -> np.ndarray:
             if message.type_name != DEMONSTRATION_TYPE:
                 break  # check_topic below names the problem
             try:
-                demo, _ = msg_to_demonstration(deserialize(message), joints=task.joints,
-                                               horizon=task.horizon, dt=task.dt)
+                demo, _ = demonstration_from_cdr(message.data, joints=task.joints,
+                                                 horizon=task.horizon, dt=task.dt)
             except ValueError as error:
                 print(f'irl-msd: warning: message {index} on {topic} skipped: {error}',
                       file=sys.stderr)
@@ -353,7 +353,7 @@ def read_demonstrations(path, topic: str, task) -> np.ndarray:
 def command_simulate(args) -> int:
     """``irl-msd simulate``."""
     from irl_msd_ros.bag_io import BagError, BagWriter
-    from irl_msd_ros.conversions import DEMONSTRATION_TYPE, demonstration_to_msg
+    from irl_msd_ros.conversions import demonstration_cdr, DEMONSTRATION_TYPE
     try:
         task = resolve_task(args.task)
     except ValueError as error:
@@ -368,7 +368,7 @@ def command_simulate(args) -> int:
             writer.add_topic(args.topic, DEMONSTRATION_TYPE)
             for states, actions in zip(demos.states, demos.actions):
                 stamp = time.time_ns()
-                writer.write(args.topic, demonstration_to_msg(states, actions, task.dt, stamp),
+                writer.write(args.topic, demonstration_cdr(states, actions, task.dt, stamp),
                              log_time_ns=stamp)
     except BagError as error:
         raise UserError(str(error)) from None

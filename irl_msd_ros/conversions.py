@@ -22,6 +22,7 @@ recording time.
 """
 
 import math
+import struct
 
 import numpy as np
 
@@ -75,6 +76,98 @@ def demonstration_to_msg(states: FloatArray, actions: FloatArray, dt: float,
     return message
 
 
+def _point_fields(base: int, T: int, joints: int) -> tuple[np.ndarray, int]:
+    """
+    Payload offsets of every point's fields in a canonical demonstration, and the end.
+
+    A canonical point has ``joints`` positions, velocities and accelerations, no effort.
+    Its layout depends only on its start offset modulo 8 (0 or 4), so the two possible
+    layouts are computed once.  Columns: the three sequence counts, the effort count, the three
+    double arrays, the ``time_from_start`` pair; shape ``(T, 8)``.
+    """
+    layouts = {}
+    for start in (0, 4):
+        offset = start
+        counts, data = [], []
+        for _ in range(3):
+            offset += -offset % 4
+            counts.append(offset)
+            offset += 4
+            if joints:
+                offset += -offset % 8
+            data.append(offset)
+            offset += 8 * joints
+        offset += -offset % 4
+        counts.append(offset)
+        layouts[start] = (np.array(counts + data + [offset + 4]) - start, offset + 12 - start)
+    # which of the two layouts each point uses (a cheap integer walk), then all offsets
+    kinds = np.empty(T, dtype=np.int64)
+    kind = base % 8
+    for t in range(T):
+        kinds[t] = kind
+        kind = (kind + layouts[kind][1]) % 8
+    sizes = np.where(kinds == 0, layouts[0][1], layouts[4][1])
+    starts = base + np.concatenate([[0], np.cumsum(sizes[:-1])]).astype(np.int64)
+    relative = np.where((kinds == 0)[:, None], layouts[0][0], layouts[4][0])
+    return relative + starts[:, None], int(base + sizes.sum())
+
+
+def demonstration_cdr(states: FloatArray, actions: FloatArray, dt: float, stamp_ns: int,
+                      frame_id: str = '') -> bytes:
+    """
+    The exact CDR bytes of :func:`demonstration_to_msg`, encoded straight from the arrays.
+
+    Byte for byte what ``rclpy`` serialises (trailing bytes trimmed), about 10x faster
+    than building the message and serialising it; the simulator and benchmarks use it.
+    """
+    states = np.asarray(states, dtype='<f8')
+    actions = np.asarray(actions, dtype='<f8')
+    T, n = states.shape
+    joints = n // 2
+    if n != 2 * joints or actions.shape != (T - 1, joints):
+        raise ValueError(f'states {states.shape} and actions {actions.shape} do not fit')
+    padded = np.vstack([actions, np.zeros((1, joints))])
+    head = bytearray(b'\x00\x01\x00\x00')  # encapsulation: CDR, little endian
+
+    def align(size: int) -> None:
+        head.extend(bytes(-(len(head) - 4) % size))
+
+    def string(text: str) -> None:
+        data = text.encode('utf-8')
+        align(4)
+        head.extend(struct.pack('<I', len(data) + 1))
+        head.extend(data + b'\x00')
+
+    head.extend(struct.pack('<iI', int(stamp_ns // 1_000_000_000),
+                            int(stamp_ns % 1_000_000_000)))
+    string(frame_id)
+    align(4)
+    head.extend(struct.pack('<I', joints))
+    for name in joint_names(joints):
+        string(name)
+    align(4)
+    head.extend(struct.pack('<I', T))
+    base = len(head) - 4
+    fields, size = _point_fields(base, T, joints)
+    fields -= base
+    body = np.zeros(size - base, dtype=np.uint8)
+
+    def put(at: np.ndarray, values: np.ndarray) -> None:
+        raw = np.ascontiguousarray(values).view(np.uint8).reshape(len(at), -1)
+        body[at[:, None] + np.arange(raw.shape[1])] = raw
+
+    for k in range(3):
+        put(fields[:, k], np.full((T, 1), joints, dtype='<u4'))
+    if joints:
+        put(fields[:, 4], states[:, :joints])
+        put(fields[:, 5], states[:, joints:])
+        put(fields[:, 6], padded)
+    nanoseconds = np.rint(np.arange(T) * dt * 1e9).astype(np.int64)
+    stamps = np.stack([nanoseconds // 1_000_000_000, nanoseconds % 1_000_000_000], axis=1)
+    put(fields[:, 7], stamps.astype('<u4'))
+    return bytes(head) + body.tobytes()
+
+
 def msg_to_demonstration(message, *, joints: int, horizon: int,
                          dt: float | None = None) -> tuple[FloatArray, FloatArray]:
     """
@@ -121,3 +214,107 @@ def msg_to_demonstration(message, *, joints: int, horizon: int,
     if not (np.all(np.isfinite(states)) and np.all(np.isfinite(actions))):
         raise ValueError('positions, velocities or accelerations contain NaN or Inf')
     return states, actions[:-1]
+
+
+def demonstration_from_cdr(data: bytes, *, joints: int, horizon: int,
+                           dt: float | None = None) -> tuple[FloatArray, FloatArray]:
+    """
+    Decode a demonstration's CDR bytes straight to arrays (no ROS message objects).
+
+    Same checks and result as :func:`msg_to_demonstration`; a message in the canonical
+    layout (``joints`` positions, velocities and accelerations per point, no effort) is
+    decoded with a few vector operations, anything else through ``rclpy``.
+
+    :raises ValueError: naming the problem, also for bytes that are not a
+        ``JointTrajectory`` at all.
+    """
+    try:
+        return _decode_canonical(bytes(data), joints, horizon, dt)
+    except _NotCanonical:
+        pass
+    from rclpy.serialization import deserialize_message
+    from trajectory_msgs.msg import JointTrajectory
+    try:
+        message = deserialize_message(bytes(data), JointTrajectory)
+    except Exception as error:  # noqa: B902 - the C deserializer raises various types
+        raise ValueError(f'not a valid JointTrajectory ({type(error).__name__})') from None
+    return msg_to_demonstration(message, joints=joints, horizon=horizon, dt=dt)
+
+
+class _NotCanonical(Exception):
+    pass
+
+
+def _decode_canonical(data: bytes, joints: int, horizon: int, dt):
+    if len(data) < 16 or data[:4] != b'\x00\x01\x00\x00':
+        raise _NotCanonical
+    view = memoryview(data)[4:]
+    offset = 8                                             # header.stamp
+
+    def u32(at: int) -> int:
+        if at + 4 > len(view):
+            raise _NotCanonical
+        return struct.unpack_from('<I', view, at)[0]
+
+    def skip_string(at: int) -> tuple[int, bytes]:
+        at += -at % 4
+        size = u32(at)
+        if size < 1 or at + 4 + size > len(view):
+            raise _NotCanonical
+        return at + 4 + size, bytes(view[at + 4:at + 3 + size])
+
+    offset, _ = skip_string(offset)                        # header.frame_id
+    offset += -offset % 4
+    count = u32(offset)
+    offset += 4
+    if count > len(view):
+        raise _NotCanonical
+    names = []
+    for _ in range(count):
+        offset, name = skip_string(offset)
+        names.append(name)
+    if len(names) != joints:
+        raise ValueError(f'expected {joints} joints, got {len(names)}')
+    if len(set(names)) != len(names):
+        raise ValueError('joint_names contains duplicates')
+    offset += -offset % 4
+    points = u32(offset)
+    offset += 4
+    if points != horizon:
+        raise ValueError(f'expected {horizon} points (the horizon), got {points}')
+    fields, end = _point_fields(offset, horizon, joints)
+    if end != len(view):
+        raise _NotCanonical
+    body = np.frombuffer(view, dtype=np.uint8)
+
+    def take(column: int, width: int, dtype) -> np.ndarray:
+        index = fields[:, column, None] + np.arange(width)
+        return body[index].copy().view(dtype)
+
+    counts = np.concatenate([take(k, 4, '<u4') for k in range(4)], axis=1)
+    if np.any(counts[:, :3] != joints) or np.any(counts[:, 3] != 0):
+        raise _NotCanonical
+    states = np.empty((horizon, 2 * joints))
+    if joints:
+        states[:, :joints] = take(4, 8 * joints, '<f8')
+        states[:, joints:] = take(5, 8 * joints, '<f8')
+        actions = take(6, 8 * joints, '<f8')
+    else:
+        actions = np.zeros((horizon, 0))
+    times = take(7, 8, '<u4').astype(np.int64)
+    sec = times[:, 0].astype(np.int32).astype(np.int64)   # Duration.sec is signed
+    elapsed = sec + 1e-9 * times[:, 1]
+    # report the first point with a problem, checked in msg_to_demonstration's order
+    not_increasing = np.flatnonzero(np.diff(elapsed) <= 0) + 1
+    off_grid = np.flatnonzero(np.abs(elapsed - np.arange(horizon) * dt) > 1e-6) \
+        if dt is not None else np.array([], dtype=np.int64)
+    first_bad = min([int(a[0]) for a in (not_increasing, off_grid) if a.size], default=None)
+    if first_bad is not None:
+        t = first_bad
+        if not_increasing.size and not_increasing[0] == t:
+            raise ValueError(f'point {t}: time_from_start is not increasing')
+        raise ValueError(f'point {t}: time_from_start {elapsed[t]:.9g} s, expected '
+                         f'{t * dt:.9g} s (dt = {dt})')
+    if not (np.all(np.isfinite(states)) and np.all(np.isfinite(actions))):
+        raise ValueError('positions, velocities or accelerations contain NaN or Inf')
+    return states, actions[:-1].copy()
