@@ -32,6 +32,7 @@ test: $(STAMP)
 
 bench: $(STAMP)
 	$(VPY) benchmarks/bench_core.py
+	$(VPY) benchmarks/bench_bags.py
 
 lint: $(STAMP)
 	$(VPY) -m flake8 irl_msd_ros test benchmarks
