@@ -81,6 +81,8 @@ from irl_msd_ros.core.types import (
 METHODS = ('msd-reg', 'msd-acl')
 STEP_RULES = ('adaptive', 'fixed', 'literal')
 STEP_GROWTH = 1.25
+FALLBACK_MIN_STEP = 1e-4
+"""The smallest damped step the fallback of the adaptive rule tries."""
 """Factor on the adaptive step after an accepted trial (a rejected one halves it)."""
 
 
@@ -102,8 +104,8 @@ class MsdOptions:
     damping: float = 0.05
     """Step for ``step='fixed'``; initial step for ``'adaptive'`` MSD-REG."""
     min_step: float = 0.01
-    """Below this step the adaptive line search gives up for the iteration and takes the
-    fixed ``damping`` step instead (flagged in ``history['fallback']``)."""
+    """Below this step the adaptive line search gives up for the iteration and takes a
+    damped fixed-point step instead (module docstring; flagged in ``history['fallback']``)."""
     clip_floor: float = 1e-9
     """Eigenvalue floor of ``S_t``, relative to the largest eigenvalue of
     ``Sigma_q~^{-1}`` at that step."""
@@ -453,6 +455,7 @@ def irl_msd(dynamics: LinearGaussianDynamics, initial_mean, initial_cov,
 
     zero_c = np.zeros(T)
     fallbacks = recorded_fallbacks = 0
+    accepted_step = beta
     current = evaluate(S0, l0, zero_c, reference)
     if current.error:
         raise ValueError(f'the initial reward cannot be evaluated: {current.error}')
@@ -502,11 +505,20 @@ def irl_msd(dynamics: LinearGaussianDynamics, initial_mean, initial_cov,
             if trial is None:
                 # No step decreases J: where clipping acts, the clipped proposal need not
                 # be a descent direction, and near the fixed point the decrease falls below
-                # J's round-off.  Take the fixed damping step instead (flagged).
+                # J's round-off.  Take a damped fixed-point step instead (flagged): the
+                # largest of min(damping, last accepted step) / 2^k that reduces the
+                # fixed-point residual, or the smallest one tried.
                 fallbacks += 1
-                step = options.damping
-                trial = evaluate(anchor_S + step * (S_new - anchor_S),
-                                 anchor_l + step * (l_new - anchor_l), c_new, ref)
+                step = min(options.damping, accepted_step)
+                while True:
+                    trial = evaluate(anchor_S + step * (S_new - anchor_S),
+                                     anchor_l + step * (l_new - anchor_l), c_new, ref)
+                    if acl or trial.error or step <= FALLBACK_MIN_STEP or \
+                            _residual(trial) < residual:
+                        break
+                    step *= 0.5
+            else:
+                accepted_step = step
             if trial.error:
                 status = 'diverged'
                 current = trial
@@ -532,6 +544,13 @@ def irl_msd(dynamics: LinearGaussianDynamics, initial_mean, initial_cov,
                      current.reference.policy, beta)
     return MsdResult(current.reward, S_full, l_full, current.policy, current.marginals,
                      iterations, status == 'converged', status, history, state)
+
+
+def _residual(ev: _Evaluation) -> float:
+    """Relative fixed-point residual of an evaluated iterate (inf if it failed)."""
+    if ev.proposal is None:
+        return np.inf
+    return max(_relative_change(ev.proposal[0], ev.S), _relative_change(ev.proposal[1], ev.lin))
 
 
 def _embed(S: FloatArray, lin: FloatArray, keep: np.ndarray,
