@@ -363,6 +363,8 @@ class TopicInfo:
     offered_qos_profiles: str = ''
     type_hash: str = ''
     schema: bytes = b''
+    schema_encoding: str = ''
+    message_encoding: str = ''
     first_ns: int | None = None
     last_ns: int | None = None
 
@@ -535,7 +537,8 @@ class BagReader:
                 self.topics[item.topic] = TopicInfo(
                     item.topic, type_name, 0, item.metadata.get('offered_qos_profiles', ''),
                     item.metadata.get('topic_type_hash', ''),
-                    schema.data if schema is not None else b'')
+                    schema.data if schema is not None else b'',
+                    schema.encoding if schema is not None else '', item.message_encoding)
             elif info.type_name != type_name:
                 raise BagError(f'{file_path}: topic {item.topic} has two types, '
                                f'{info.type_name or "none"} and {type_name or "none"}')
@@ -556,11 +559,13 @@ class BagReader:
         return None
 
 
-def check_topic(reader: BagReader, topic: str, type_name: str) -> None:
+def check_topic(reader: BagReader, topic: str, type_name: str, *,
+                require_messages: bool = True) -> None:
     """
     Raise :class:`BagError` unless ``topic`` is in the bag with type ``type_name``.
 
-    Call it after reading (the topics are known then).
+    Call it after reading, or with ``require_messages=False`` once the topic's first
+    message has been read (its channel and schema are known then).
     """
     info = reader.topics.get(topic)
     if info is None:
@@ -571,7 +576,11 @@ def check_topic(reader: BagReader, topic: str, type_name: str) -> None:
     if info.type_name != type_name:
         raise BagError(f'bag {reader.path}: topic {topic} has type {info.type_name}, '
                        f'expected {type_name}')
-    if info.count == 0:
+    if info.schema_encoding != 'ros2msg' or info.message_encoding != 'cdr':
+        raise BagError(f'bag {reader.path}: topic {topic} has schema encoding '
+                       f'{info.schema_encoding!r} and message encoding '
+                       f"{info.message_encoding!r}; expected 'ros2msg' and 'cdr'")
+    if require_messages and info.count == 0:
         raise BagError(f'bag {reader.path}: no messages on {topic}')
 
 

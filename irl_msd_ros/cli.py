@@ -329,8 +329,8 @@ def read_demonstrations(path, topic: str, task) -> np.ndarray:
     try:
         reader = BagReader(path)
         for index, message in enumerate(reader.messages([topic])):
-            if message.type_name != DEMONSTRATION_TYPE:
-                break  # check_topic below names the problem
+            if index == 0:
+                check_topic(reader, topic, DEMONSTRATION_TYPE, require_messages=False)
             try:
                 demo, _ = demonstration_from_cdr(message.data, joints=task.joints,
                                                  horizon=task.horizon, dt=task.dt)

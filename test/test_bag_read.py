@@ -189,6 +189,7 @@ def test_wrong_topic_type_schema_and_empty_bags(tmp_path):
         writer.write('/demonstrations', String(data='hello'))
     result = run_cli('infer', other)
     assert result.returncode == 2 and 'has type std_msgs/msg/String' in result.stderr
+    assert len(result.stderr.strip().splitlines()) == 1
     empty = tmp_path / 'empty'
     with BagWriter(empty) as writer:
         writer.add_topic('/demonstrations', DEMONSTRATION_TYPE)
@@ -207,6 +208,56 @@ def test_wrong_topic_type_schema_and_empty_bags(tmp_path):
         writer.finish()
     result = run_cli('infer', bare)
     assert result.returncode == 2 and 'has no schema' in result.stderr
+
+
+def test_reads_bags_of_independent_writers(tmp_path):
+    """rosbags' rosbag2 writer (MCAP storage) and mcap-ros2-support (zstd chunks)."""
+    from irl_msd_ros.bag_io import schema_text, serialize, type_hash
+    from mcap.records import Schema
+    from mcap_ros2.writer import Writer as Ros2Writer
+    from rosbags.rosbag2 import StoragePlugin, Writer as RosbagsWriter
+    states, actions = demo_arrays(6, count=4)
+    messages = [demonstration_to_msg(s, a, 0.1, 7) for s, a in zip(states, actions)]
+    rosbag2_dir = tmp_path / 'rosbag2_style'
+    with RosbagsWriter(rosbag2_dir, version=9, storage_plugin=StoragePlugin.MCAP) as writer:
+        connection = writer.add_connection(
+            '/demonstrations', DEMONSTRATION_TYPE,
+            msgdef=schema_text(DEMONSTRATION_TYPE), rihs01=type_hash(DEMONSTRATION_TYPE))
+        for i, message in enumerate(messages):
+            writer.write(connection, 1000 + i, serialize(message))
+    zstd_file = tmp_path / 'zstd.mcap'
+    with open(zstd_file, 'wb') as stream:
+        writer = Ros2Writer(stream)
+        schema = writer.register_msgdef(DEMONSTRATION_TYPE, schema_text(DEMONSTRATION_TYPE))
+        assert isinstance(schema, Schema)
+        for i, message in enumerate(messages):
+            writer.write_message('/demonstrations', schema, message, log_time=1000 + i)
+        writer.finish()
+    for path in (rosbag2_dir, zstd_file):
+        reader, out = read_states(path)
+        assert reader.complete, reader.problem
+        check_topic(reader, '/demonstrations', DEMONSTRATION_TYPE)
+        assert len(out) == 4
+        for (s, a), s0, a0 in zip(out, states, actions):
+            np.testing.assert_array_equal(s, s0)
+            np.testing.assert_array_equal(a, a0)
+    result = run_cli('infer', rosbag2_dir, '--quiet')
+    assert result.returncode == 0, result.stderr
+
+
+def test_wrong_encodings_are_rejected(tmp_path):
+    from mcap.writer import Writer
+    path = tmp_path / 'json.mcap'
+    with open(path, 'wb') as stream:
+        writer = Writer(stream)
+        writer.start(profile='ros2')
+        schema = writer.register_schema(DEMONSTRATION_TYPE, 'jsonschema', b'{}')
+        channel = writer.register_channel('/demonstrations', 'json', schema)
+        writer.add_message(channel, 1, b'{}', 1)
+        writer.finish()
+    result = run_cli('infer', path)
+    assert result.returncode == 2 and "expected 'ros2msg' and 'cdr'" in result.stderr
+    assert len(result.stderr.strip().splitlines()) == 1
 
 
 def test_duplicate_channel_ids_are_rejected(tmp_path):
