@@ -28,6 +28,11 @@ setup(
     entry_points={
         'console_scripts': [
             'irl-msd = irl_msd_ros.cli:main',
+            'demonstrator = irl_msd_ros.nodes.demonstrator:main',
+            'inference = irl_msd_ros.nodes.inference:main',
+            'controller = irl_msd_ros.nodes.controller:main',
+            'recorder = irl_msd_ros.nodes.recorder:main',
+            'player = irl_msd_ros.nodes.player:main',
         ],
     },
 )

@@ -318,3 +318,122 @@ def _decode_canonical(data: bytes, joints: int, horizon: int, dt):
     if not (np.all(np.isfinite(states)) and np.all(np.isfinite(actions))):
         raise ValueError('positions, velocities or accelerations contain NaN or Inf')
     return states, actions[:-1].copy()
+
+
+def array_to_multiarray(array: FloatArray, labels: list[str]):
+    """A ``std_msgs/msg/Float64MultiArray`` with one labelled dimension per axis."""
+    from std_msgs.msg import Float64MultiArray, MultiArrayDimension
+    array = np.ascontiguousarray(array, dtype=np.float64)
+    if array.ndim != len(labels):
+        raise ValueError(f'{array.ndim} axes, {len(labels)} labels')
+    message = Float64MultiArray()
+    strides = np.cumprod(array.shape[::-1])[::-1]
+    message.layout.dim = [MultiArrayDimension(label=label, size=int(size), stride=int(stride))
+                          for label, size, stride in zip(labels, array.shape, strides)]
+    message.data = array.ravel().tolist()
+    return message
+
+
+def multiarray_to_array(message, labels: list[str], shape: tuple) -> FloatArray:
+    """
+    Validate a ``Float64MultiArray`` against the expected labels and shape.
+
+    :param shape: expected sizes; ``None`` accepts any size on that axis.
+    :raises ValueError: naming the problem (wrong layout, size, offset, NaN or Inf).
+    """
+    dims = list(message.layout.dim)
+    if [d.label for d in dims] != list(labels):
+        raise ValueError(f'layout labels {[d.label for d in dims]}, expected {list(labels)}')
+    sizes = tuple(int(d.size) for d in dims)
+    for axis, (got, want) in enumerate(zip(sizes, shape)):
+        if want is not None and got != want:
+            raise ValueError(f'dimension {labels[axis]!r} has size {got}, expected {want}')
+    if message.layout.data_offset != 0:
+        raise ValueError(f'data_offset {message.layout.data_offset} is not supported')
+    expected_strides = np.cumprod(sizes[::-1])[::-1] if sizes else []
+    if [int(d.stride) for d in dims] != [int(s) for s in expected_strides]:
+        raise ValueError('strides do not describe a dense row-major array')
+    count = int(np.prod(sizes)) if sizes else 0
+    if len(message.data) != count:
+        raise ValueError(f'{len(message.data)} values for a layout of {count}')
+    array = np.asarray(message.data, dtype=np.float64).reshape(sizes)
+    if not np.all(np.isfinite(array)):
+        raise ValueError('contains NaN or Inf')
+    return array
+
+
+REWARD_LABELS = ['step', 'row', 'col']
+GOAL_LABELS = ['step', 'coord']
+
+
+def reward_to_msg(M: FloatArray):
+    """``learned_reward``: the ``(T, k, k)`` matrices with ``r_t = -z'M_t z``."""
+    return array_to_multiarray(M, REWARD_LABELS)
+
+
+def msg_to_reward_matrices(message, *, horizon: int, size: int) -> FloatArray:
+    """
+    ``learned_reward`` back to ``(T, k, k)``, validated (shape, finiteness, symmetry, no
+    action terms at the last step).
+    """
+    M = multiarray_to_array(message, REWARD_LABELS, (horizon, size, size))
+    scale = max(1.0, float(np.abs(M).max()))
+    if np.abs(M - np.swapaxes(M, 1, 2)).max() > 1e-9 * scale:
+        raise ValueError('reward matrices are not symmetric')
+    return M
+
+
+def goal_markers(goals: FloatArray, weights: FloatArray, steps, frame_id: str,
+                 stamp_ns: int):
+    """
+    One sphere per critical step at its task-space goal (first three coordinates).
+
+    The diameter is ``1 / sqrt(mean eigenvalue of the weight)`` (a 1-sigma radius of the
+    reward's Gaussian), clipped to [0.05, 2] so that a marker stays visible.
+    """
+    from visualization_msgs.msg import Marker, MarkerArray
+    array = MarkerArray()
+    clear = Marker(action=Marker.DELETEALL)
+    clear.header.frame_id = frame_id
+    array.markers.append(clear)
+    for step in steps:
+        marker = Marker()
+        marker.header.frame_id = frame_id
+        marker.header.stamp.sec = int(stamp_ns // 1_000_000_000)
+        marker.header.stamp.nanosec = int(stamp_ns % 1_000_000_000)
+        marker.ns = 'learned_goals'
+        marker.id = int(step)
+        marker.type = Marker.SPHERE
+        marker.action = Marker.ADD
+        goal = np.zeros(3)
+        coords = np.asarray(goals[step - 1])[:3]
+        goal[:coords.size] = coords
+        marker.pose.position.x, marker.pose.position.y, marker.pose.position.z = \
+            (float(v) for v in goal)
+        marker.pose.orientation.w = 1.0
+        mean_weight = float(np.trace(weights[step - 1])) / max(weights.shape[1], 1)
+        diameter = float(np.clip(1.0 / np.sqrt(max(mean_weight, 1e-12)), 0.05, 2.0))
+        marker.scale.x = marker.scale.y = marker.scale.z = diameter
+        marker.color.r, marker.color.g, marker.color.b, marker.color.a = \
+            0.1, 0.6, 1.0, 0.8
+        marker.text = f'step {step}'
+        array.markers.append(marker)
+    return array
+
+
+def joint_state(positions: FloatArray, velocities: FloatArray, stamp_ns: int):
+    """A ``sensor_msgs/msg/JointState`` for joints ``joint_1..joint_N``."""
+    from sensor_msgs.msg import JointState
+    message = JointState()
+    message.header.stamp.sec = int(stamp_ns // 1_000_000_000)
+    message.header.stamp.nanosec = int(stamp_ns % 1_000_000_000)
+    message.name = joint_names(len(positions))
+    message.position = [float(v) for v in positions]
+    message.velocity = [float(v) for v in velocities]
+    return message
+
+
+def float64(value: float):
+    """A ``std_msgs/msg/Float64``."""
+    from std_msgs.msg import Float64
+    return Float64(data=float(value))

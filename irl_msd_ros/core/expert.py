@@ -78,9 +78,9 @@ def simulate(dynamics: LinearGaussianDynamics, policy: LinearGaussianPolicy,
         raise ValueError(f'count must be non-negative, got {count}')
     T = policy.horizon
     n, m = dynamics.n_state, dynamics.n_action
-    noise_chol = _psd_factor(dynamics.noise)
-    policy_chol = np.stack([_psd_factor(c) for c in policy.cov]) if T > 1 else None
-    init_chol = _psd_factor(initial_cov)
+    noise_chol = psd_factor(dynamics.noise)
+    policy_chol = np.stack([psd_factor(c) for c in policy.cov]) if T > 1 else None
+    init_chol = psd_factor(initial_cov)
     states = np.empty((count, T, n))
     actions = np.empty((count, T - 1, m))
     for i in range(count):
@@ -102,7 +102,7 @@ def sample_demonstrations(expert: Expert, count: int, seed: int) -> Demonstratio
                     count, np.random.default_rng(seed))
 
 
-def _psd_factor(cov: FloatArray) -> FloatArray:
+def psd_factor(cov: FloatArray) -> FloatArray:
     """A factor ``L`` with ``L L' = cov`` that also works for singular PSD matrices."""
     eigenvalues, vectors = np.linalg.eigh(0.5 * (cov + cov.T))
     return vectors * np.sqrt(np.clip(eigenvalues, 0.0, None))

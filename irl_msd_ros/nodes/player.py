@@ -1,0 +1,141 @@
+# Copyright 2026 The irl_msd_ros authors
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+"""
+Player node: republishes a bag's messages on their topics, types and recorded QoS.
+
+``rate`` scales the recorded timing (1.0 = real time, 0 = as fast as possible); with
+``loop`` the bag starts over, otherwise the node reports ``done`` and ``main`` exits
+after ``linger`` seconds (so that late subscribers of transient_local topics are served).
+"""
+
+import time
+
+from irl_msd_ros.bag_io import BagError, BagReader, message_class
+import rclpy
+from rcl_interfaces.msg import ParameterDescriptor
+from rclpy.executors import ExternalShutdownException
+from rclpy.node import Node
+from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
+import yaml
+
+
+def qos_from_yaml(text: str) -> QoSProfile:
+    """Parse rosbag2's ``offered_qos_profiles`` (first entry); reliable volatile if absent."""
+    profile = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=1000,
+                         reliability=ReliabilityPolicy.RELIABLE,
+                         durability=DurabilityPolicy.VOLATILE)
+    try:
+        entries = yaml.safe_load(text) if text else None
+    except yaml.YAMLError:
+        entries = None
+    if isinstance(entries, list) and entries and isinstance(entries[0], dict):
+        entry = entries[0]
+        if entry.get('reliability') in (2, 'best_effort'):
+            profile.reliability = ReliabilityPolicy.BEST_EFFORT
+        if entry.get('durability') in (1, 'transient_local'):
+            profile.durability = DurabilityPolicy.TRANSIENT_LOCAL
+        depth = entry.get('depth')
+        if isinstance(depth, int) and 0 < depth <= 100000:
+            profile.depth = max(depth, 1000)
+    return profile
+
+
+class PlayerNode(Node):
+    """Replays a bag."""
+
+    def __init__(self, **kwargs):
+        super().__init__('player', **kwargs)
+
+        def declare(name, default, description):
+            return self.declare_parameter(
+                name, default, ParameterDescriptor(description=description,
+                                                   read_only=True)).value
+
+        bag = declare('bag', '', 'Bag directory or .mcap file to play')
+        self.rate = float(declare('rate', 1.0, 'Speed factor; 0 = as fast as possible'))
+        self.loop = bool(declare('loop', False, 'Start over at the end'))
+        topics = declare('topics', [''], "Topics to play (empty = all)")
+        self.linger = float(declare('linger', 1.0, 'Seconds to stay up after the last '
+                                    'message'))
+        if not bag:
+            raise ValueError('parameter bag is required')
+        if self.rate < 0:
+            raise ValueError('rate must be >= 0')
+        reader = BagReader(bag)
+        wanted = {t for t in topics if t} or None
+        self.messages = sorted(reader.messages(wanted), key=lambda m: m.log_time_ns)
+        if not reader.complete:
+            self.get_logger().warning(reader.problem)
+        self._topic_publishers = {}
+        for topic, info in reader.topics.items():
+            if wanted is not None and topic not in wanted:
+                continue
+            if not info.type_name:
+                self.get_logger().warning(f'skipping {topic}: no schema')
+                continue
+            self._topic_publishers[topic] = self.create_publisher(
+                message_class(info.type_name), topic, qos_from_yaml(info.offered_qos_profiles))
+        self.messages = [m for m in self.messages if m.topic in self._topic_publishers]
+        self.done = False
+        self.published = 0
+        self._restart()
+        self.create_timer(0.001, self._tick)
+        self.get_logger().info(f'playing {len(self.messages)} messages from {bag} at rate '
+                               f'{self.rate}')
+
+    def _restart(self) -> None:
+        self._index = 0
+        self._wall_start = time.monotonic()
+
+    def _tick(self) -> None:
+        if self.done:
+            return
+        first = self.messages[0].log_time_ns if self.messages else 0
+        elapsed = time.monotonic() - self._wall_start
+        while self._index < len(self.messages):
+            message = self.messages[self._index]
+            if self.rate > 0 and (message.log_time_ns - first) * 1e-9 / self.rate > elapsed:
+                break
+            self._topic_publishers[message.topic].publish(message.data)
+            self._index += 1
+            self.published += 1
+        if self._index >= len(self.messages):
+            if self.loop and self.messages:
+                self._restart()
+            else:
+                self.done = True
+                self._done_at = time.monotonic()
+                self.get_logger().info(f'done: {self.published} messages published')
+
+
+def main(args=None):
+    rclpy.init(args=args)
+    node = None
+    try:
+        node = PlayerNode()
+        while rclpy.ok() and not (node.done and time.monotonic() - node._done_at >
+                                  node.linger):
+            rclpy.spin_once(node, timeout_sec=0.05)
+    except (KeyboardInterrupt, ExternalShutdownException):
+        pass
+    except (BagError, ValueError) as error:
+        print(f'player: error: {error}')
+    finally:
+        if node is not None:
+            node.destroy_node()
+        rclpy.try_shutdown()
+
+
+if __name__ == '__main__':
+    main()
