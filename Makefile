@@ -23,9 +23,9 @@ $(STAMP): requirements/base.txt requirements/test.txt requirements/ros.txt setup
 	$(VPY) -m pip install --quiet --disable-pip-version-check --no-deps -e .
 	touch $(STAMP)
 
+# The five-node graph on the default task; `make demo OUT=DIR` keeps the bag in DIR.
 demo: $(STAMP)
-	$(VENV)/bin/irl-msd infer --task default --known --method msd-reg --sigma0-sq 1e4
-	$(VENV)/bin/irl-msd infer --task default --simulate 7 --seed 0 --ignore-velocities
+	$(VENV)/bin/irl-msd demo $(if $(OUT),--out $(OUT))
 
 test: $(STAMP)
 	$(VPY) -m pytest -q test

@@ -300,6 +300,11 @@ class BagWriter:
         self._first_ns = now if self._first_ns is None else min(self._first_ns, now)
         self._last_ns = now if self._last_ns is None else max(self._last_ns, now)
 
+    def topic_count(self, topic: str) -> int:
+        """Messages written on ``topic`` so far (0 for a topic not added)."""
+        entry = self._topics.get(topic)
+        return entry['count'] if entry else 0
+
     def close(self) -> None:
         """Finish the MCAP file (summary, footer) and write ``metadata.yaml``."""
         if self._closed:

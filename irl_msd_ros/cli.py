@@ -20,6 +20,7 @@ The ``irl-msd`` command line.
 - ``irl-msd simulate --task FILE|default --demos N --seed S --out BAG`` records expert
   demonstrations as a rosbag2-compatible bag.
 - ``irl-msd bag info BAG`` and ``irl-msd bag recover IN OUT``.
+- ``irl-msd demo [--out BAG]`` runs the five-node graph on the default task.
 
 User errors (bad arguments, files, bags) exit with status 2 and one line on stderr.
 """
@@ -100,6 +101,13 @@ def build_parser() -> argparse.ArgumentParser:
                           help='bag directory to create')
     simulate.add_argument('--topic', default='/demonstrations',
                           help='topic (default /demonstrations)')
+    demo = commands.add_parser('demo', help='run the five-node graph on the default task')
+    demo.add_argument('--out', default=None, help='bag directory to record (default: a '
+                      'temporary directory)')
+    demo.add_argument('--demos', type=_count, default=7, help='demonstrations (default 7)')
+    demo.add_argument('--seed', type=int, default=0, help='seed (default 0)')
+    demo.add_argument('--period', type=_positive_float, default=0.05,
+                      help='seconds between demonstrations (default 0.05)')
     bag = commands.add_parser('bag', help='inspect or repair bags')
     bag_commands = bag.add_subparsers(dest='bag_command', metavar='ACTION',
                                       parser_class=_Parser)
@@ -447,6 +455,11 @@ def main(argv=None) -> int:
             return command_simulate(args)
         if args.command == 'bag':
             return command_bag(args)
+        if args.command == 'demo':
+            if args.demos < 2:
+                raise UserError('--demos must be at least 2')
+            from irl_msd_ros.demo_graph import run_demo
+            return run_demo(args.out, args.demos, args.seed, args.period)
         raise UserError(f'unknown command {args.command!r}')
     except UserError as error:
         print(f'irl-msd: error: {error}', file=sys.stderr)

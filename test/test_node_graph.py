@@ -111,8 +111,8 @@ def test_demonstrator_inference_controller(graph):
     inference = graph.add(InferenceNode, ignore_velocities=True)
     controller = graph.add(ControllerNode, rate=0.0, seed=1)
     demonstrator = graph.add(DemonstratorNode, num_demos=20, period=0.02, seed=3)
-    assert wait_for(lambda: inference.received == 20 and not inference._dirty and
-                    inference.solves > 0 and controller.policy is not None)
+    assert wait_for(lambda: inference.last_solved_count == 20 and not inference._dirty and
+                    controller.policy is not None)
     # the online result is the offline result on the same demonstrations
     states = sample_demonstrations(make_expert(DEFAULT_TASK), 20, seed=3).states
     offline = offline_reward(states, ignore_velocities=True)
@@ -162,8 +162,7 @@ def test_bad_messages_do_not_change_the_result(graph):
                 message.points[7].time_from_start = message.points[2].time_from_start
             publisher.publish(message)
             bad += 1
-    assert wait_for(lambda: inference.received == 6 and inference.rejected == bad and
-                    not inference._dirty and inference.solves > 0)
+    assert wait_for(lambda: inference.last_solved_count == 6 and inference.rejected == bad)
     offline = offline_reward(demos.states)
     assert wait_for(lambda: np.allclose(inference.last_result.state_linear,
                                         offline.state_linear, rtol=1e-5,
@@ -176,7 +175,7 @@ def test_keeps_up_with_100_hz(graph):
     inference = graph.add(InferenceNode, ignore_velocities=True)
     graph.add(DemonstratorNode, num_demos=60, period=0.01, seed=4)
     assert wait_for(lambda: inference.received == 60, 60)
-    assert wait_for(lambda: not inference._dirty and inference.solves > 0, 30)
+    assert wait_for(lambda: inference.last_solved_count == 60, 30)
     states = sample_demonstrations(make_expert(DEFAULT_TASK), 60, seed=4).states
     offline = offline_reward(states, ignore_velocities=True)
     assert wait_for(lambda: np.allclose(inference.last_result.state_linear,
@@ -196,8 +195,7 @@ def test_record_then_replay_gives_the_same_reward(tmp_path):
                             topics=['demonstrations', 'learned_reward'])
         inference = live.add(InferenceNode, ignore_velocities=True)
         live.add(DemonstratorNode, num_demos=10, period=0.02, seed=5)
-        assert wait_for(lambda: inference.received == 10 and not inference._dirty and
-                        inference.solves > 0)
+        assert wait_for(lambda: inference.last_solved_count == 10 and not inference._dirty)
         assert wait_for(lambda: recorder.writer.message_count >= 11, 20)
         live_reward = inference.last_reward_matrices
     finally:
@@ -207,8 +205,7 @@ def test_record_then_replay_gives_the_same_reward(tmp_path):
         fresh = replay.add(InferenceNode, ignore_velocities=True)
         player = replay.add(PlayerNode, bag=str(bag), rate=0.0, topics=['/demonstrations'])
         assert wait_for(lambda: player.done)
-        assert wait_for(lambda: fresh.received == 10 and not fresh._dirty and
-                        fresh.solves > 0)
+        assert wait_for(lambda: fresh.last_solved_count == 10 and not fresh._dirty)
         assert wait_for(lambda: np.allclose(fresh.last_reward_matrices, live_reward,
                                             rtol=1e-5, atol=1e-6 * np.abs(live_reward).max()),
                         20)

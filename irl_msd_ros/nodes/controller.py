@@ -62,6 +62,7 @@ class ControllerNode(Node):
         self._noise = psd_factor(self._dynamics.noise)
         self.policy = None
         self.planned_marginals = None
+        self.last_reward_matrices = None
         self.expected_learned = None
         self.episodes = 0
         self.rejected = 0
@@ -92,6 +93,7 @@ class ControllerNode(Node):
         marginals = state_marginals(self._dynamics, policy, self.task.initial_mean,
                                     self.task.initial_cov)
         self.policy, self.planned_marginals = policy, marginals
+        self.last_reward_matrices = M
         self.expected_learned = float(expected_rewards(reward, marginals, policy).sum())
         self._reward_pub.publish(float64(self.expected_learned))
         line = f'new policy: expected learned reward {self.expected_learned:.6g}'

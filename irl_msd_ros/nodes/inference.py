@@ -92,6 +92,8 @@ class InferenceNode(Node):
         self.solves = 0
         self.last_result = None
         self.last_reward_matrices = None
+        self.last_solved_count = 0
+        """Demonstrations behind the last published reward."""
         receive_group = MutuallyExclusiveCallbackGroup()
         solver_group = MutuallyExclusiveCallbackGroup()
         depth = max(int(self.get_parameter('max_demos').value), 1000)
@@ -215,6 +217,7 @@ class InferenceNode(Node):
             if options is self._options:
                 self._warm_start = result.state
         self._publish(result)
+        self.last_solved_count = count
         self.solves += 1
         self.get_logger().info(
             f'update: {count} demonstrations, {result.iterations} iterations, converged '

@@ -1,0 +1,108 @@
+# Copyright 2026 The irl_msd_ros authors
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+"""
+``ros2 run`` layout: colcon builds the package, every node executable starts and stops.
+
+colcon (from PyPI) builds the ament_python package into a temporary directory; each of
+the five executables in ``lib/irl_msd_ros`` is started the way ``ros2 run`` would, then
+stopped with SIGINT and must exit cleanly (status 0).
+"""
+
+import os
+from pathlib import Path
+import shutil
+import signal
+import subprocess
+import sys
+import threading
+import time
+
+import pytest
+
+ROOT = Path(__file__).resolve().parents[1]
+NODES = ('demonstrator', 'inference', 'controller', 'recorder', 'player')
+STARTUP = {'demonstrator': 'demonstrator:', 'inference': 'inference ready',
+           'controller': 'controller ready', 'recorder': 'recording', 'player': 'playing'}
+
+
+@pytest.fixture(scope='module')
+def install(tmp_path_factory):
+    colcon = shutil.which('colcon', path=str(Path(sys.executable).parent)) or \
+        shutil.which('colcon')
+    if colcon is None:
+        pytest.skip('colcon is not installed')
+    base = tmp_path_factory.mktemp('colcon')
+    env = dict(os.environ, AMENT_PREFIX_PATH=os.environ.get('AMENT_PREFIX_PATH', sys.prefix),
+               PATH=f'{Path(sys.executable).parent}{os.pathsep}{os.environ["PATH"]}')
+    result = subprocess.run(
+        [colcon, '--log-base', str(base / 'log'), 'build', '--base-paths', str(ROOT),
+         '--build-base', str(base / 'build'), '--install-base', str(base / 'install')],
+        cwd=base, env=env, capture_output=True, text=True, timeout=300)
+    assert result.returncode == 0, result.stdout + result.stderr
+    return base / 'install' / 'irl_msd_ros'
+
+
+def test_install_layout(install):
+    for name in NODES:
+        executable = install / 'lib' / 'irl_msd_ros' / name
+        assert executable.is_file() and os.access(executable, os.X_OK), name
+    assert (install / 'share' / 'irl_msd_ros' / 'package.xml').is_file()
+    assert (install / 'share' / 'ament_index' / 'resource_index' / 'packages' /
+            'irl_msd_ros').is_file()
+    assert (install / 'share' / 'irl_msd_ros' / 'tasks' / 'default.yaml').is_file()
+
+
+def test_pip_console_scripts_have_the_same_names():
+    for name in NODES:
+        assert (Path(sys.executable).parent / name).is_file(), name
+
+
+@pytest.mark.parametrize('name', NODES)
+def test_executable_starts_and_stops_on_sigint(install, tmp_path, name):
+    site = next((install / 'lib').glob('python3*/site-packages'))
+    env = dict(os.environ, PYTHONPATH=f'{site}{os.pathsep}{os.environ.get("PYTHONPATH", "")}',
+               AMENT_PREFIX_PATH=f'{install}{os.pathsep}'
+               f'{os.environ.get("AMENT_PREFIX_PATH", sys.prefix)}',
+               ROS_DOMAIN_ID=str(150 + NODES.index(name)), PYTHONUNBUFFERED='1',
+               RCUTILS_LOGGING_BUFFERED_STREAM='0')
+    assert env['ROS_AUTOMATIC_DISCOVERY_RANGE'] == 'LOCALHOST'
+    arguments = {'recorder': ['-p', f'output:={tmp_path / "bag"}'],
+                 'player': ['-p', f'bag:={ROOT / "bags" / "demonstrations_7"}',
+                            '-p', 'loop:=true', '-p', 'rate:=0.5'],
+                 'controller': ['-p', 'rate:=100.0']}.get(name, [])
+    process = subprocess.Popen([str(install / 'lib' / 'irl_msd_ros' / name), '--ros-args',
+                                *arguments], env=env, stdout=subprocess.PIPE,
+                               stderr=subprocess.STDOUT, text=True)
+    output = []
+    reader = threading.Thread(target=lambda: output.extend(iter(process.stdout.readline, '')),
+                              daemon=True)
+    reader.start()
+    deadline = time.monotonic() + 30
+    while time.monotonic() < deadline and process.poll() is None and \
+            STARTUP[name] not in ''.join(output):
+        time.sleep(0.05)
+    assert process.poll() is None, ''.join(output)
+    assert STARTUP[name] in ''.join(output), ''.join(output)
+    time.sleep(0.5)
+    process.send_signal(signal.SIGINT)
+    try:
+        status = process.wait(timeout=20)
+    finally:
+        if process.poll() is None:
+            process.kill()
+    reader.join(timeout=10)
+    assert status == 0, ''.join(output)
+    assert 'Traceback' not in ''.join(output)
+    if name == 'recorder':
+        assert (tmp_path / 'bag' / 'metadata.yaml').is_file()
