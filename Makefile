@@ -33,6 +33,7 @@ test: $(STAMP)
 bench: $(STAMP)
 	$(VPY) benchmarks/bench_core.py
 	$(VPY) benchmarks/bench_bags.py
+	$(VPY) benchmarks/bench_latency.py
 
 lint: $(STAMP)
 	$(VPY) -m flake8 irl_msd_ros test benchmarks

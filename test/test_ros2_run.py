@@ -68,22 +68,51 @@ def test_pip_console_scripts_have_the_same_names():
         assert (Path(sys.executable).parent / name).is_file(), name
 
 
-@pytest.mark.parametrize('name', NODES)
-def test_executable_starts_and_stops_on_sigint(install, tmp_path, name):
+def start(install, name, arguments, domain):
     site = next((install / 'lib').glob('python3*/site-packages'))
     env = dict(os.environ, PYTHONPATH=f'{site}{os.pathsep}{os.environ.get("PYTHONPATH", "")}',
                AMENT_PREFIX_PATH=f'{install}{os.pathsep}'
                f'{os.environ.get("AMENT_PREFIX_PATH", sys.prefix)}',
-               ROS_DOMAIN_ID=str(150 + NODES.index(name)), PYTHONUNBUFFERED='1',
-               RCUTILS_LOGGING_BUFFERED_STREAM='0')
+               ROS_DOMAIN_ID=str(domain), PYTHONUNBUFFERED='1')
     assert env['ROS_AUTOMATIC_DISCOVERY_RANGE'] == 'LOCALHOST'
+    return subprocess.Popen([str(install / 'lib' / 'irl_msd_ros' / name), '--ros-args',
+                             *arguments], env=env, stdout=subprocess.PIPE,
+                            stderr=subprocess.STDOUT, text=True)
+
+
+def test_recorder_finishes_its_bag_on_sigterm(install, tmp_path):
+    process = start(install, 'recorder', ['-p', f'output:={tmp_path / "bag"}'], 160)
+    deadline = time.monotonic() + 30
+    while time.monotonic() < deadline and not (tmp_path / 'bag').exists():
+        time.sleep(0.05)
+    time.sleep(1.0)
+    process.send_signal(signal.SIGTERM)
+    try:
+        assert process.wait(timeout=20) == 0, process.stdout.read()
+    finally:
+        if process.poll() is None:
+            process.kill()
+    assert (tmp_path / 'bag' / 'metadata.yaml').is_file()
+
+
+def test_player_exits_when_done(install):
+    process = start(install, 'player', ['-p', f'bag:={ROOT / "bags" / "demonstrations_7"}',
+                                        '-p', 'rate:=0.0', '-p', 'linger:=0.5'], 161)
+    try:
+        assert process.wait(timeout=60) == 0
+    finally:
+        if process.poll() is None:
+            process.kill()
+    assert 'done: 7 messages published' in process.stdout.read()
+
+
+@pytest.mark.parametrize('name', NODES)
+def test_executable_starts_and_stops_on_sigint(install, tmp_path, name):
     arguments = {'recorder': ['-p', f'output:={tmp_path / "bag"}'],
                  'player': ['-p', f'bag:={ROOT / "bags" / "demonstrations_7"}',
                             '-p', 'loop:=true', '-p', 'rate:=0.5'],
                  'controller': ['-p', 'rate:=100.0']}.get(name, [])
-    process = subprocess.Popen([str(install / 'lib' / 'irl_msd_ros' / name), '--ros-args',
-                                *arguments], env=env, stdout=subprocess.PIPE,
-                               stderr=subprocess.STDOUT, text=True)
+    process = start(install, name, arguments, 150 + NODES.index(name))
     output = []
     reader = threading.Thread(target=lambda: output.extend(iter(process.stdout.readline, '')),
                               daemon=True)

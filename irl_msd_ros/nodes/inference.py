@@ -45,7 +45,7 @@ from trajectory_msgs.msg import JointTrajectory
 from visualization_msgs.msg import MarkerArray
 
 SOLVER_PARAMETERS = ('method', 'sigma0_sq', 'alpha', 'ignore_velocities', 'step', 'damping',
-                     'max_iterations', 'tolerance', 'shrinkage')
+                     'min_step', 'clip_floor', 'max_iterations', 'tolerance', 'shrinkage')
 
 
 def latched(depth: int = 1) -> QoSProfile:
@@ -71,6 +71,9 @@ class InferenceNode(Node):
         declare('step', '', "Step rule: adaptive, fixed or literal ('' = the method's "
                 'default)')
         declare('damping', 0.05, 'Step of the fixed rule, in (0, 1]')
+        declare('min_step', 0.01, 'Adaptive rule: below this step take a damped fallback step')
+        declare('clip_floor', 1e-9, 'Eigenvalue floor of the state cost, relative to the '
+                'largest target precision')
         declare('max_iterations', 1000, 'Iteration limit of one solve')
         declare('tolerance', 1e-8, 'Convergence tolerance of the solver')
         declare('shrinkage', 'oas', "Covariance shrinkage: 'oas', 'none' or a number in [0, 1]")
@@ -94,6 +97,8 @@ class InferenceNode(Node):
         self.last_reward_matrices = None
         self.last_solved_count = 0
         """Demonstrations behind the last published reward."""
+        self.last_solve_seconds = 0.0
+        self.last_iterations = 0
         receive_group = MutuallyExclusiveCallbackGroup()
         solver_group = MutuallyExclusiveCallbackGroup()
         depth = max(int(self.get_parameter('max_demos').value), 1000)
@@ -136,6 +141,8 @@ class InferenceNode(Node):
                           alpha=float(value['alpha']),
                           ignore_velocities=bool(value['ignore_velocities']),
                           step=value['step'] or None, damping=float(value['damping']),
+                          min_step=float(value['min_step']),
+                          clip_floor=float(value['clip_floor']),
                           max_iterations=int(value['max_iterations']),
                           tolerance=float(value['tolerance']))
 
@@ -218,6 +225,8 @@ class InferenceNode(Node):
                 self._warm_start = result.state
         self._publish(result)
         self.last_solved_count = count
+        self.last_solve_seconds = elapsed
+        self.last_iterations = result.iterations
         self.solves += 1
         self.get_logger().info(
             f'update: {count} demonstrations, {result.iterations} iterations, converged '
