@@ -38,7 +38,8 @@ from rclpy.executors import MultiThreadedExecutor  # noqa: E402
 from rclpy.parameter import Parameter  # noqa: E402
 
 TRUE_GOALS = {25: np.array([10.0, -5.0, 3.0]), 50: np.array([20.0, 5.0, -4.0])}
-_domains = itertools.count(int(os.environ.get('ROS_DOMAIN_ID', '44')) % 100 + 100)
+# DDS domains 20-99 belong to this file (test_ros2_run.py uses 150-170)
+_domains = itertools.count(int(os.environ.get('ROS_DOMAIN_ID', '44')))
 
 
 class Graph:
@@ -47,7 +48,7 @@ class Graph:
     def __init__(self):
         assert os.environ.get('ROS_AUTOMATIC_DISCOVERY_RANGE') == 'LOCALHOST'
         self.context = Context()
-        rclpy.init(context=self.context, domain_id=next(_domains) % 200 + 10)
+        rclpy.init(context=self.context, domain_id=20 + next(_domains) % 80)
         self.executor = MultiThreadedExecutor(num_threads=4, context=self.context)
         self.nodes = []
         self._thread = threading.Thread(target=self._spin, daemon=True)

@@ -31,6 +31,7 @@ import time
 import pytest
 
 ROOT = Path(__file__).resolve().parents[1]
+# DDS domains 150-170 belong to this file (test_node_graph.py uses 20-99)
 NODES = ('demonstrator', 'inference', 'controller', 'recorder', 'player')
 STARTUP = {'demonstrator': 'demonstrator:', 'inference': 'inference ready',
            'controller': 'controller ready', 'recorder': 'recording', 'player': 'playing'}
@@ -82,16 +83,17 @@ def start(install, name, arguments, domain):
 
 def test_recorder_finishes_its_bag_on_sigterm(install, tmp_path):
     process = start(install, 'recorder', ['-p', f'output:={tmp_path / "bag"}'], 160)
-    deadline = time.monotonic() + 30
-    while time.monotonic() < deadline and not (tmp_path / 'bag').exists():
-        time.sleep(0.05)
-    time.sleep(1.0)
-    process.send_signal(signal.SIGTERM)
     try:
+        deadline = time.monotonic() + 30
+        while time.monotonic() < deadline and not (tmp_path / 'bag').exists():
+            time.sleep(0.05)
+        time.sleep(1.0)
+        process.send_signal(signal.SIGTERM)
         assert process.wait(timeout=20) == 0, process.stdout.read()
     finally:
         if process.poll() is None:
             process.kill()
+            process.wait(timeout=10)
     assert (tmp_path / 'bag' / 'metadata.yaml').is_file()
 
 
@@ -103,6 +105,7 @@ def test_player_exits_when_done(install):
     finally:
         if process.poll() is None:
             process.kill()
+            process.wait(timeout=10)
     assert 'done: 7 messages published' in process.stdout.read()
 
 
@@ -113,24 +116,26 @@ def test_executable_starts_and_stops_on_sigint(install, tmp_path, name):
                             '-p', 'loop:=true', '-p', 'rate:=0.5'],
                  'controller': ['-p', 'rate:=100.0']}.get(name, [])
     process = start(install, name, arguments, 150 + NODES.index(name))
-    output = []
-    reader = threading.Thread(target=lambda: output.extend(iter(process.stdout.readline, '')),
-                              daemon=True)
-    reader.start()
-    deadline = time.monotonic() + 30
-    while time.monotonic() < deadline and process.poll() is None and \
-            STARTUP[name] not in ''.join(output):
-        time.sleep(0.05)
-    assert process.poll() is None, ''.join(output)
-    assert STARTUP[name] in ''.join(output), ''.join(output)
-    time.sleep(0.5)
-    process.send_signal(signal.SIGINT)
     try:
+        output = []
+        reader = threading.Thread(
+            target=lambda: output.extend(iter(process.stdout.readline, '')), daemon=True)
+        reader.start()
+        deadline = time.monotonic() + 30
+        while time.monotonic() < deadline and process.poll() is None and \
+                STARTUP[name] not in ''.join(output):
+            time.sleep(0.05)
+        assert process.poll() is None, ''.join(output)
+        assert STARTUP[name] in ''.join(output), ''.join(output)
+        time.sleep(0.5)
+        process.send_signal(signal.SIGINT)
         status = process.wait(timeout=20)
+        reader.join(timeout=10)
     finally:
+        # never leave a node running: it would talk to later tests in its domain
         if process.poll() is None:
             process.kill()
-    reader.join(timeout=10)
+            process.wait(timeout=10)
     assert status == 0, ''.join(output)
     assert 'Traceback' not in ''.join(output)
     if name == 'recorder':
