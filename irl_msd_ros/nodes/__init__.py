@@ -12,3 +12,12 @@
 # See the License for the specific language governing permissions and
 # limitations under the License.
 """The ROS 2 nodes of irl_msd_ros: thin adapters between topics and the core."""
+
+from rcl_interfaces.msg import ParameterDescriptor
+
+
+def declare(node, name: str, default, description: str, *, read_only: bool = True):
+    """Declare a parameter with its description and return its value."""
+    return node.declare_parameter(
+        name, default, ParameterDescriptor(description=description,
+                                           read_only=read_only)).value

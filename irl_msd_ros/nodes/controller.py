@@ -28,10 +28,10 @@ from irl_msd_ros.core.expert import make_expert, psd_factor
 from irl_msd_ros.core.lqg import expected_rewards, hard_backward_pass, state_marginals
 from irl_msd_ros.core.task import resolve_task
 from irl_msd_ros.core.types import QuadraticReward
+from irl_msd_ros.nodes import declare
 from irl_msd_ros.nodes.inference import latched
 import numpy as np
 import rclpy
-from rcl_interfaces.msg import ParameterDescriptor
 from rclpy.executors import ExternalShutdownException
 from rclpy.node import Node
 from sensor_msgs.msg import JointState
@@ -45,15 +45,11 @@ class ControllerNode(Node):
     def __init__(self, **kwargs):
         super().__init__('controller', **kwargs)
 
-        def declare(name, default, description):
-            return self.declare_parameter(
-                name, default, ParameterDescriptor(description=description,
-                                                   read_only=True)).value
-
-        task_file = declare('task_file', '', "Task file (dynamics and noise of the plant); "
+        task_file = declare(self, 'task_file', '', "Task file (dynamics and noise of the plant); "
                             "'' = the built-in default task")
-        seed = int(declare('seed', 0, 'Seed of the plant noise'))
-        rate = float(declare('rate', 10.0, 'Control steps per second; 0 = as fast as possible'))
+        seed = int(declare(self, 'seed', 0, 'Seed of the plant noise'))
+        rate = float(declare(self, 'rate', 10.0,
+                             'Control steps per second; 0 = as fast as possible'))
         if rate < 0:
             raise ValueError('rate must be >= 0')
         self.task = resolve_task(task_file)

@@ -26,10 +26,10 @@ from collections import deque
 from irl_msd_ros.conversions import demonstration_to_msg, joint_state
 from irl_msd_ros.core.expert import make_expert, simulate
 from irl_msd_ros.core.task import resolve_task
+from irl_msd_ros.nodes import declare
 from irl_msd_ros.nodes.inference import latched
 import numpy as np
 import rclpy
-from rcl_interfaces.msg import ParameterDescriptor
 from rclpy.executors import ExternalShutdownException
 from rclpy.node import Node
 from sensor_msgs.msg import JointState
@@ -42,17 +42,12 @@ class DemonstratorNode(Node):
     def __init__(self, **kwargs):
         super().__init__('demonstrator', **kwargs)
 
-        def declare(name, default, description):
-            return self.declare_parameter(
-                name, default, ParameterDescriptor(description=description,
-                                                   read_only=True)).value
-
-        task_file = declare('task_file', '', "Task file; '' = the built-in default task")
-        self.num_demos = int(declare('num_demos', 7, 'Demonstrations to publish (per loop)'))
-        period = float(declare('period', 0.2, 'Seconds between demonstrations'))
-        seed = int(declare('seed', 0, 'Random seed of the demonstrations'))
-        self.loop = bool(declare('loop', False, 'Keep publishing new demonstrations'))
-        self.stream = bool(declare('stream_joint_states', False,
+        task_file = declare(self, 'task_file', '', "Task file; '' = the built-in default task")
+        self.num_demos = int(declare(self, 'num_demos', 7, 'Demonstrations to publish (per loop)'))
+        period = float(declare(self, 'period', 0.2, 'Seconds between demonstrations'))
+        seed = int(declare(self, 'seed', 0, 'Random seed of the demonstrations'))
+        self.loop = bool(declare(self, 'loop', False, 'Keep publishing new demonstrations'))
+        self.stream = bool(declare(self, 'stream_joint_states', False,
                                    'Also play each demonstration on joint_states at 1/dt'))
         if self.num_demos < 1 or period <= 0:
             raise ValueError('num_demos must be >= 1 and period > 0')

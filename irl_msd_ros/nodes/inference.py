@@ -33,11 +33,12 @@ from irl_msd_ros.core.extraction import extract_goals
 from irl_msd_ros.core.irl_msd import irl_msd, METHODS, MsdOptions, STEP_RULES
 from irl_msd_ros.core.targets import TargetEstimator
 from irl_msd_ros.core.task import resolve_task
+from irl_msd_ros.nodes import declare as declare_parameter
 import rclpy
 from rclpy.callback_groups import MutuallyExclusiveCallbackGroup
 from rclpy.executors import ExternalShutdownException, MultiThreadedExecutor
 from rclpy.node import Node
-from rcl_interfaces.msg import ParameterDescriptor, SetParametersResult
+from rcl_interfaces.msg import SetParametersResult
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
 from std_msgs.msg import Float64MultiArray
 from std_srvs.srv import Trigger
@@ -60,7 +61,10 @@ class InferenceNode(Node):
 
     def __init__(self, **kwargs):
         super().__init__('inference', **kwargs)
-        declare = self._declare
+
+        def declare(name, default, description, read_only=False):
+            return declare_parameter(self, name, default, description, read_only=read_only)
+
         task_file = declare('task_file', '', 'Task file (dynamics, noise, initial state, '
                             "projection; its via points are ignored); '' = the default task",
                             read_only=True)
@@ -115,11 +119,6 @@ class InferenceNode(Node):
             f'inference ready: T={self.task.horizon}, {self.task.joints} joints, method '
             f'{self._options.method}, sigma0^2={self._options.sigma0_sq}, min_demos='
             f'{self.get_parameter("min_demos").value}')
-
-    def _declare(self, name, default, description, read_only=False):
-        return self.declare_parameter(
-            name, default, ParameterDescriptor(description=description,
-                                               read_only=read_only)).value
 
     def _solver_options(self, overrides: dict) -> MsdOptions:
         value = {name: overrides.get(name, self.get_parameter(name).value)

@@ -22,8 +22,8 @@ after ``linger`` seconds (so that late subscribers of transient_local topics are
 import time
 
 from irl_msd_ros.bag_io import BagError, BagReader, message_class
+from irl_msd_ros.nodes import declare
 import rclpy
-from rcl_interfaces.msg import ParameterDescriptor
 from rclpy.executors import ExternalShutdownException
 from rclpy.node import Node
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
@@ -57,16 +57,11 @@ class PlayerNode(Node):
     def __init__(self, **kwargs):
         super().__init__('player', **kwargs)
 
-        def declare(name, default, description):
-            return self.declare_parameter(
-                name, default, ParameterDescriptor(description=description,
-                                                   read_only=True)).value
-
-        bag = declare('bag', '', 'Bag directory or .mcap file to play')
-        self.rate = float(declare('rate', 1.0, 'Speed factor; 0 = as fast as possible'))
-        self.loop = bool(declare('loop', False, 'Start over at the end'))
-        topics = declare('topics', [''], "Topics to play (empty = all)")
-        self.linger = float(declare('linger', 1.0, 'Seconds to stay up after the last '
+        bag = declare(self, 'bag', '', 'Bag directory or .mcap file to play')
+        self.rate = float(declare(self, 'rate', 1.0, 'Speed factor; 0 = as fast as possible'))
+        self.loop = bool(declare(self, 'loop', False, 'Start over at the end'))
+        topics = declare(self, 'topics', [''], "Topics to play (empty = all)")
+        self.linger = float(declare(self, 'linger', 1.0, 'Seconds to stay up after the last '
                                     'message'))
         if not bag:
             raise ValueError('parameter bag is required')
