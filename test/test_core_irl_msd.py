@@ -144,6 +144,24 @@ def test_adaptive_step_on_sampled_full_state_targets(task, expert, seed):
     assert np.all(np.diff(objective)[monotone] <= 1e-12 * np.abs(objective[1:][monotone]))
 
 
+@pytest.mark.parametrize('count,ignore_velocities', [(None, False), (7, True), (7, False),
+                                                     (20, True)])
+def test_anderson_reaches_the_same_fixed_point_faster(task, expert, count,
+                                                      ignore_velocities):
+    targets = expert.marginals if count is None else estimate_targets(
+        sample_demonstrations(expert, count, seed=0).states)
+    fixed = solve(task, targets, sigma0_sq=1e4, step='fixed',
+                  ignore_velocities=ignore_velocities, max_iterations=3000)
+    anderson = solve(task, targets, sigma0_sq=1e4, step='anderson',
+                     ignore_velocities=ignore_velocities)
+    assert anderson.converged and fixed.converged
+    assert anderson.iterations < fixed.iterations / 3
+    np.testing.assert_allclose(anderson.state_linear, fixed.state_linear, rtol=1e-5,
+                               atol=1e-6 * np.abs(fixed.state_linear).max())
+    with pytest.raises(ValueError, match='msd-reg only'):
+        MsdOptions(method='msd-acl', step='anderson')
+
+
 def test_first_literal_iterate_is_sparser_than_fixed_point(task, expert):
     literal = goals(solve(task, expert.marginals, sigma0_sq=1e3, step='literal',
                           max_iterations=1), task)

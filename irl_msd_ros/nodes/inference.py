@@ -72,8 +72,8 @@ class InferenceNode(Node):
         declare('sigma0_sq', 1e4, 'Variance of the reference policy q0 = N(0, sigma0^2 I)')
         declare('alpha', 1.0, 'Weight of the policy KL')
         declare('ignore_velocities', False, 'Match position marginals only (eq. 4.8)')
-        declare('step', '', "Step rule: adaptive, fixed or literal ('' = the method's "
-                'default)')
+        declare('step', '', "Step rule: anderson, adaptive, fixed or literal ('' = anderson "
+                'for msd-reg, literal for msd-acl)')
         declare('damping', 0.05, 'Step of the fixed rule, in (0, 1]')
         declare('min_step', 0.01, 'Adaptive rule: below this step take a damped fallback step')
         declare('clip_floor', 1e-9, 'Eigenvalue floor of the state cost, relative to the '
@@ -139,7 +139,9 @@ class InferenceNode(Node):
         return MsdOptions(method=value['method'], sigma0_sq=float(value['sigma0_sq']),
                           alpha=float(value['alpha']),
                           ignore_velocities=bool(value['ignore_velocities']),
-                          step=value['step'] or None, damping=float(value['damping']),
+                          step=value['step'] or ('anderson' if value['method'] == 'msd-reg'
+                                                 else None),
+                          damping=float(value['damping']),
                           min_step=float(value['min_step']),
                           clip_floor=float(value['clip_floor']),
                           max_iterations=int(value['max_iterations']),
