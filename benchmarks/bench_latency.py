@@ -15,7 +15,8 @@
 Online latency benchmark (a script, not a test): ``make bench``.
 
 A probe node publishes seeded expert demonstrations of the default task every
-``--period`` seconds into an inference node (MSD-REG) in the same process and measures the
+``--period`` seconds into an inference node (MSD-REG, its default Anderson step) in the
+same process and measures the
 time from each publish to the ``learned_reward`` that includes it, for the full state and
 for positions only.  It prints the median and p90 latency and how much of it the solve
 took (the node's own measurement).
@@ -99,7 +100,8 @@ def offline_updates(count: int) -> list:
     states = sample_demonstrations(make_expert(task), count, seed=11).states
     rows = []
     for ignore_velocities in (True, False):
-        for tolerance in (1e-8, 1e-6, 1e-4):
+        for step, tolerance in (('adaptive', 1e-8), ('anderson', 1e-8), ('anderson', 1e-6),
+                                ('anderson', 1e-4)):
             estimator = TargetEstimator(task.horizon, task.n_state)
             warm, iterations, seconds = None, [], []
             for demo in states:
@@ -110,11 +112,12 @@ def offline_updates(count: int) -> list:
                 result = irl_msd(task.dynamics(), task.initial_mean, task.initial_cov,
                                  estimator.targets(),
                                  MsdOptions(sigma0_sq=1e4, ignore_velocities=ignore_velocities,
-                                            tolerance=tolerance), warm_start=warm)
+                                            tolerance=tolerance, step=step), warm_start=warm)
                 seconds.append(time.perf_counter() - started)
                 iterations.append(result.iterations)
                 warm = result.state
-            rows.append({'ignore_velocities': ignore_velocities, 'tolerance': tolerance,
+            rows.append({'ignore_velocities': ignore_velocities, 'step': step,
+                         'tolerance': tolerance,
                          'median_iterations': float(np.median(iterations)),
                          'median_ms': 1e3 * float(np.median(seconds))})
     return rows
@@ -138,7 +141,7 @@ def main(argv=None) -> int:
     print('warm-started updates offline (same demonstrations):')
     for row in offline:
         label = 'positions only' if row['ignore_velocities'] else 'full state    '
-        print(f"  {label} tolerance {row['tolerance']:.0e}: median "
+        print(f"  {label} {row['step']:9s} tolerance {row['tolerance']:.0e}: median "
               f"{row['median_iterations']:.0f} iterations, {row['median_ms']:.0f} ms")
     with open(args.json, 'w', encoding='utf-8') as stream:
         json.dump({'online': results, 'offline_updates': offline}, stream, indent=1)

@@ -17,8 +17,11 @@ Convergence sweep of MSD-REG's adaptive step on sampled targets (a script, not a
 For N in {7, 20, 50} demonstrations, 20 seeds each, with and without velocities, it
 runs MSD-REG (sigma0^2 = 1e4, adaptive step, at most 2000 iterations) and prints how many
 runs converged, how many iterations they took, and on how many iterations the step fell
-back to fixed damping.  ``python benchmarks/convergence_sweep.py`` (about 2 minutes).
+back to a damped step.  ``python benchmarks/convergence_sweep.py [adaptive|anderson]``
+(about 2 minutes).
 """
+
+import sys
 
 from irl_msd_ros.core.expert import make_expert, sample_demonstrations
 from irl_msd_ros.core.irl_msd import irl_msd, MsdOptions
@@ -32,6 +35,8 @@ def main() -> int:
     expert = make_expert(task)
     dynamics = task.dynamics()
     total = converged = 0
+    step = sys.argv[1] if len(sys.argv) > 1 else 'adaptive'
+    print(f'step rule: {step}')
     for count in (7, 20, 50):
         for ignore_velocities in (True, False):
             iterations, fallbacks, ok = [], [], 0
@@ -39,7 +44,7 @@ def main() -> int:
                 targets = estimate_targets(sample_demonstrations(expert, count, seed).states)
                 result = irl_msd(dynamics, task.initial_mean, task.initial_cov, targets,
                                  MsdOptions(sigma0_sq=1e4, ignore_velocities=ignore_velocities,
-                                            max_iterations=2000))
+                                            max_iterations=2000, step=step))
                 ok += result.converged
                 iterations.append(result.iterations)
                 fallbacks.append(sum(result.history['fallback']))
