@@ -73,6 +73,8 @@ def measure(ignore_velocities: bool, count: int, period: float, domain: int) -> 
     deadline = time.monotonic() + 60
     while node.last_solved_count < count and time.monotonic() < deadline:
         time.sleep(0.01)
+    executor.remove_node(node)
+    executor.remove_node(probe)
     executor.shutdown(timeout_sec=10)
     thread.join(timeout=10)
     node.destroy_node()

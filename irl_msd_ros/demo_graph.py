@@ -50,6 +50,8 @@ def _add(executor, context, nodes, cls, **parameters):
 
 
 def _close(context, executor, thread, nodes):
+    for node in nodes:
+        executor.remove_node(node)
     executor.shutdown(timeout_sec=10)
     thread.join(timeout=10)
     for node in nodes:

@@ -74,7 +74,9 @@ class Graph:
         return node
 
     def close(self):
-        # stop spinning first, so that no callback runs on a destroyed entity
+        # detach and stop spinning first, so that no callback runs on a destroyed entity
+        for node in self.nodes:
+            self.executor.remove_node(node)
         self.executor.shutdown(timeout_sec=10)
         self._thread.join(timeout=10)
         for node in self.nodes:
