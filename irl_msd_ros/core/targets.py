@@ -24,9 +24,11 @@ state) ``C_t`` is noisy and can be singular, so it is regularised in two documen
    Hero, IEEE TSP 2010) applied to the correlation matrix, which needs only ``C`` and
    ``N``: it is ``1`` for ``N = 1`` and falls off like ``1/N``.  A float fixes ``lam``;
    ``0`` or ``'none'`` keeps the sample covariance.
-2. **A variance floor** (``min_variance``, relative): every eigenvalue is raised to at
-   least ``min_variance`` times the largest variance of that step, so that zero-variance
-   dimensions (identical demonstrations, a fixed initial state) stay invertible.
+2. **A variance floor**: every eigenvalue is raised to at least ``min_variance`` (1e-9)
+   times the largest variance of that step, and to at least ``ABSOLUTE_MIN_VARIANCE``
+   (1e-12, in squared state units: no information below numerical resolution), so that
+   zero-variance dimensions (identical demonstrations, a fixed initial state) stay
+   invertible with a finite precision.
 
 :class:`TargetEstimator` keeps Welford running sums, so adding one demonstration costs
 ``O(T n^2)`` and never revisits earlier ones (the online inference node uses it).
@@ -35,6 +37,8 @@ state) ``C_t`` is noisy and can be singular, so it is regularised in two documen
 import numpy as np
 
 from irl_msd_ros.core.types import as_float_array, FloatArray, GaussianSequence, symmetrize
+
+ABSOLUTE_MIN_VARIANCE = 1e-12
 
 
 def oas_shrinkage(correlation: FloatArray, count: int) -> FloatArray:
@@ -92,7 +96,7 @@ def regularize_covariances(cov: FloatArray, count: int, *, shrinkage='oas',
     diagonal = variance[:, :, None] * np.eye(cov.shape[1])
     shrunk = (1.0 - lam)[:, None, None] * cov + lam[:, None, None] * diagonal
     eigenvalues, vectors = np.linalg.eigh(shrunk)
-    floor = np.maximum(min_variance * scale, 1e-300)[:, None]
+    floor = np.maximum(min_variance * scale, ABSOLUTE_MIN_VARIANCE)[:, None]
     eigenvalues = np.maximum(eigenvalues, floor)
     return symmetrize((vectors * eigenvalues[:, None, :]) @ np.swapaxes(vectors, 1, 2))
 
