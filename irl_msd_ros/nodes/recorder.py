@@ -68,7 +68,12 @@ class RecorderNode(Node):
     def _subscribe_pending(self) -> None:
         from irl_msd_ros.bag_io import message_class
         for topic in sorted(self._pending):
-            publishers = self.get_publishers_info_by_topic(topic)
+            try:
+                publishers = self.get_publishers_info_by_topic(topic)
+            except Exception:  # noqa: B902 - rclpy raises several types on a dead context
+                if not self.context.ok():
+                    return  # shutting down (SIGINT/SIGTERM arrived during the query)
+                raise
             if not publishers:
                 continue
             info = publishers[0]
