@@ -21,3 +21,27 @@ def declare(node, name: str, default, description: str, *, read_only: bool = Tru
     return node.declare_parameter(
         name, default, ParameterDescriptor(description=description,
                                            read_only=read_only)).value
+
+
+def spin(node, executor=None) -> None:
+    """
+    Spin ``node`` until shutdown.
+
+    A signal (SIGINT, SIGTERM) shuts the context down from rclpy's handler, possibly while
+    the executor is between steps; rclpy then raises ``RCLError`` ("context is not valid")
+    instead of ``ExternalShutdownException``.  Either is a clean shutdown here; any error
+    while the context is still valid is re-raised.
+    """
+    import rclpy
+    from rclpy.executors import ExternalShutdownException
+    try:
+        if executor is None:
+            rclpy.spin(node)
+        else:
+            executor.add_node(node)
+            executor.spin()
+    except (KeyboardInterrupt, ExternalShutdownException):
+        pass
+    except Exception:  # noqa: B902 - see the docstring
+        if node.context.ok():
+            raise

@@ -28,7 +28,7 @@ from irl_msd_ros.core.expert import make_expert, psd_factor
 from irl_msd_ros.core.lqg import expected_rewards, hard_backward_pass, state_marginals
 from irl_msd_ros.core.task import resolve_task
 from irl_msd_ros.core.types import QuadraticReward
-from irl_msd_ros.nodes import declare
+from irl_msd_ros.nodes import declare, spin
 from irl_msd_ros.nodes.inference import latched
 import numpy as np
 import rclpy
@@ -131,7 +131,7 @@ def main(args=None):
     node = None
     try:
         node = ControllerNode()
-        rclpy.spin(node)
+        spin(node)
     except (KeyboardInterrupt, ExternalShutdownException):
         pass
     finally:

@@ -26,7 +26,7 @@ from collections import deque
 from irl_msd_ros.conversions import demonstration_to_msg, joint_state
 from irl_msd_ros.core.expert import make_expert, simulate
 from irl_msd_ros.core.task import resolve_task
-from irl_msd_ros.nodes import declare
+from irl_msd_ros.nodes import declare, spin
 from irl_msd_ros.nodes.inference import latched
 import numpy as np
 import rclpy
@@ -92,7 +92,7 @@ def main(args=None):
     node = None
     try:
         node = DemonstratorNode()
-        rclpy.spin(node)
+        spin(node)
     except (KeyboardInterrupt, ExternalShutdownException):
         pass
     finally:

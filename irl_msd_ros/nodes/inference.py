@@ -33,7 +33,7 @@ from irl_msd_ros.core.extraction import extract_goals
 from irl_msd_ros.core.irl_msd import irl_msd, METHODS, MsdOptions, STEP_RULES
 from irl_msd_ros.core.targets import TargetEstimator
 from irl_msd_ros.core.task import resolve_task
-from irl_msd_ros.nodes import declare as declare_parameter
+from irl_msd_ros.nodes import declare as declare_parameter, spin
 import rclpy
 from rclpy.callback_groups import MutuallyExclusiveCallbackGroup
 from rclpy.executors import ExternalShutdownException, MultiThreadedExecutor
@@ -251,9 +251,7 @@ def main(args=None):
     node = None
     try:
         node = InferenceNode()
-        executor = MultiThreadedExecutor()
-        executor.add_node(node)
-        executor.spin()
+        spin(node, MultiThreadedExecutor())
     except (KeyboardInterrupt, ExternalShutdownException):
         pass
     except ValueError as error:

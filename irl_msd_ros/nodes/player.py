@@ -126,6 +126,9 @@ def main(args=None):
         pass
     except (BagError, ValueError) as error:
         print(f'player: error: {error}')
+    except Exception:  # noqa: B902 - a signal mid-step: see irl_msd_ros.nodes.spin
+        if node is None or node.context.ok():
+            raise
     finally:
         if node is not None:
             node.destroy_node()

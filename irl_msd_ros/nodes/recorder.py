@@ -23,6 +23,7 @@ shutdown, SIGINT and SIGTERM.
 import time
 
 from irl_msd_ros.bag_io import BagError, BagWriter
+from irl_msd_ros.nodes import spin
 import rclpy
 from rcl_interfaces.msg import ParameterDescriptor
 from rclpy.executors import ExternalShutdownException
@@ -114,7 +115,7 @@ def main(args=None):
     node = None
     try:
         node = RecorderNode()
-        rclpy.spin(node)
+        spin(node)
     except (KeyboardInterrupt, ExternalShutdownException):
         pass
     except BagError as error:
