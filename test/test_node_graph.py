@@ -258,3 +258,44 @@ def test_controller_rejects_wrong_sizes_and_keeps_its_policy(graph):
         publisher.publish(message)
         assert wait_for(lambda: controller.rejected == count, 10)
     assert controller.policy is kept
+
+
+def test_two_namespaces_do_not_interfere(graph):
+    from irl_msd_ros.nodes.demonstrator import DemonstratorNode
+    from irl_msd_ros.nodes.inference import InferenceNode
+    counts = {'robot1': 4, 'robot2': 7}
+    inference = {}
+    for namespace, count in counts.items():
+        node = InferenceNode(context=graph.context, namespace=namespace)
+        graph.nodes.append(node)
+        graph.executor.add_node(node)
+        inference[namespace] = node
+        demonstrator = DemonstratorNode(
+            context=graph.context, namespace=namespace,
+            parameter_overrides=[Parameter('num_demos', value=count),
+                                 Parameter('period', value=0.02),
+                                 Parameter('seed', value=count)])
+        graph.nodes.append(demonstrator)
+        graph.executor.add_node(demonstrator)
+    for namespace, count in counts.items():
+        assert wait_for(lambda: inference[namespace].last_solved_count == count)
+    time.sleep(0.5)
+    for namespace, count in counts.items():
+        assert inference[namespace].received == count
+
+
+def test_restarted_inference_rebuilds_the_same_result(graph):
+    """Demonstrations are transient_local: a restarted node gets them all again."""
+    from irl_msd_ros.nodes.demonstrator import DemonstratorNode
+    from irl_msd_ros.nodes.inference import InferenceNode
+    first = graph.add(InferenceNode, ignore_velocities=True)
+    graph.add(DemonstratorNode, num_demos=8, period=0.02, seed=6)
+    assert wait_for(lambda: first.last_solved_count == 8 and not first._dirty)
+    reward = first.last_reward_matrices
+    graph.executor.remove_node(first)
+    graph.nodes.remove(first)
+    first.destroy_node()
+    second = graph.add(InferenceNode, ignore_velocities=True)
+    assert wait_for(lambda: second.last_solved_count == 8 and not second._dirty)
+    assert wait_for(lambda: np.allclose(second.last_reward_matrices, reward, rtol=1e-5,
+                                        atol=1e-6 * np.abs(reward).max()), 20)
