@@ -28,7 +28,8 @@ import os
 import threading
 import time
 
-os.environ.setdefault('ROS_AUTOMATIC_DISCOVERY_RANGE', 'LOCALHOST')
+# a benchmark is a private experiment: its DDS traffic never leaves loopback
+os.environ['ROS_AUTOMATIC_DISCOVERY_RANGE'] = 'LOCALHOST'
 
 from irl_msd_ros.conversions import demonstration_to_msg  # noqa: E402
 from irl_msd_ros.core.expert import make_expert, sample_demonstrations  # noqa: E402

@@ -44,6 +44,7 @@ import importlib
 import json
 import os
 from pathlib import Path
+import re
 import struct
 import sys
 import time
@@ -69,13 +70,38 @@ RELIABLE_TRANSIENT_LOCAL_QOS = (
     '    nsec: 854775807\n  avoid_ros_namespace_conventions: false\n')
 
 
+_PACKAGE_NAME = re.compile(r'[a-z][a-z0-9_]*')
+_TYPE_NAME = re.compile(r'[A-Z][A-Za-z0-9]*')
+
+
+def _interface_index(package: str) -> str | None:
+    """The ament ``rosidl_interfaces`` entry of ``package`` (its interface files), or None."""
+    prefixes = [p for p in os.environ.get('AMENT_PREFIX_PATH', '').split(os.pathsep) if p]
+    for prefix in prefixes + [sys.prefix]:
+        entry = Path(prefix) / 'share' / 'ament_index' / 'resource_index' / \
+            'rosidl_interfaces' / package
+        if entry.is_file():
+            return entry.read_text(encoding='utf-8', errors='replace')
+    return None
+
+
 def message_class(type_name: str):
-    """The Python class of ``pkg/msg/Type`` (or ``pkg/Type``)."""
-    parts = type_name.split('/')
+    """
+    The Python class of ``pkg/msg/Type`` (or ``pkg/Type``).
+
+    Type names come from bag files, so nothing is imported unless the ament index lists
+    ``pkg`` as an interface package with ``msg/Type.msg``: a bag cannot make this
+    process import an arbitrary module.  Raises ``ValueError`` otherwise.
+    """
+    parts = type_name.split('/') if isinstance(type_name, str) else []
     if len(parts) == 2:
         parts = [parts[0], 'msg', parts[1]]
-    if len(parts) != 3 or parts[1] != 'msg':
+    if (len(parts) != 3 or parts[1] != 'msg' or not _PACKAGE_NAME.fullmatch(parts[0])
+            or not _TYPE_NAME.fullmatch(parts[2])):
         raise ValueError(f'not a message type name: {type_name!r}')
+    index = _interface_index(parts[0])
+    if index is None or f'msg/{parts[2]}.msg' not in index.split():
+        raise ValueError(f'unknown message type {type_name!r} (not in the ament index)')
     try:
         module = importlib.import_module(f'{parts[0]}.msg')
         return getattr(module, parts[2])

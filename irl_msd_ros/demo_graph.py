@@ -69,7 +69,8 @@ def _wait(condition, timeout: float, what: str) -> None:
 
 def run_demo(out: str | None, demos: int, seed: int, period: float) -> int:
     """Run the demo; return 0 on success."""
-    os.environ.setdefault('ROS_AUTOMATIC_DISCOVERY_RANGE', 'LOCALHOST')
+    # the demo graph is self-contained: its DDS traffic never leaves loopback
+    os.environ['ROS_AUTOMATIC_DISCOVERY_RANGE'] = 'LOCALHOST'
     from irl_msd_ros.core.expert import make_expert
     from irl_msd_ros.core.extraction import extract_goals
     from irl_msd_ros.core.task import DEFAULT_TASK

@@ -33,6 +33,33 @@ settings.load_profile('ci' if os.environ.get('CI') else
                       os.environ.get('HYPOTHESIS_PROFILE', 'ci'))
 
 
+def assert_loopback_only() -> None:
+    """Fail before any DDS participant exists unless discovery is confined to loopback."""
+    assert os.environ.get('ROS_AUTOMATIC_DISCOVERY_RANGE') == 'LOCALHOST', (
+        'ROS_AUTOMATIC_DISCOVERY_RANGE must be LOCALHOST before a ROS 2 context starts')
+    assert os.environ.get('ROS_DOMAIN_ID', '').isdigit(), 'ROS_DOMAIN_ID must be set'
+
+
+def private_context(domain_id: int):
+    """
+    A fresh rclpy Context in DDS domain ``domain_id``, on loopback only.
+
+    Every test that starts ROS 2 in-process goes through here (``test_lint`` checks), so
+    the network rule is asserted before each context, not just set once.
+    """
+    assert_loopback_only()
+    import rclpy
+    from rclpy.context import Context
+    context = Context()
+    rclpy.init(context=context, domain_id=domain_id)
+    return context
+
+
+@pytest.fixture(scope='session', autouse=True)
+def _loopback_only():
+    assert_loopback_only()
+
+
 @pytest.fixture(scope='session')
 def task():
     from irl_msd_ros.core.task import DEFAULT_TASK

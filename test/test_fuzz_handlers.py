@@ -25,12 +25,13 @@ import numpy as np
 import pytest
 
 rclpy = pytest.importorskip('rclpy')
+from conftest import private_context  # noqa: E402
+from irl_msd_ros.bag_io import RELIABLE_TRANSIENT_LOCAL_QOS  # noqa: E402
 from irl_msd_ros.conversions import demonstration_to_msg, reward_to_msg  # noqa: E402
 from irl_msd_ros.core.expert import make_expert, sample_demonstrations  # noqa: E402
 from irl_msd_ros.core.irl_msd import irl_msd, MsdOptions  # noqa: E402
 from irl_msd_ros.core.targets import estimate_targets  # noqa: E402
 from irl_msd_ros.core.task import DEFAULT_TASK  # noqa: E402
-from rclpy.context import Context  # noqa: E402
 from std_msgs.msg import Float64MultiArray, MultiArrayDimension  # noqa: E402
 from std_srvs.srv import Trigger  # noqa: E402
 from trajectory_msgs.msg import JointTrajectory, JointTrajectoryPoint  # noqa: E402
@@ -44,8 +45,7 @@ values = st.one_of(st.floats(allow_nan=True, allow_infinity=True, width=64),
 
 @pytest.fixture(scope='module')
 def context():
-    ctx = Context()
-    rclpy.init(context=ctx, domain_id=97)
+    ctx = private_context(100)   # outside the ranges of the graph and colcon tests
     yield ctx
     ctx.try_shutdown()
 
@@ -136,3 +136,147 @@ def test_controller_handler_survives_fuzz(context):
         assert np.all(np.isfinite(node.policy.K))
     finally:
         node.destroy_node()
+
+
+# --- player input: the bag it is given ------------------------------------------------
+
+_TOPICS = ['/demonstrations', 'demonstrations', '/learned_reward', '/bad name', '', '/a//b',
+           '/9lives', '~/private']
+_TYPES = ['trajectory_msgs/msg/JointTrajectory', 'std_msgs/msg/Float64MultiArray',
+          'trajectory_msgs/JointTrajectory', 'antigravity/msg/Fly', 'std_msgs/msg/Nope',
+          'os/msg/System', '', 'a/b/c/d', 'std_msgs/msg/__class__']
+_QOS = [RELIABLE_TRANSIENT_LOCAL_QOS, '', '[', '- reliability: 2\n  depth: -5\n',
+        '- depth: 99999999999999999999\n', '!!python/object/apply:os.system ["true"]',
+        '- {reliability: best_effort, durability: transient_local, depth: 1}\n', 'null']
+
+
+def _valid_payload(type_name):
+    from irl_msd_ros.bag_io import serialize
+    if 'JointTrajectory' in type_name:
+        demos = sample_demonstrations(make_expert(DEFAULT_TASK), 1, seed=0)
+        return serialize(demonstration_to_msg(demos.states[0], demos.actions[0], 0.1, 0))
+    return serialize(reward_to_msg(DEFAULT_TASK.true_reward().M))
+
+
+@st.composite
+def bags(draw):
+    """A description of an MCAP file: channels, schemas, QoS text and payloads."""
+    channels = []
+    for _ in range(draw(st.integers(0, 3))):
+        channels.append(dict(topic=draw(st.sampled_from(_TOPICS)),
+                             type=draw(st.sampled_from(_TYPES)),
+                             schema_encoding=draw(st.sampled_from(['ros2msg', 'ros2msg',
+                                                                   'ros2idl', ''])),
+                             message_encoding=draw(st.sampled_from(['cdr', 'cdr', 'json'])),
+                             qos=draw(st.sampled_from(_QOS))))
+    messages = []
+    if channels:
+        for _ in range(draw(st.integers(0, 6))):
+            channel = draw(st.integers(0, len(channels) - 1))
+            kind = draw(st.sampled_from(['valid', 'truncated', 'random', 'flipped',
+                                         'empty', 'padded']))
+            messages.append(dict(channel=channel, kind=kind,
+                                 cut=draw(st.integers(0, 4000)),
+                                 noise=draw(st.binary(max_size=64)),
+                                 time=draw(st.sampled_from([0, 1, 10**9, 2**63 - 1]))))
+    truncate = draw(st.one_of(st.none(), st.integers(0, 2000)))
+    return dict(channels=channels, messages=messages, truncate=truncate)
+
+
+def _write_bag(path, spec, payloads):
+    from mcap.writer import Writer
+    with open(path, 'wb') as stream:
+        writer = Writer(stream, chunk_size=1)
+        writer.start(profile='ros2', library='fuzz')
+        ids = []
+        for channel in spec['channels']:
+            schema = writer.register_schema(channel['type'], channel['schema_encoding'],
+                                            b'float64 x\n')
+            ids.append(writer.register_channel(
+                channel['topic'], channel['message_encoding'], schema,
+                {'offered_qos_profiles': channel['qos']}))
+        for k, message in enumerate(spec['messages']):
+            valid = payloads[spec['channels'][message['channel']]['type']]
+            data = {'valid': valid, 'truncated': valid[:message['cut'] % max(len(valid), 1)],
+                    'random': message['noise'], 'empty': b'',
+                    'flipped': valid[:8] + message['noise'] + valid[8 + len(message['noise']):],
+                    'padded': valid + message['noise']}[message['kind']]
+            writer.add_message(ids[message['channel']], message['time'], data,
+                               message['time'], sequence=k)
+        writer.finish()
+    if spec['truncate'] is not None:
+        size = path.stat().st_size
+        with open(path, 'r+b') as stream:
+            stream.truncate(min(spec['truncate'], size))
+
+
+def test_player_survives_hostile_bags(context, tmp_path):
+    from irl_msd_ros.bag_io import BagError, message_class
+    from irl_msd_ros.nodes.player import PlayerNode
+    from rclpy.parameter import Parameter
+    from rclpy.serialization import deserialize_message
+    payloads = {t: _valid_payload(t) for t in _TYPES}
+    counter = iter(range(10**6))
+    outcomes = {'refused': 0, 'played': 0, 'published': 0, 'skipped': 0}
+
+    @FUZZ
+    @given(spec=bags())
+    def play(spec):
+        path = tmp_path / f'fuzz_{next(counter)}.mcap'
+        _write_bag(path, spec, payloads)
+        try:
+            node = PlayerNode(context=context, parameter_overrides=[
+                Parameter('bag', value=str(path)), Parameter('rate', value=0.0)])
+        except (BagError, ValueError) as error:
+            assert str(error)   # a refusal says why
+            outcomes['refused'] += 1
+            return
+        sent = []
+        try:
+            for topic, publisher in node._topic_publishers.items():
+                publisher.publish = lambda data, topic=topic: sent.append((topic, data))
+            for _ in range(100):
+                node._tick()
+                if node.done:
+                    break
+            assert node.done
+            assert node.published + node.skipped == len(node.messages) == len(sent) + \
+                node.skipped
+            declared = {c['topic']: c['type'] for c in spec['channels']}
+            for topic, data in sent:   # only well-formed CDR of the topic's type goes out
+                deserialize_message(data, message_class(declared[topic]))
+            outcomes['played'] += 1
+            outcomes['published'] += node.published
+            outcomes['skipped'] += node.skipped
+        finally:
+            node.destroy_node()
+            path.unlink()
+
+    play()
+    # the generator really exercised both sides: refusals, playback and skipped records
+    assert min(outcomes.values()) > 0, outcomes
+
+    # and a valid bag afterwards plays every message, byte for byte
+    from irl_msd_ros.bag_io import BagWriter
+    demos = sample_demonstrations(make_expert(DEFAULT_TASK), 3, seed=4)
+    expected = []
+    with BagWriter(tmp_path / 'valid') as writer:
+        writer.add_topic('/demonstrations', 'trajectory_msgs/msg/JointTrajectory')
+        for k, (s, a) in enumerate(zip(demos.states, demos.actions)):
+            data = _serialize(demonstration_to_msg(s, a, 0.1, k))
+            expected.append(data)
+            writer.write('/demonstrations', data, log_time_ns=k)
+    node = PlayerNode(context=context, parameter_overrides=[
+        Parameter('bag', value=str(tmp_path / 'valid')), Parameter('rate', value=0.0)])
+    sent = []
+    node._topic_publishers['/demonstrations'].publish = sent.append
+    try:
+        node._tick()
+        assert node.done and node.skipped == 0 and sent == expected
+    finally:
+        node.destroy_node()
+
+
+def _serialize(message):
+    from irl_msd_ros.bag_io import serialize
+    return serialize(message)

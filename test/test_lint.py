@@ -33,3 +33,11 @@ def test_copyright_headers():
                if path.stat().st_size and 'Licensed under the Apache License' not in
                path.read_text(encoding='utf-8')]
     assert not missing
+
+
+def test_ros_contexts_start_through_the_isolation_helper():
+    """A test that called ``rclpy.init`` itself would skip the loopback assertion."""
+    offenders = [path.name for path in (ROOT / 'test').glob('test_*.py')
+                 if path.name != 'test_lint.py' and
+                 'rclpy.' + 'init(' in path.read_text(encoding='utf-8')]
+    assert not offenders

@@ -27,13 +27,13 @@ import numpy as np
 import pytest
 
 rclpy = pytest.importorskip('rclpy')
+from conftest import private_context  # noqa: E402
 from irl_msd_ros.conversions import demonstration_to_msg  # noqa: E402
 from irl_msd_ros.core.expert import make_expert, sample_demonstrations  # noqa: E402
 from irl_msd_ros.core.extraction import extract_goals  # noqa: E402
 from irl_msd_ros.core.irl_msd import irl_msd, MsdOptions  # noqa: E402
 from irl_msd_ros.core.targets import estimate_targets  # noqa: E402
 from irl_msd_ros.core.task import DEFAULT_TASK  # noqa: E402
-from rclpy.context import Context  # noqa: E402
 from rclpy.executors import MultiThreadedExecutor  # noqa: E402
 from rclpy.parameter import Parameter  # noqa: E402
 
@@ -46,9 +46,7 @@ class Graph:
     """Nodes in a private context, spun by a background executor."""
 
     def __init__(self):
-        assert os.environ.get('ROS_AUTOMATIC_DISCOVERY_RANGE') == 'LOCALHOST'
-        self.context = Context()
-        rclpy.init(context=self.context, domain_id=20 + next(_domains) % 80)
+        self.context = private_context(20 + next(_domains) % 80)
         self.executor = MultiThreadedExecutor(num_threads=4, context=self.context)
         self.nodes = []
         self._thread = threading.Thread(target=self._spin, daemon=True)

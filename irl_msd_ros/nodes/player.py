@@ -27,6 +27,7 @@ import rclpy
 from rclpy.executors import ExternalShutdownException
 from rclpy.node import Node
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
+from rclpy.serialization import deserialize_message
 import yaml
 
 
@@ -73,15 +74,25 @@ class PlayerNode(Node):
         if not reader.complete:
             self.get_logger().warning(reader.problem)
         self._topic_publishers = {}
+        self._topic_classes = {}
         for topic, info in reader.topics.items():
             if wanted is not None and topic not in wanted:
                 continue
-            if not info.type_name:
-                self.get_logger().warning(f'skipping {topic}: no schema')
+            try:
+                if info.schema_encoding != 'ros2msg' or info.message_encoding != 'cdr':
+                    raise ValueError(f'encodings {info.schema_encoding!r}/'
+                                     f'{info.message_encoding!r}, expected ros2msg/cdr')
+                cls = message_class(info.type_name)
+                publisher = self.create_publisher(cls, topic,
+                                                  qos_from_yaml(info.offered_qos_profiles))
+            except Exception as error:  # noqa: B902 - rclpy raises its own name errors
+                # one bad topic (unknown type, invalid name) must not stop the others
+                self.get_logger().warning(f'skipping topic {topic!r}: {error}')
                 continue
-            self._topic_publishers[topic] = self.create_publisher(
-                message_class(info.type_name), topic, qos_from_yaml(info.offered_qos_profiles))
+            self._topic_publishers[topic] = publisher
+            self._topic_classes[topic] = cls
         self.messages = [m for m in self.messages if m.topic in self._topic_publishers]
+        self.skipped = 0
         self.done = False
         self.published = 0
         self._restart()
@@ -93,6 +104,24 @@ class PlayerNode(Node):
         self._index = 0
         self._wall_start = time.monotonic()
 
+    def _well_formed(self, message) -> bool:
+        """
+        Whether ``message.data`` is CDR of its topic's type (checked just before publishing).
+
+        Subscribers would otherwise receive bytes they cannot deserialize; a malformed
+        record is logged (the first ten) and skipped, and playback goes on.
+        """
+        try:
+            deserialize_message(message.data, self._topic_classes[message.topic])
+            return True
+        except Exception as error:  # noqa: B902 - the C deserializer raises various types
+            self.skipped += 1
+            if self.skipped <= 10:
+                self.get_logger().warning(
+                    f'skipping a malformed message on {message.topic} at '
+                    f'{message.log_time_ns} ns ({type(error).__name__}: {error})')
+            return False
+
     def _tick(self) -> None:
         if self.done:
             return
@@ -102,16 +131,18 @@ class PlayerNode(Node):
             message = self.messages[self._index]
             if self.rate > 0 and (message.log_time_ns - first) * 1e-9 / self.rate > elapsed:
                 break
-            self._topic_publishers[message.topic].publish(message.data)
             self._index += 1
-            self.published += 1
+            if self._well_formed(message):
+                self._topic_publishers[message.topic].publish(message.data)
+                self.published += 1
         if self._index >= len(self.messages):
             if self.loop and self.messages:
                 self._restart()
             else:
                 self.done = True
                 self._done_at = time.monotonic()
-                self.get_logger().info(f'done: {self.published} messages published')
+                self.get_logger().info(f'done: {self.published} messages published, '
+                                       f'{self.skipped} malformed skipped')
 
 
 def main(args=None):
