@@ -12,7 +12,7 @@ export ROS_AUTOMATIC_DISCOVERY_RANGE := LOCALHOST
 export ROS_DOMAIN_ID ?= 42
 export PYTHONDONTWRITEBYTECODE := 1
 
-.PHONY: demo test bench lint clean venv
+.PHONY: demo test bench soak report lint clean venv
 
 venv: $(STAMP)
 
@@ -34,6 +34,11 @@ bench: $(STAMP)
 	$(VPY) benchmarks/bench_core.py
 	$(VPY) benchmarks/bench_bags.py
 	$(VPY) benchmarks/bench_latency.py
+
+# Not part of `make test` (about 9 minutes): 10,000 demonstrations into a live inference
+# node; memory and latency per window of 1000.  Writes benchmarks/results_soak.json.
+soak: $(STAMP)
+	$(VPY) benchmarks/soak.py
 
 lint: $(STAMP)
 	$(VPY) -m flake8 irl_msd_ros test benchmarks

@@ -40,7 +40,6 @@ import rclpy  # noqa: E402
 from rclpy.context import Context  # noqa: E402
 from rclpy.executors import MultiThreadedExecutor  # noqa: E402
 from rclpy.parameter import Parameter  # noqa: E402
-from std_msgs.msg import Float64MultiArray  # noqa: E402
 from trajectory_msgs.msg import JointTrajectory  # noqa: E402
 
 
@@ -52,12 +51,6 @@ def measure(ignore_velocities: bool, count: int, period: float, domain: int) -> 
         Parameter('ignore_velocities', value=ignore_velocities)])
     probe = rclpy.create_node('latency_probe', context=context)
     publisher = probe.create_publisher(JointTrajectory, 'demonstrations', latched(1000))
-    arrivals = []
-    probe.create_subscription(Float64MultiArray, 'learned_reward',
-                              lambda _: arrivals.append((time.perf_counter(),
-                                                         node.last_solved_count,
-                                                         node.last_solve_seconds)),
-                              latched())
     executor.add_node(node)
     executor.add_node(probe)
     thread = threading.Thread(target=executor.spin, daemon=True)
@@ -81,6 +74,9 @@ def measure(ignore_velocities: bool, count: int, period: float, domain: int) -> 
     node.destroy_node()
     probe.destroy_node()
     context.try_shutdown()
+    # (publish time, demonstrations received behind it, solve seconds), stamped by the node
+    # right after it published the update
+    arrivals = list(node.publish_log)
     latency, solve = [], []
     for index in range(1, count):  # the first reward needs min_demos = 2
         hits = [(t, seconds) for t, n, seconds in arrivals if n >= index + 1]

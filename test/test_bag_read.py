@@ -319,3 +319,22 @@ def test_cli_simulate_info_recover_and_infer_equivalence(tmp_path):
             assert a[key] == b[key], key
     recovered = run_cli('bag', 'recover', bag, tmp_path / 'copy')
     assert recovered.returncode == 0 and 'recovered 6 messages' in recovered.stdout
+
+
+@pytest.mark.parametrize('type_name', ['antigravity/msg/Fly', 'os/msg/Path', 'this/msg/Zen',
+                                       'std_msgs/msg/Nope', '../x/msg/Y', 'a/b/c/d',
+                                       'std_msgs/msg/__class__', ''])
+def test_type_names_from_a_bag_never_import_arbitrary_modules(type_name):
+    from irl_msd_ros.bag_io import message_class
+    before = set(sys.modules)
+    with pytest.raises(ValueError):
+        message_class(type_name)
+    assert not {m for m in set(sys.modules) - before if m.split('.')[0] in
+                ('antigravity', 'this', 'os', 'x')}
+
+
+def test_indexed_message_types_resolve():
+    from irl_msd_ros.bag_io import message_class
+    from trajectory_msgs.msg import JointTrajectory
+    assert message_class('trajectory_msgs/msg/JointTrajectory') is JointTrajectory
+    assert message_class('trajectory_msgs/JointTrajectory') is JointTrajectory

@@ -100,8 +100,12 @@ class InferenceNode(Node):
         self.last_result = None
         self.last_reward_matrices = None
         self.last_solved_count = 0
-        """Demonstrations behind the last published reward."""
+        """Demonstrations (in the buffer) behind the last published reward."""
+        self.last_solved_received = 0
+        """Value of ``received`` when the last published reward's statistics were taken."""
         self.last_solve_seconds = 0.0
+        self.publish_log = deque(maxlen=1000)
+        """``(time.perf_counter(), received, solve seconds)`` after each published update."""
         self.last_iterations = 0
         receive_group = MutuallyExclusiveCallbackGroup()
         solver_group = MutuallyExclusiveCallbackGroup()
@@ -206,7 +210,7 @@ class InferenceNode(Node):
                     self.get_parameter('min_demos').value):
                 return
             self._dirty = False
-            count = self._estimator.count
+            count, received = self._estimator.count, self.received
             targets = self._estimator.targets(shrinkage=self._shrinkage)
             options, warm = self._options, self._warm_start
         started = time.perf_counter()
@@ -225,7 +229,9 @@ class InferenceNode(Node):
             if options is self._options:
                 self._warm_start = result.state
         self._publish(result)
+        self.publish_log.append((time.perf_counter(), received, elapsed))
         self.last_solved_count = count
+        self.last_solved_received = received
         self.last_solve_seconds = elapsed
         self.last_iterations = result.iterations
         self.solves += 1

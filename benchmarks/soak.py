@@ -1,0 +1,215 @@
+# Copyright 2026 The irl_msd_ros authors
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+"""
+Soak: stream many demonstrations into a live inference node and watch memory and latency.
+
+``make soak`` (10,000 demonstrations at 20 Hz, ``max_demos`` 200: about 9 minutes).  The
+node runs in-process on a MultiThreadedExecutor, in its own DDS domain on loopback; a
+probe publishes the demonstrations over DDS and timestamps every ``learned_reward``.
+
+Per window of demonstrations it reports the latency from a demonstration's publish to the
+first ``learned_reward`` whose statistics include it (p50, p99, max), the number of
+solves, the resident set size and the node's buffer length.  At the end it checks that
+the node's last reward equals an offline solve over the last ``max_demos`` demonstrations
+(the ring buffer's add/remove statistics have not drifted), and that memory after the
+first window stays within a bound.  Exit status 1 if either check fails.
+"""
+
+import argparse
+from collections import deque
+import json
+import os
+import threading
+import time
+
+# a benchmark is a private experiment: its DDS traffic never leaves loopback
+os.environ['ROS_AUTOMATIC_DISCOVERY_RANGE'] = 'LOCALHOST'
+
+from irl_msd_ros.conversions import demonstration_to_msg  # noqa: E402
+from irl_msd_ros.core.expert import make_expert, sample_demonstrations  # noqa: E402
+from irl_msd_ros.core.irl_msd import irl_msd  # noqa: E402
+from irl_msd_ros.core.targets import estimate_targets  # noqa: E402
+from irl_msd_ros.core.task import DEFAULT_TASK  # noqa: E402
+from irl_msd_ros.nodes.inference import InferenceNode, latched  # noqa: E402
+import numpy as np  # noqa: E402
+import rclpy  # noqa: E402
+from rclpy.context import Context  # noqa: E402
+from rclpy.executors import MultiThreadedExecutor  # noqa: E402
+from rclpy.parameter import Parameter  # noqa: E402
+from trajectory_msgs.msg import JointTrajectory  # noqa: E402
+
+
+def resident_mib() -> float:
+    """Resident set size of this process (MiB), from /proc."""
+    with open('/proc/self/status', encoding='ascii') as status:
+        for line in status:
+            if line.startswith('VmRSS:'):
+                return int(line.split()[1]) / 1024.0
+    return float('nan')
+
+
+def demonstration_batches(total: int, batch: int, seed: int):
+    """Expert demonstrations in batches (seeded per batch), without holding all of them."""
+    expert = make_expert(DEFAULT_TASK)
+    for start in range(0, total, batch):
+        yield sample_demonstrations(expert, min(batch, total - start), seed=seed + start)
+
+
+def soak(total: int, rate_hz: float, max_demos: int, window: int, seed: int,
+         domain: int) -> dict:
+    context = Context()
+    rclpy.init(context=context, domain_id=domain)
+    executor = MultiThreadedExecutor(num_threads=4, context=context)
+    node = InferenceNode(context=context, parameter_overrides=[
+        Parameter('max_demos', value=max_demos)])
+    probe = rclpy.create_node('soak_probe', context=context)
+    publisher = probe.create_publisher(JointTrajectory, 'demonstrations', latched(1000))
+    # (publish time, demonstrations received behind the reward), taken by the node right
+    # after it publishes; read from its bounded publish_log, consumed per window
+    arrivals = deque()
+    seen = [0.0]   # time of the newest entry already copied
+
+    def collect():
+        for entry in list(node.publish_log):
+            if entry[0] > seen[0]:
+                arrivals.append(entry[:2])
+                seen[0] = entry[0]
+    executor.add_node(node)
+    executor.add_node(probe)
+    thread = threading.Thread(target=executor.spin, daemon=True)
+    thread.start()
+    while publisher.get_subscription_count() == 0:
+        time.sleep(0.01)
+
+    period = 1.0 / rate_hz if rate_hz > 0 else 0.0
+    sent = []             # publish times of the current, not yet fully answered window(s)
+    first_unanswered = 0  # index (global) of sent[0]
+    recent = deque(maxlen=max_demos)   # the demonstrations the node should hold at the end
+    windows, index, started = [], 0, time.perf_counter()
+
+    def close_windows(final=False):
+        """Summarise every window whose demonstrations all have an answer."""
+        nonlocal first_unanswered
+        collect()
+        while len(sent) >= window or (final and sent):
+            size = min(window, len(sent))
+            last = first_unanswered + size   # received count that answers the window's last
+            answered = [(t, n) for t, n in arrivals if n >= first_unanswered + 1]
+            if not final and (not answered or answered[-1][1] < last):
+                return
+            latency = []
+            for k in range(size):
+                hit = next((t for t, n in answered if n >= first_unanswered + k + 1), None)
+                if hit is not None:
+                    latency.append(hit - sent[k])
+            latency = 1e3 * np.array(latency) if latency else np.array([np.nan])
+            windows.append({
+                'demonstrations': [first_unanswered + 1, last],
+                'answered': int(np.isfinite(latency).sum()),
+                'p50_ms': float(np.percentile(latency, 50)),
+                'p99_ms': float(np.percentile(latency, 99)),
+                'max_ms': float(np.max(latency)),
+                'solves': sum(1 for _, n in answered if n <= last),
+                'rss_mib': resident_mib(),
+                'buffer': len(node._buffer),
+                'elapsed_s': time.perf_counter() - started})
+            row = windows[-1]
+            print(f"  {row['demonstrations'][0]:6d}-{row['demonstrations'][1]:6d}: "
+                  f"p50 {row['p50_ms']:6.1f} ms  p99 {row['p99_ms']:6.1f} ms  max "
+                  f"{row['max_ms']:6.1f} ms  solves {row['solves']:4d}  RSS "
+                  f"{row['rss_mib']:6.1f} MiB  buffer {row['buffer']}", flush=True)
+            # drop what the next windows cannot need
+            while arrivals and arrivals[0][1] < last:
+                arrivals.popleft()
+            del sent[:size]
+            first_unanswered = last
+
+    next_time = time.perf_counter()
+    for batch in demonstration_batches(total, 500, seed):
+        for s, a in zip(batch.states, batch.actions):
+            message = demonstration_to_msg(s, a, DEFAULT_TASK.dt, index)
+            recent.append(s)
+            delay = next_time - time.perf_counter()
+            if delay > 0:
+                time.sleep(delay)
+            next_time += period
+            sent.append(time.perf_counter())
+            publisher.publish(message)
+            index += 1
+            close_windows()
+    deadline = time.monotonic() + 120
+    while node.last_solved_received < total and time.monotonic() < deadline:
+        time.sleep(0.01)
+    close_windows(final=True)
+
+    executor.remove_node(node)
+    executor.remove_node(probe)
+    executor.shutdown(timeout_sec=10)
+    thread.join(timeout=10)
+    task = DEFAULT_TASK
+    offline = irl_msd(task.dynamics(), task.initial_mean, task.initial_cov,
+                      estimate_targets(np.stack(recent)), node._options)
+    online = node.last_result
+    scale = np.abs(offline.state_linear).max()
+    difference = float(np.abs(online.state_linear - offline.state_linear).max() / scale)
+    summary = {'received': node.received, 'rejected': node.rejected, 'solves': node.solves,
+               'last_solved_received': node.last_solved_received,
+               'relative_difference_to_offline': difference}
+    node.destroy_node()
+    probe.destroy_node()
+    context.try_shutdown()
+    return {'demonstrations': total, 'rate_hz': rate_hz, 'max_demos': max_demos,
+            'window': window, 'windows': windows, 'summary': summary}
+
+
+def main(argv=None) -> int:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[1])
+    parser.add_argument('--demos', type=int, default=10000)
+    parser.add_argument('--rate', type=float, default=20.0, help='demonstrations per second')
+    parser.add_argument('--max-demos', type=int, default=200)
+    parser.add_argument('--window', type=int, default=1000)
+    parser.add_argument('--seed', type=int, default=100)
+    parser.add_argument('--rss-growth-mib', type=float, default=50.0,
+                        help='allowed RSS growth after the first window')
+    parser.add_argument('--json', default='benchmarks/results_soak.json')
+    args = parser.parse_args(argv)
+    domain = int(os.environ.get('ROS_DOMAIN_ID', '42'))
+    print(f'soak: {args.demos} demonstrations at {args.rate} Hz into an inference node '
+          f'with max_demos {args.max_demos}')
+    result = soak(args.demos, args.rate, args.max_demos, args.window, args.seed, domain)
+    windows, summary = result['windows'], result['summary']
+    growth = windows[-1]['rss_mib'] - windows[0]['rss_mib']
+    result['rss_growth_after_first_window_mib'] = growth
+    checks = {
+        'every demonstration received': summary['received'] == args.demos,
+        'every demonstration answered': sum(w['answered'] for w in windows) == args.demos,
+        'buffer bounded by max_demos': all(w['buffer'] <= args.max_demos for w in windows),
+        f'RSS growth after the first window <= {args.rss_growth_mib} MiB':
+            growth <= args.rss_growth_mib,
+        'last reward equals the offline solve (rel. 1e-5)':
+            summary['relative_difference_to_offline'] <= 1e-5}
+    result['checks'] = checks
+    print(f"{summary['received']} received, {summary['solves']} solves; RSS growth after the "
+          f'first window {growth:+.1f} MiB; last reward vs offline solve over the last '
+          f"{args.max_demos}: relative difference {summary['relative_difference_to_offline']:.1e}")
+    for name, ok in checks.items():
+        print(f"  {'ok  ' if ok else 'FAIL'} {name}")
+    with open(args.json, 'w', encoding='utf-8') as stream:
+        json.dump(result, stream, indent=1)
+    print(f'wrote {args.json}')
+    return 0 if all(checks.values()) else 1
+
+
+if __name__ == '__main__':
+    raise SystemExit(main())
