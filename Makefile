@@ -16,7 +16,8 @@ export PYTHONDONTWRITEBYTECODE := 1
 
 venv: $(STAMP)
 
-$(STAMP): requirements/base.txt requirements/test.txt requirements/ros.txt setup.py
+$(STAMP): requirements/base.txt requirements/test.txt requirements/ros.txt \
+		requirements/report.txt setup.py
 	test -x $(VPY) || $(PYTHON) -m venv $(VENV)
 	$(VPY) -m pip install --quiet --disable-pip-version-check \
 		-r requirements/ros.txt -r requirements/test.txt
@@ -34,6 +35,12 @@ bench: $(STAMP)
 	$(VPY) benchmarks/bench_core.py
 	$(VPY) benchmarks/bench_bags.py
 	$(VPY) benchmarks/bench_latency.py
+	$(VPY) benchmarks/summary.py
+
+# Chapter 5 of the thesis re-run (about 5 minutes): docs/results/README.md, results.json
+# and the figures.  matplotlib (the `report` extra) is installed with the environment.
+report: $(STAMP)
+	$(VENV)/bin/irl-msd reproduce --out docs/results
 
 # Not part of `make test` (about 9 minutes): 10,000 demonstrations into a live inference
 # node; memory and latency per window of 1000.  Writes benchmarks/results_soak.json.

@@ -23,7 +23,9 @@ setup(
                 'MaxCausalEnt-IRL baseline.',
     license='Apache-2.0',
     extras_require={
-        'test': ['pytest', 'hypothesis', 'flake8', 'rosbags', 'mcap-ros2-support'],
+        'test': ['pytest', 'hypothesis', 'flake8', 'rosbags', 'mcap-ros2-support',
+                 'matplotlib'],
+        'report': ['matplotlib'],
     },
     entry_points={
         'console_scripts': [

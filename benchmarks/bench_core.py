@@ -17,7 +17,8 @@ Benchmark of the numerical core (a script, not a test): ``make bench``.
 Measures in one process, on known expert statistics:
 
 1. the time per iteration of MSD-REG, MSD-ACL and MaxCausalEnt-IRL for
-   ``(T, N_a)`` in ``--sizes`` (default 50/3, 50/7, 1000/7);
+   ``(T, N_a)`` in ``--sizes`` (default: T in {50, 200, 1000} x N_a in {1, 3, 7}), over
+   ``--iterations`` iterations at T = 50 and proportionally fewer for longer horizons;
 2. on the default task, the iterations and wall time each method needs to get within 1%
    of the expert's expected reward, and within the gap MaxCausalEnt-IRL reaches after
    ``--maxent-iterations`` (default 10,000) iterations, with the ratios.
@@ -77,9 +78,10 @@ def per_iteration(sizes, repeat_iterations: int) -> list:
     for horizon, joints in sizes:
         task = make_task(horizon, joints)
         targets = make_expert(task).marginals
+        iterations = max(20, repeat_iterations * 50 // horizon)
         for method in ('msd-reg', 'msd-acl', 'maxcausalent'):
             run(task, targets, method, 2)  # warm-up
-            result, seconds = run(task, targets, method, repeat_iterations)
+            result, seconds = run(task, targets, method, iterations)
             count = max(result.iterations, 1)
             rows.append({'horizon': horizon, 'joints': joints, 'method': method,
                          'iterations': result.iterations,
@@ -168,7 +170,8 @@ def profile_evaluation(repeat: int = 300) -> dict:
 
 def main(argv=None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[1])
-    parser.add_argument('--sizes', default='50x3,50x7,1000x7',
+    parser.add_argument('--sizes', default=','.join(f'{t}x{j}' for t in (50, 200, 1000)
+                                                    for j in (1, 3, 7)),
                         help='comma-separated TxN_a pairs')
     parser.add_argument('--iterations', type=int, default=200,
                         help='iterations per timing run')

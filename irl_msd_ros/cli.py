@@ -21,6 +21,8 @@ The ``irl-msd`` command line.
   demonstrations as a rosbag2-compatible bag.
 - ``irl-msd bag info BAG`` and ``irl-msd bag recover IN OUT``.
 - ``irl-msd demo [--out BAG]`` runs the five-node graph on the default task.
+- ``irl-msd reproduce [--out DIR] [--quick]`` re-runs the thesis' chapter 5 (tables,
+  figures, a README comparing each number; needs the ``report`` extra).
 
 User errors (bad arguments, files, bags) exit with status 2 and one line on stderr.
 """
@@ -108,6 +110,14 @@ def build_parser() -> argparse.ArgumentParser:
     demo.add_argument('--seed', type=int, default=0, help='seed (default 0)')
     demo.add_argument('--period', type=_positive_float, default=0.05,
                       help='seconds between demonstrations (default 0.05)')
+    reproduce = commands.add_parser(
+        'reproduce', help="re-run the thesis' chapter 5 evaluation: tables, figures, README")
+    reproduce.add_argument('--out', default='docs/results',
+                           help='directory for README.md, results.json and the PNG figures '
+                           '(default docs/results)')
+    reproduce.add_argument('--quick', action='store_true',
+                           help='3 sample sets and a few iterations (a smoke run, minutes '
+                           'become seconds; the numbers are not the report\'s)')
     bag = commands.add_parser('bag', help='inspect or repair bags')
     bag_commands = bag.add_subparsers(dest='bag_command', metavar='ACTION',
                                       parser_class=_Parser)
@@ -429,6 +439,20 @@ def format_bag_info(info: dict) -> str:
     return '\n'.join(lines)
 
 
+def command_reproduce(args) -> int:
+    try:
+        import matplotlib  # noqa: F401 - checked before minutes of computing
+    except ImportError:
+        raise UserError("the report needs matplotlib: pip install 'irl_msd_ros[report]' "
+                        '(make report installs it)') from None
+    from irl_msd_ros.report import reproduce, ReportConfig
+    config = ReportConfig.quick() if args.quick else ReportConfig()
+    command = 'irl-msd reproduce' + (' --quick' if args.quick else '') + f' --out {args.out}'
+    reproduce(args.out, config, command=command,
+              log=lambda message: print(message, file=sys.stderr, flush=True))
+    return 0
+
+
 def write_json(result: dict, path: str | None) -> None:
     """Write ``result`` to ``path`` ('-' = stdout); nothing when ``path`` is None."""
     if path is None:
@@ -455,6 +479,8 @@ def main(argv=None) -> int:
             return command_simulate(args)
         if args.command == 'bag':
             return command_bag(args)
+        if args.command == 'reproduce':
+            return command_reproduce(args)
         if args.command == 'demo':
             if args.demos < 2:
                 raise UserError('--demos must be at least 2')
