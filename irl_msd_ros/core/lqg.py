@@ -120,9 +120,10 @@ def backward_pass(dynamics: LinearGaussianDynamics, reward: QuadraticReward, *,
         solution[t] = x
         chol[t] = c
         Wt = Q[m:, m:] - Q[:m, m:].T @ x
-        Wt += Wt.T
-        Wt *= 0.5
-        W[t] = Wt
+        # symmetrised every step: with ill-conditioned targets an unsymmetrised
+        # recursion loses all accuracy within tens of steps (math section 6)
+        np.add(Wt, Wt.T, out=W[t])
+        W[t] *= 0.5
     gains = -solution
     chol = np.tril(chol)  # dposv leaves the other triangle of its input in place
     Q_aa = chol @ np.swapaxes(chol, 1, 2)
@@ -184,12 +185,14 @@ def state_marginals(dynamics: LinearGaussianDynamics, policy: LinearGaussianPoli
     cov = np.empty((T, dynamics.n_state, dynamics.n_state))
     mean[0] = initial_mean
     cov[0] = initial_cov
+    matmul, add = np.matmul, np.add
     for t in range(T - 1):
-        mean[t + 1] = closed_loop[t] @ mean[t] + offset[t]
-        S = closed_loop[t] @ cov[t] @ closed_loop_T[t] + noise[t]
-        np.add(S, S.T, out=cov[t + 1])
-        cov[t + 1] *= 0.5
-    return GaussianSequence(mean, cov)
+        add(closed_loop[t] @ mean[t], offset[t], out=mean[t + 1])
+        add(matmul(closed_loop[t], cov[t]) @ closed_loop_T[t], noise[t], out=cov[t + 1])
+    # Rounding leaves A S A' asymmetric at the 1e-16 relative level; that asymmetric part
+    # propagates through the same linear map as S itself, so it stays at that relative
+    # level: symmetrise once, batched, instead of twice per step.
+    return GaussianSequence(mean, symmetrize(cov))
 
 
 def second_moments(marginals: GaussianSequence, policy: LinearGaussianPolicy) -> FloatArray:
