@@ -55,6 +55,7 @@ THESIS = {
 }
 TABLE_STEPS = THESIS['table_5_1']['steps']   # 1-based, as in the thesis
 WINDOWS = ((20, 27), (45, 50))               # steps shown around the via points (Fig 5.6)
+ACL_FIGURE_SIGMA = 10.0   # MSD-ACL's sigma0^2 in Figures 5.3 and 5.4, as in the thesis
 
 
 @dataclass(frozen=True)
@@ -64,7 +65,7 @@ class ReportConfig:
     sets: int = 20
     samples: int = 7
     reg_sigmas: tuple = (1e3, 1e4, 1e5)
-    acl_sigmas: tuple = (10.0, 100.0, 1000.0)
+    acl_sigmas: tuple = (1.0, 10.0, 100.0, 1000.0)
     known_iterations: int = 5000
     """MSD iterations on known statistics (the thesis shows 5000)."""
     maxent_iterations: int = 10000
@@ -76,7 +77,8 @@ class ReportConfig:
 
     @classmethod
     def quick(cls) -> 'ReportConfig':
-        return cls(sets=3, reg_sigmas=(1e4,), acl_sigmas=(1000.0,), known_iterations=30,
+        return cls(sets=3, reg_sigmas=(1e4,), acl_sigmas=(ACL_FIGURE_SIGMA, 1000.0),
+                   known_iterations=30,
                    maxent_iterations=60, sample_iterations=20)
 
 
@@ -135,19 +137,37 @@ def _task_space_first(task: Task, mean, cov) -> dict:
 
 
 def _goal_rows(task: Task, state_cost, state_linear) -> dict:
-    """First task-space goal coordinate and its weight (``R^TS[0, 0]``) per step."""
+    """
+    First task-space goal coordinate and two weights of it per step.
+
+    ``weight`` is ``R^TS[0, 0]`` with the velocity maximised out (what the package reports,
+    math section 6); ``weight_position_block`` maps the plain position block ``R_xx`` to
+    task space.  They differ when the reward sits on ``x + c v`` (a predictive reward): a
+    rank-deficient ``R`` whose velocity can cancel any position error has zero weight in
+    the first sense and a large one in the second.
+    """
     goals = extract_goals(state_cost, state_linear, task.projection)
+    pinv = np.linalg.pinv(task.projection)
+    joints = task.joints
+    block = np.einsum('ji,tjk,kl->til', pinv, state_cost[:, :joints, :joints], pinv)
     return {'goal': goals.goals_task[:, 0].tolist(),
             'weight': goals.weights_task[:, 0, 0].tolist(),
-            'critical_steps': [int(t) + 1 for t in goals.critical_steps]}
+            'weight_position_block': block[:, 0, 0].tolist(),
+            'critical_steps': [int(t) for t in goals.critical_steps]}
 
 
 def _sparsity(weights, via_steps) -> float:
-    """Smallest via-point weight over the median weight of all other steps."""
+    """Smallest via-point weight over the median |weight| of all other steps."""
     weights = np.asarray(weights)
     via = [s - 1 for s in via_steps]
     others = np.delete(weights, via)
     return float(min(weights[via]) / max(np.median(np.abs(others)), 1e-300))
+
+
+def _via_share(weights, via_steps) -> float:
+    """Share of the total |weight| that sits on the via-point steps themselves."""
+    weights = np.abs(np.asarray(weights))
+    return float(weights[[s - 1 for s in via_steps]].sum() / max(weights.sum(), 1e-300))
 
 
 def known_statistics(task: Task, expert: Expert, config: ReportConfig, log) -> dict:
@@ -175,20 +195,26 @@ def known_statistics(task: Task, expert: Expert, config: ReportConfig, log) -> d
         if method == 'msd-reg' and sigma == config.table_sigma:
             out['goals']['msd-reg'] = _goal_rows(task, scored.state_cost, scored.state_linear)
             out['distributions']['msd-reg final'] = controller_distribution(task, scored.reward)
-        if method == 'msd-acl' and sigma == min(config.acl_sigmas):
+        if method == 'msd-acl' and sigma == ACL_FIGURE_SIGMA:
             out['distributions']['msd-acl final'] = controller_distribution(task, scored.reward)
     # iteration 1, literal (the thesis' update): Fig 5.3's red curves
-    for method, sigma in (('msd-reg', config.table_sigma), ('msd-acl', min(config.acl_sigmas))):
+    for method, sigma in (('msd-reg', config.table_sigma), ('msd-acl', ACL_FIGURE_SIGMA)):
         first = irl_msd(task.dynamics(), task.initial_mean, task.initial_cov, targets,
                         MsdOptions(method=method, sigma0_sq=sigma, step='literal',
                                    max_iterations=1))
         out['distributions'][f'{method} iteration 1'] = controller_distribution(task,
                                                                                 first.reward)
-    literal = irl_msd(task.dynamics(), task.initial_mean, task.initial_cov, targets,
-                      MsdOptions(sigma0_sq=1e3, step='literal', max_iterations=1))
-    goals = extract_goals(literal.state_cost, literal.state_linear, task.projection)
-    out['literal_iteration_1_sigma1e3'] = {
-        'goal_25': float(goals.goals_task[24, 0]), 'goal_50': float(goals.goals_task[49, 0])}
+    # the literal first MSD-REG update, the thesis' best iterate, per sigma0^2
+    out['literal_iteration_1'] = {}
+    for sigma in sorted(set(config.reg_sigmas) | {1e3}):
+        literal = _scored_msd(task, targets, MsdOptions(sigma0_sq=sigma, step='literal',
+                                                        max_iterations=1))
+        goals = extract_goals(literal.state_cost, literal.state_linear, task.projection)
+        out['literal_iteration_1'][f'{sigma:g}'] = {
+            'gap': float(_gap(literal.history['expected_true_reward'][1],
+                              expert.expected_reward)),
+            'goals': [float(goals.goals_task[s - 1, 0]) for s in
+                      (v.step for v in task.via_points)]}
 
     log(f'known statistics: MaxCausalEnt-IRL, {config.maxent_iterations} iterations')
     maxent_options = MaxEntOptions(max_iterations=config.maxent_iterations, tolerance=1e-300)
@@ -249,6 +275,7 @@ def from_samples(task: Task, expert: Expert, config: ReportConfig, log) -> dict:
              'maxcausalent': []}
     goals = {'msd-reg positions': [], 'msd-reg full': [], 'maxcausalent': []}
     weights = {key: [] for key in goals}
+    blocks = {key: [] for key in goals}
     maxent_status = []
     for seed in out['seeds']:
         log(f'samples: set {seed + 1}/{config.sets}')
@@ -269,6 +296,7 @@ def from_samples(task: Task, expert: Expert, config: ReportConfig, log) -> dict:
             rows = _goal_rows(task, result.state_cost, result.state_linear)
             goals[f'msd-reg {name}'].append(rows['goal'])
             weights[f'msd-reg {name}'].append(rows['weight'])
+            blocks[f'msd-reg {name}'].append(rows['weight_position_block'])
         for name, positions, sigma in (('full', False, 10.0), ('positions', True, 1.0)):
             result = _scored_msd(task, targets, MsdOptions(
                 method='msd-acl', sigma0_sq=sigma, ignore_velocities=positions,
@@ -283,6 +311,7 @@ def from_samples(task: Task, expert: Expert, config: ReportConfig, log) -> dict:
         rows = _goal_rows(task, result.state_cost, result.state_linear)
         goals['maxcausalent'].append(rows['goal'])
         weights['maxcausalent'].append(rows['weight'])
+        blocks['maxcausalent'].append(rows['weight_position_block'])
 
     def mean_2sd(values):
         values = np.asarray(values, dtype=float)
@@ -298,7 +327,9 @@ def from_samples(task: Task, expert: Expert, config: ReportConfig, log) -> dict:
                           'median': np.median(v, axis=0).tolist(),
                           'two_sd': (2 * np.std(v, axis=0, ddof=1)).tolist()
                           if len(v) > 1 else [0.0] * task.horizon,
-                          'weight_median': np.median(weights[key], axis=0).tolist()}
+                          'weight_median': np.median(weights[key], axis=0).tolist(),
+                          'weight_position_block_median':
+                              np.median(blocks[key], axis=0).tolist()}
                     for key, v in goals.items()}
     out['maxent_status'] = {status: maxent_status.count(status)
                             for status in sorted(set(maxent_status))}
@@ -430,7 +461,8 @@ def plot(data: dict, out: Path) -> list:
 
     # 5.4: MSD vs MaxCausalEnt, iteration and wall time
     fig, axes = plt.subplots(1, 2, figsize=(11, 3.8))
-    chosen = [key for key in known['curves'] if key.startswith('msd-acl')][:1]
+    chosen = list(dict.fromkeys([f'msd-acl {ACL_FIGURE_SIGMA:g}',
+                                 f"msd-acl {max(data['config']['acl_sigmas']):g}"]))
     chosen += [f"msd-reg {data['config']['table_sigma']:g}"] + ['maxcausalent']
     for key in chosen:
         curve = known['curves'][key]
@@ -473,28 +505,30 @@ def plot(data: dict, out: Path) -> list:
                 top.plot([s for s in truth if lo <= s <= hi],
                          [truth[s] for s in truth if lo <= s <= hi], 'k*', ms=12,
                          label='true via point')
-                top.set_yscale('symlog', linthresh=30)
+                if np.max(np.abs(g)) > 200:   # wild goals (as in the thesis' MaxCausalEnt)
+                    top.set_yscale('symlog', linthresh=30)
                 top.set_title(f'{label}, steps {lo}-{hi}')
                 top.legend(fontsize=7)
                 top.grid(True, alpha=0.3)
                 bottom.bar(window, np.maximum(w, 1e-12), color='tab:orange')
                 bottom.set_yscale('log')
-                bottom.set_ylabel('weight R^TS[0,0]', fontsize=8)
+                bottom.set_ylabel('weight (P+\' R_xx P+)[0,0]', fontsize=7)
                 bottom.set_xlabel('time step')
         save(fig, name)
 
     truth = dict(zip(THESIS['table_5_1']['steps'], THESIS['table_5_1']['actual']))
     truth = {s: v for s, v in truth.items() if v}
     goals_figure('fig_5_6_goals_known.png', [
-        ('MSD-REG', known['goals']['msd-reg']['goal'], known['goals']['msd-reg']['weight']),
+        ('MSD-REG', known['goals']['msd-reg']['goal'],
+         known['goals']['msd-reg']['weight_position_block']),
         ('MaxCausalEnt-IRL', known['goals']['maxcausalent']['goal'],
-         known['goals']['maxcausalent']['weight'])], truth)
+         known['goals']['maxcausalent']['weight_position_block'])], truth)
     sg = samples['goals']
     goals_figure('fig_5_9_goals_samples.png', [
         ('MSD-REG, positions (median of sets)', sg['msd-reg positions']['median'],
-         sg['msd-reg positions']['weight_median']),
+         sg['msd-reg positions']['weight_position_block_median']),
         ('MaxCausalEnt-IRL (median of sets)', sg['maxcausalent']['median'],
-         sg['maxcausalent']['weight_median'])], truth)
+         sg['maxcausalent']['weight_position_block_median'])], truth)
 
     # 5.7 and 5.8
     demos_value = samples['table_5_2']['expert demonstrations']['mean']
@@ -558,10 +592,96 @@ def summary(data: dict) -> dict:
                      'iterations_to_1pct': int(hits[0]) if hits.size else None,
                      'ms_per_iteration': curve['ms_per_iteration']}
     via = data['via_steps']
-    sparsity = {key: _sparsity(goals['weight'], via) for key, goals in known['goals'].items()}
+    sparsity = {key: {'velocity_maximised': _sparsity(goals['weight'], via),
+                      'position_block': _sparsity(goals['weight_position_block'], via),
+                      'via_share_velocity_maximised': _via_share(goals['weight'], via),
+                      'via_share_position_block': _via_share(goals['weight_position_block'],
+                                                             via)}
+                for key, goals in known['goals'].items()}
     return {'convergence': rows, 'sparsity': sparsity,
             'time_to_target': known['time_to_target'],
             'table_5_2': samples['table_5_2']}
+
+
+def claims(data: dict) -> list:
+    """
+    The thesis' qualitative claims of chapter 5, each checked on this run.
+
+    :return: ``[(claim, what was measured, reproduced: bool)]``.
+    """
+    known, samples = data['known'], data['samples']
+    head = summary(data)
+    conv = head['convergence']
+    via = data['via_steps']
+    truth = {s: v for s, v in zip(THESIS['table_5_1']['steps'], THESIS['table_5_1']['actual'])
+             if v}
+    out = []
+    acl = {k: v for k, v in conv.items() if k.startswith('msd-acl')}
+    reg = {k: v for k, v in conv.items() if k.startswith('msd-reg')}
+    out.append(('MSD-ACL converges to the expert\'s expected reward (Fig. 5.2)',
+                ', '.join(f"{k}: final gap {100 * v['final_gap']:.2f}%" for k, v in acl.items()),
+                all(v['final_gap'] < 0.01 for v in acl.values())))
+    speeds = [v['iterations_to_1pct'] for v in acl.values()]
+    out.append(('MSD-ACL converges faster from a larger sigma0^2 (Fig. 5.2)',
+                'iterations to 1%: ' + ', '.join(f"{k}: {v['iterations_to_1pct']}"
+                                                 for k, v in acl.items()),
+                None not in speeds and all(a >= b for a, b in zip(speeds, speeds[1:]))))
+    literal = known['literal_iteration_1']
+    pairs = [(f'{v["sigma0_sq"]:g}', conv[k]['final_gap']) for k, v in known['curves'].items()
+             if k in reg]
+    out.append(('MSD-REG is best after its first iteration and then converges to a slightly '
+                'worse solution (Fig. 5.2)',
+                ', '.join(f"sigma0^2 {s}: iteration 1 {100 * literal[s]['gap']:.2f}%, fixed "
+                          f"point {100 * g:.2f}%" for s, g in pairs if s in literal),
+                all(literal[s]['gap'] < g for s, g in pairs if s in literal)))
+    ttt = known['time_to_target']
+    faster = [v['speedup'] for k, v in ttt.items() if k.startswith('msd-') and
+              isinstance(v, dict) and v.get('speedup')]
+    out.append(('MSD-ACL converges significantly faster than MaxCausalEnt-IRL (Fig. 5.4)',
+                f"to MaxCausalEnt-IRL's final gap: best speedup {max(faster, default=0):.0f}x "
+                'in wall time', bool(faster) and max(faster) > 10))
+    reg_goals = known['goals']['msd-reg']['goal']
+    errors = {s: abs(reg_goals[s - 1] - v) / abs(v) for s, v in truth.items()}
+    out.append(('MSD-REG recovers the true goals at the critical steps (Table 5.1)',
+                ', '.join(f'step {s}: {reg_goals[s - 1]:.4f} (true {truth[s]})' for s in truth),
+                all(e < 0.005 for e in errors.values())))
+    maxent_goals = known['goals']['maxcausalent']['goal']
+    wrong = {s: abs(maxent_goals[s - 1] - v) / abs(v) for s, v in truth.items()}
+    out.append(('MaxCausalEnt-IRL learns wrong goals at the critical steps (Table 5.1)',
+                ', '.join(f'step {s}: {maxent_goals[s - 1]:.4f}' for s in truth),
+                any(e > 0.05 for e in wrong.values())))
+    sp = head['sparsity']
+    out.append(('MSD-REG\'s reward is sparser than MaxCausalEnt-IRL\'s (Fig. 5.6, 5.9)',
+                f"min via weight / median other, velocity maximised out: "
+                f"{sp['msd-reg']['velocity_maximised']:.0f}x vs "
+                f"{sp['maxcausalent']['velocity_maximised']:.2g}x; position block: "
+                f"{sp['msd-reg']['position_block']:.0f}x vs "
+                f"{sp['maxcausalent']['position_block']:.0f}x",
+                sp['msd-reg']['velocity_maximised'] > sp['maxcausalent']['velocity_maximised']
+                and sp['msd-reg']['position_block'] > sp['maxcausalent']['position_block']))
+    table = samples['table_5_2']
+    out.append(('From samples, MSD-REG does better ignoring the velocities (Table 5.2)',
+                f"{table['ignoring velocities']['mean']:.0f} vs "
+                f"{table['matching velocities']['mean']:.0f}",
+                table['ignoring velocities']['mean'] > table['matching velocities']['mean']))
+    curves = samples['curves']
+    full, positions = curves['msd-acl full']['mean'], curves['msd-acl positions']['mean']
+    out.append(('From samples, MSD-ACL ignoring velocities converges slower but to a better '
+                'solution (Fig. 5.7)',
+                f'after {len(full) - 1} iterations: positions only {positions[-1]:.0f}, full '
+                f'state {full[-1]:.0f}', positions[-1] > full[-1]))
+    maxent = curves['maxcausalent']['mean']
+    out.append(('From samples, MSD-ACL converges faster than MaxCausalEnt-IRL (Fig. 5.8)',
+                f'after {len(full) - 1} iterations: MSD-ACL {full[-1]:.0f}, MaxCausalEnt-IRL '
+                f'{maxent[-1]:.0f}', full[-1] > maxent[-1]))
+    goals = samples['goals']['msd-reg positions']
+    out.append(('From samples, MSD-REG approximately recovers the goals at the critical '
+                'steps (Table 5.3)',
+                ', '.join(f"step {s}: {goals['mean'][s - 1]:.2f} ± {goals['two_sd'][s - 1]:.2f}"
+                          for s in via),
+                all(abs(goals['mean'][s - 1] - truth[s]) / abs(truth[s]) < 0.05
+                    for s in via if s in truth)))
+    return out
 
 
 def write_readme(data: dict, out: Path, command: str) -> Path:
@@ -652,22 +772,40 @@ def write_readme(data: dict, out: Path, command: str) -> Path:
         _thesis_cells(THESIS['table_5_1']['maxcausalent'], via) + ' |',
         '| **MaxCausalEnt-IRL (here)** | ' +
         _goal_cells(known['goals']['maxcausalent']['goal'], via) + ' |',
-        '| weight R^TS[0,0], MSD-REG | ' +
-        ' | '.join(f"{known['goals']['msd-reg']['weight'][s - 1]:.3g}" for s in TABLE_STEPS)
-        + ' |',
-        '| weight R^TS[0,0], MaxCausalEnt-IRL | ' +
-        ' | '.join(f"{known['goals']['maxcausalent']['weight'][s - 1]:.3g}"
-                   for s in TABLE_STEPS) + ' |',
+    ]
+    for key, label in (('msd-reg', 'MSD-REG'), ('maxcausalent', 'MaxCausalEnt-IRL')):
+        for field, name in (('weight', 'velocity maximised out'),
+                            ('weight_position_block', 'position block')):
+            lines.append(f'| weight, {name}, {label} | ' + ' | '.join(
+                f"{known['goals'][key][field][s - 1]:.3g}" for s in TABLE_STEPS) + ' |')
+    sp = head['sparsity']
+    lines += [
         '',
-        'Sparsity (smallest via-point weight / median weight of the other steps): MSD-REG '
-        f"{head['sparsity']['msd-reg']:.0f}x, MaxCausalEnt-IRL "
-        f"{head['sparsity']['maxcausalent']:.0f}x. Critical steps found by the heuristic "
-        f"(`extract_goals`): MSD-REG {known['goals']['msd-reg']['critical_steps']}, "
+        'Weights are the first diagonal entry of the task-space weight, either with the '
+        'velocity maximised out, `P+\' (R_xx - R_xv R_vv^+ R_vx) P+` (what the package '
+        'reports), or of the position block alone, `P+\' R_xx P+`. Sparsity (smallest '
+        'via-point weight / median |weight| of the other steps): MSD-REG '
+        f"{sp['msd-reg']['velocity_maximised']:.0f}x / {sp['msd-reg']['position_block']:.0f}x,"
+        f" MaxCausalEnt-IRL {sp['maxcausalent']['velocity_maximised']:.2g}x / "
+        f"{sp['maxcausalent']['position_block']:.0f}x. Share of the total weight on the "
+        'via-point steps themselves: MSD-REG '
+        f"{100 * sp['msd-reg']['via_share_velocity_maximised']:.0f}% / "
+        f"{100 * sp['msd-reg']['via_share_position_block']:.0f}%, MaxCausalEnt-IRL "
+        f"{100 * sp['maxcausalent']['via_share_velocity_maximised']:.0f}% / "
+        f"{100 * sp['maxcausalent']['via_share_position_block']:.0f}%. Critical steps "
+        'found by the '
+        f"heuristic (`extract_goals`): MSD-REG {known['goals']['msd-reg']['critical_steps']}, "
         f"MaxCausalEnt-IRL {known['goals']['maxcausalent']['critical_steps']}.",
         '',
-        f"Literal MSD-REG, iteration 1, sigma0^2 = 1000: goals "
-        f"{known['literal_iteration_1_sigma1e3']['goal_25']:.5f} (step 25) and "
-        f"{known['literal_iteration_1_sigma1e3']['goal_50']:.5f} (step 50).",
+        "The literal MSD-REG update's first iterate (the thesis' update, before any damping):",
+        '',
+        '| sigma0^2 | gap | goal step ' + ' | goal step '.join(str(v) for v in via) + ' |',
+        '|---|---|' + '---|' * len(via),
+    ]
+    for sigma_key, entry in known['literal_iteration_1'].items():
+        lines.append(f"| {sigma_key} | {100 * entry['gap']:.3f}% | " +
+                     ' | '.join(f'{g:.5f}' for g in entry['goals']) + ' |')
+    lines += [
         '',
         '![goals, known statistics](fig_5_6_goals_known.png)',
         '',
@@ -746,7 +884,11 @@ def write_readme(data: dict, out: Path, command: str) -> Path:
         '![MSD-ACL vs MaxCausalEnt-IRL from samples](fig_5_8_acl_vs_maxent_samples.png)',
         '',
     ]
-    lines += DIFFERENCES
+    lines += ["## The thesis' claims, checked on this run", '',
+              '| claim | measured here | reproduced |', '|---|---|---|']
+    for claim, measured, ok in claims(data):
+        lines.append(f"| {claim} | {measured} | {'yes' if ok else '**no**'} |")
+    lines += [''] + DIFFERENCES
     path = out / 'README.md'
     path.write_text('\n'.join(lines) + '\n', encoding='utf-8')
     return path
@@ -756,33 +898,38 @@ DIFFERENCES = [
     '## Why the numbers differ from the thesis',
     '',
     '- **Unstated task parameters.** The thesis gives the dynamics, horizon, action cost '
-    'and via-point steps and goals (first coordinate), not the noise, the via-point '
+    'and via-point steps and first goal coordinates, not the noise, the via-point '
     'weights, the projection, the other coordinates or the initial state. The default task '
-    'fixes them so that the expert\'s expected reward has the thesis\' order of magnitude; '
-    'absolute rewards and the size of MaxCausalEnt-IRL\'s off-via-point goals depend on them.',
-    '- **Damping.** The literal MSD-REG update is not a contraction (its linearisation has '
-    'an eigenvalue near -14 at sigma0^2 = 1e4): iterating it diverges here, whereas the '
-    'thesis reports a converged MSD-REG after 5000 iterations. This implementation takes '
-    'an adaptive step (a line search on the MSD objective with a damped fallback) that '
-    'reaches the fixed point of the damped iteration. That fixed point does not depend on '
-    'the damping, so MSD-REG\'s "final" numbers are those of the fixed point, and the '
-    '"iteration 1" numbers are those of the literal first update (the thesis\' best '
-    'iterate).',
-    '- **Clipping.** MSD-ACL clips the Schur complement of the state cost and re-centres '
-    'it (`r += 2 (S_clipped - S) mu_p`), so a clipped step changes the covariance only. With '
-    'clipping as literally written, ACL stalls or diverges above sigma0^2 = 10; re-centred '
-    'it is stable from 10 to 1000, and larger sigma0^2 converges faster, as the thesis '
-    'reports.',
-    '- **MaxCausalEnt-IRL** uses the goal parametrisation `r_t = 2 L L\' g_t`, `L = I`, '
-    '`g` = target means, learning rate 1e-4 adapted by x1.01 / x0.5 (the thesis gives the '
-    'adaptation factors only). Its initialisation and rate decide how far it gets in a '
-    'fixed number of iterations, so its gap after 10,000 iterations is not comparable '
-    'number for number. With 7 samples its dual can be unbounded below (a sample covariance '
-    'smaller than the process noise is reachable by no policy); the status per set above '
-    'says where that happened.',
-    '- **Shrinkage.** Sample covariances get OAS shrinkage of the correlation and a '
-    'relative eigenvalue floor (1e-9); the thesis does not say how it handled 7-sample '
-    'covariances of a 6-dimensional state.',
+    'fixes them (package README, "Task file") so that the expert\'s expected reward has the '
+    'thesis\' order of magnitude; absolute rewards and the gaps depend on them.',
+    '- **Damping.** The literal MSD-REG update is not a contraction (its linearisation at the '
+    'fixed point has an eigenvalue near -14 at sigma0^2 = 1e4, so iterating it diverges '
+    'here; `test/test_core_irl_msd.py` shows it). This implementation takes an adaptive step '
+    '(a line search on the MSD objective with a damped fallback) that reaches the fixed '
+    'point of the damped iteration, which does not depend on the damping. MSD-REG\'s '
+    '"final" numbers are that fixed point; the literal first iterate is listed separately. '
+    'The thesis does not say how its MSD-REG iterated for 5000 iterations.',
+    '- **Clipping.** MSD-ACL clips the Schur complement of the state cost and re-centres it '
+    '(`r += 2 (S_clipped - S) mu_p`), so that a clipped step changes the covariance only '
+    '(the thesis clips `R_t` and keeps `r_t`). This is what makes sigma0^2 = 100 and 1000 '
+    'usable for MSD-ACL; the thesis shows 1 and 10 and reports instabilities for higher '
+    'values.',
+    '- **MaxCausalEnt-IRL** uses the goal parametrisation `r_t = 2 L L\' g_t` starting from '
+    '`L = I` and `g` = the target means, learning rate 1e-4 adapted by x1.01 / x0.5 (the '
+    'thesis gives only the adaptation factors). With goals as parameters, a goal moves only '
+    'as far as its gradient takes it, so the goals stay near the expert\'s mean trajectory; '
+    'the thesis\' goals of 1.2e5 and -7.9e5 are what `g = R^+ r / 2` gives when `R` is '
+    'near zero, as in an `(R, r)` parametrisation (the likely reason, not a certainty). Its '
+    'gap after a fixed number of iterations depends on the initialisation and rate, so it is '
+    'not comparable number for number. With 7 samples its dual can be unbounded below (a '
+    'sample covariance smaller than the process noise is reachable by no policy): the '
+    'status per set above says whether that happened.',
+    '- **Weights.** MaxCausalEnt-IRL\'s learned `R_t` is rank deficient at the via points '
+    '(cost on `x + c v`), so its weight with the velocity maximised out is zero there; both '
+    'weight mappings are therefore shown.',
+    '- **Shrinkage.** Sample covariances get OAS shrinkage of the correlation and a relative '
+    'eigenvalue floor (1e-9); the thesis does not say how it handled 7-sample covariances of '
+    'a 6-dimensional state.',
     '- **Step 1.** `p_1` is fixed, so MSD sets the state terms of step 1 to zero.',
 ]
 

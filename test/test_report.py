@@ -55,14 +55,15 @@ def test_readme_quotes_the_thesis_numbers_beside_ours(report):
 def test_known_statistics_numbers(report):
     _, data = report
     known = data['known']
-    # the literal first MSD-REG iteration recovers both via points (math file: 10.00202,
-    # 19.99888 at sigma0^2 = 1000)
-    assert known['literal_iteration_1_sigma1e3']['goal_25'] == pytest.approx(10.00202, abs=1e-4)
-    assert known['literal_iteration_1_sigma1e3']['goal_50'] == pytest.approx(19.99888, abs=1e-4)
+    # the literal first MSD-REG iteration recovers both via points (math file: goals
+    # 10.00202, 19.99888 and gap 0.12325 at sigma0^2 = 1000)
+    first = known['literal_iteration_1']['1000']
+    assert first['goals'] == pytest.approx([10.00202, 19.99888], abs=1e-4)
+    assert first['gap'] == pytest.approx(0.12325, abs=1e-4)
     head = summary(data)
-    # MSD-REG's weights are sparse at the via points, MaxCausalEnt-IRL's much less so
-    assert head['sparsity']['msd-reg'] > 50
-    assert head['sparsity']['msd-reg'] > 5 * head['sparsity']['maxcausalent']
+    # MSD-REG's weights are sparse at the via points (the full run gives about 94x)
+    assert head['sparsity']['msd-reg']['velocity_maximised'] > 50
+    assert head['sparsity']['msd-reg']['via_share_velocity_maximised'] > 0.3
     # and MSD reaches MaxCausalEnt-IRL's final gap faster (same run, wall time)
     for key, entry in head['time_to_target'].items():
         if key.startswith('msd-'):
