@@ -56,6 +56,7 @@ THESIS = {
 TABLE_STEPS = THESIS['table_5_1']['steps']   # 1-based, as in the thesis
 WINDOWS = ((20, 27), (45, 50))               # steps shown around the via points (Fig 5.6)
 ACL_FIGURE_SIGMA = 10.0   # MSD-ACL's sigma0^2 in Figures 5.3 and 5.4, as in the thesis
+FULL_BUDGET = 1e-300      # a tolerance that never stops a run: fixed iteration budgets
 
 
 @dataclass(frozen=True)
@@ -178,7 +179,9 @@ def known_statistics(task: Task, expert: Expert, config: ReportConfig, log) -> d
     runs = [('msd-reg', s, MsdOptions(method='msd-reg', sigma0_sq=s,
                                       max_iterations=config.known_iterations))
             for s in config.reg_sigmas]
-    runs += [('msd-acl', s, MsdOptions(method='msd-acl', sigma0_sq=s,
+    # MSD-ACL runs its whole budget, as in the thesis: its stopping rule (relative change
+    # below the tolerance) fires while sigma0^2 = 1 is still improving slowly
+    runs += [('msd-acl', s, MsdOptions(method='msd-acl', sigma0_sq=s, tolerance=FULL_BUDGET,
                                        max_iterations=config.known_iterations))
              for s in config.acl_sigmas]
     for method, sigma, options in runs:
@@ -217,7 +220,8 @@ def known_statistics(task: Task, expert: Expert, config: ReportConfig, log) -> d
                       (v.step for v in task.via_points)]}
 
     log(f'known statistics: MaxCausalEnt-IRL, {config.maxent_iterations} iterations')
-    maxent_options = MaxEntOptions(max_iterations=config.maxent_iterations, tolerance=1e-300)
+    maxent_options = MaxEntOptions(max_iterations=config.maxent_iterations,
+                                   tolerance=FULL_BUDGET)
     scored = _scored_maxent(task, targets, maxent_options)
     timed, stamps = _timed_maxent(task, targets, maxent_options)
     out['curves']['maxcausalent'] = {
@@ -230,7 +234,7 @@ def known_statistics(task: Task, expert: Expert, config: ReportConfig, log) -> d
     early = min(1000, config.maxent_iterations // 10 or 1)
     partial = maxent_irl(task.dynamics(), task.initial_mean, task.initial_cov, targets,
                          np.diag(task.action_cost),
-                         MaxEntOptions(max_iterations=early, tolerance=1e-300))
+                         MaxEntOptions(max_iterations=early, tolerance=FULL_BUDGET))
     out['distributions'][f'maxcausalent {early}'] = controller_distribution(task,
                                                                             partial.reward)
     out['maxent_early_iterations'] = early
@@ -300,11 +304,11 @@ def from_samples(task: Task, expert: Expert, config: ReportConfig, log) -> dict:
         for name, positions, sigma in (('full', False, 10.0), ('positions', True, 1.0)):
             result = _scored_msd(task, targets, MsdOptions(
                 method='msd-acl', sigma0_sq=sigma, ignore_velocities=positions,
-                max_iterations=config.sample_iterations))
+                tolerance=FULL_BUDGET, max_iterations=config.sample_iterations))
             curves[f'msd-acl {name}'].append(_padded(result.history['expected_true_reward'],
                                                      length))
         result = _scored_maxent(task, targets, MaxEntOptions(
-            max_iterations=config.sample_iterations, tolerance=1e-300))
+            max_iterations=config.sample_iterations, tolerance=FULL_BUDGET))
         maxent_status.append(result.status)
         curves['maxcausalent'].append(_padded(result.history['expected_true_reward'], length))
         table['maxcausalent'].append(result.history['expected_true_reward'][-1])
@@ -336,9 +340,10 @@ def from_samples(task: Task, expert: Expert, config: ReportConfig, log) -> dict:
     # timing for Fig 5.8's wall-time axis: one set, unscored
     targets = estimate_targets(sample_demonstrations(expert, config.samples, seed=0).states)
     _, acl = _timed_msd(task, targets, MsdOptions(method='msd-acl', sigma0_sq=10.0,
+                                                  tolerance=FULL_BUDGET,
                                                   max_iterations=config.sample_iterations))
     _, maxent = _timed_maxent(task, targets, MaxEntOptions(
-        max_iterations=config.sample_iterations, tolerance=1e-300))
+        max_iterations=config.sample_iterations, tolerance=FULL_BUDGET))
     out['ms_per_iteration'] = {'msd-acl full': 1e3 * acl[-1] / max(len(acl) - 1, 1),
                                'maxcausalent': 1e3 * maxent[-1] / max(len(maxent) - 1, 1)}
     return out
@@ -621,11 +626,13 @@ def claims(data: dict) -> list:
     out.append(('MSD-ACL converges to the expert\'s expected reward (Fig. 5.2)',
                 ', '.join(f"{k}: final gap {100 * v['final_gap']:.2f}%" for k, v in acl.items()),
                 all(v['final_gap'] < 0.01 for v in acl.values())))
-    speeds = [v['iterations_to_1pct'] for v in acl.values()]
+    # a run that never gets within 1% counts as the slowest
+    speeds = [np.inf if v['iterations_to_1pct'] is None else v['iterations_to_1pct']
+              for v in acl.values()]
     out.append(('MSD-ACL converges faster from a larger sigma0^2 (Fig. 5.2)',
                 'iterations to 1%: ' + ', '.join(f"{k}: {v['iterations_to_1pct']}"
                                                  for k, v in acl.items()),
-                None not in speeds and all(a >= b for a, b in zip(speeds, speeds[1:]))))
+                all(a >= b for a, b in zip(speeds, speeds[1:])) and speeds[-1] < np.inf))
     literal = known['literal_iteration_1']
     pairs = [(f'{v["sigma0_sq"]:g}', conv[k]['final_gap']) for k, v in known['curves'].items()
              if k in reg]
