@@ -43,6 +43,9 @@ import numpy as np
 METHODS = {
     'msd-reg': {'method': 'msd-reg', 'sigma0_sq': 1e4},
     'msd-acl': {'method': 'msd-acl', 'sigma0_sq': 1e3},
+    # with the re-centred clipping MSD-ACL is stable well above the thesis' sigma0^2
+    # (docs/results: 5000 iterations at 1e4 and 1e5), and a larger one converges faster
+    'msd-acl-1e5': {'method': 'msd-acl', 'sigma0_sq': 1e5},
 }
 
 
@@ -106,7 +109,8 @@ def time_to_target(maxent_iterations: int, msd_iterations: int) -> dict:
     out = {'expert_expected_reward': expert.expected_reward, 'methods': {}}
     scored = {}
     for method, iterations in (('maxcausalent', maxent_iterations),
-                               ('msd-reg', msd_iterations), ('msd-acl', msd_iterations)):
+                               ('msd-reg', msd_iterations), ('msd-acl', msd_iterations),
+                               ('msd-acl-1e5', msd_iterations)):
         result, _ = run(task, targets, method, iterations, score=True)
         scored[method] = result
     _, maxent_gaps = first_reaching(scored['maxcausalent'].history, expert.expected_reward,
@@ -123,10 +127,14 @@ def time_to_target(maxent_iterations: int, msd_iterations: int) -> dict:
                                       'best_gap': float(np.min(np.abs(gaps)))}
                 continue
             _, seconds = run(task, targets, method, max(hit, 1))
+            # short runs are timed again (best of several) so that scheduler noise on a
+            # shared machine does not decide the ratio
+            for _ in range(min(20, int(0.5 / max(seconds, 1e-6)))):
+                seconds = min(seconds, run(task, targets, method, max(hit, 1))[1])
             entry[target_name] = {'iterations': hit, 'seconds': seconds}
     for target_name in ('1%', 'maxent_final_gap'):
         base = out['methods']['maxcausalent'][target_name]['seconds']
-        for method in ('msd-reg', 'msd-acl'):
+        for method in ('msd-reg', 'msd-acl', 'msd-acl-1e5'):
             entry = out['methods'][method][target_name]
             if base is not None and entry['seconds']:
                 entry['speedup_vs_maxcausalent'] = base / entry['seconds']

@@ -80,8 +80,8 @@ def build(core: dict, bags: dict, latency: dict) -> tuple[dict, str]:
               f"{bags['write_messages_per_s']:.0f}/s (rclpy messages); read + decode "
               f"{bags['read_deserialize_per_s']:.0f}/s (arrays), "
               f"{bags['read_deserialize_messages_per_s']:.0f}/s (rclpy messages).", '']
-    speedups = [target['methods'][m]['maxent_final_gap'].get('speedup_vs_maxcausalent')
-                for m in ('msd-reg', 'msd-acl')]
+    speedups = [entry['maxent_final_gap'].get('speedup_vs_maxcausalent')
+                for method, entry in target['methods'].items() if method != 'maxcausalent']
     measured = {
         'ms_per_iteration_50x3': grid.get((50, 3, 'msd-reg')),
         'ms_per_iteration_1000x7': grid.get((1000, 7, 'msd-reg')),

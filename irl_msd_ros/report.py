@@ -66,7 +66,7 @@ class ReportConfig:
     sets: int = 20
     samples: int = 7
     reg_sigmas: tuple = (1e3, 1e4, 1e5)
-    acl_sigmas: tuple = (1.0, 10.0, 100.0, 1000.0)
+    acl_sigmas: tuple = (1.0, 10.0, 100.0, 1e3, 1e4, 1e5)
     known_iterations: int = 5000
     """MSD iterations on known statistics (the thesis shows 5000)."""
     maxent_iterations: int = 10000

@@ -140,3 +140,44 @@ def test_executable_starts_and_stops_on_sigint(install, tmp_path, name):
     assert 'Traceback' not in ''.join(output)
     if name == 'recorder':
         assert (tmp_path / 'bag' / 'metadata.yaml').is_file()
+
+
+def test_sigkilled_recorder_keeps_every_message_it_wrote(install, tmp_path):
+    """SIGKILL mid-run: whatever the recorder had written is in the bag, intact."""
+    from irl_msd_ros.bag_io import BagReader, recover_bag
+    from irl_msd_ros.conversions import demonstration_from_cdr
+    bag = tmp_path / 'bag'
+    recorder = start(install, 'recorder', ['-p', f'output:={bag}'], 163)
+    demonstrator = start(install, 'demonstrator', ['-p', 'num_demos:=200',
+                                                   '-p', 'period:=0.1'], 163)
+
+    def recorded():
+        try:
+            return [m.data for m in BagReader(bag).messages(['/demonstrations'])]
+        except Exception:  # noqa: B902 - not created yet, or caught mid-record
+            return []
+
+    try:
+        deadline = time.monotonic() + 60
+        before = []
+        while time.monotonic() < deadline and len(before) < 5:
+            time.sleep(0.1)
+            before = recorded()
+        assert len(before) >= 5, 'the recorder wrote nothing'
+        assert demonstrator.poll() is None and recorder.poll() is None
+        recorder.send_signal(signal.SIGKILL)
+        recorder.wait(timeout=20)
+    finally:
+        for process in (recorder, demonstrator):
+            if process.poll() is None:
+                process.kill()
+            process.wait(timeout=10)
+    after = recorded()
+    assert not (bag / 'metadata.yaml').exists()     # it really died mid-run
+    assert len(after) >= len(before) and after[:len(before)] == before
+    for data in after:
+        states, _ = demonstration_from_cdr(data, joints=3, horizon=50, dt=0.1)
+        assert states.shape == (50, 6)
+    summary = recover_bag(bag, tmp_path / 'recovered')
+    assert [m.data for m in BagReader(tmp_path / 'recovered').messages(['/demonstrations'])] \
+        == after, summary

@@ -34,7 +34,18 @@ def test_shipped_bag_gives_recorded_result(tmp_path, capsys, name, count):
     assert got['source']['demonstrations'] == count
     assert got['iterations'] == want['iterations'] and got['converged']
     assert got['critical_steps'] == want['critical_steps']
-    np.testing.assert_allclose(got['goals_task'], want['goals_task'], rtol=1e-9, atol=1e-9)
+    # A goal is g = R^+ r / 2 of the full (position, velocity) R: at steps where R is
+    # nearly singular it is rounding noise amplified (2e6 at step 40 of the 7-sample bag,
+    # changing in the 9th digit with the order of floating-point operations). So goals are
+    # compared at the via points, and W g (well conditioned) at every step.
+    goals, weights = np.array(got['goals_task']), np.array(got['weights_task'])
+    want_goals, want_weights = np.array(want['goals_task']), np.array(want['weights_task'])
+    via = [24, 49]
+    np.testing.assert_allclose(goals[via], want_goals[via], rtol=1e-9, atol=1e-9)
+    linear, want_linear = (np.einsum('tij,tj->ti', w, g) for w, g in
+                           ((weights, goals), (want_weights, want_goals)))
+    np.testing.assert_allclose(linear, want_linear, rtol=0,
+                               atol=1e-9 * np.abs(want_linear).max())
     np.testing.assert_allclose(got['weights_task'], want['weights_task'], rtol=1e-9,
                                atol=1e-12)
     assert got['expected_reward']['learned_controller'] == pytest.approx(

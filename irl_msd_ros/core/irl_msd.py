@@ -262,8 +262,7 @@ def state_terms(targets: _Targets, marginals: GaussianSequence, *, clip: bool = 
             eigenvalues = np.where(low, targets.floor[:, None], eigenvalues)
             clipped = symmetrize((vectors * eigenvalues[:, None, :]) @
                                  np.swapaxes(vectors, 1, 2))
-            change = clipped - S
-            shift = np.einsum('tij,tj->ti', change, mean_p)
+            shift = ((clipped - S) @ mean_p[..., None])[..., 0]
             lin = lin + 2.0 * shift
             c = c - np.einsum('ti,ti->t', mean_p, shift)
             S = clipped
@@ -631,7 +630,8 @@ def _objective_parts(targets: _Targets, marginals: GaussianSequence,
     cov_p = marginals.cov[:, keep][:, :, keep]
     diff = targets.mean - mean_p
     state_kl = 0.5 * (np.einsum('tij,tji->t', targets.precision, cov_p)
-                      + np.einsum('ti,tij,tj->t', diff, targets.precision, diff)
+                      + np.einsum('ti,ti->t', (targets.precision @ diff[..., None])[..., 0],
+                                  diff)
                       - k_dim + targets.logdet - np.linalg.slogdet(cov_p)[1])
     m = policy.K.shape[1]
     reference = terms.policy
@@ -640,7 +640,8 @@ def _objective_parts(targets: _Targets, marginals: GaussianSequence,
     dmean = np.einsum('tij,tj->ti', dK, marginals.mean[:-1]) + policy.k - reference.k
     spread = dK @ marginals.cov[:-1] @ np.swapaxes(dK, 1, 2)
     policy_kl = 0.5 * (np.einsum('tij,tji->t', precision0, policy.cov + spread)
-                       + np.einsum('ti,tij,tj->t', dmean, precision0, dmean) - m
+                       + np.einsum('ti,ti->t', (precision0 @ dmean[..., None])[..., 0],
+                                   dmean) - m
                        + terms.logdet - np.linalg.slogdet(policy.cov)[1])
     return float(state_kl.sum()), float(policy_kl.sum())
 

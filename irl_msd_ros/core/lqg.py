@@ -71,7 +71,7 @@ def _action_first(reward: QuadraticReward) -> FloatArray:
     """Reorder ``M_t`` from ``[s; a; 1]`` to ``[a; s; 1]``, steps ``1..T-1``."""
     n, m = reward.n_state, reward.n_action
     order = np.r_[n:n + m, 0:n, n + m]
-    return reward.M[:-1][:, order][:, :, order]
+    return reward.M[:-1][:, order[:, None], order[None, :]]   # one gather, not two
 
 
 def _check_compatible(dynamics: LinearGaussianDynamics, reward: QuadraticReward) -> None:
@@ -177,9 +177,11 @@ def state_marginals(dynamics: LinearGaussianDynamics, policy: LinearGaussianPoli
                          f'{(dynamics.n_action, dynamics.n_state)}')
     T = policy.horizon
     A, B = dynamics.A, dynamics.B
-    closed_loop = A + np.einsum('ij,tjk->tik', B, policy.K)
+    # broadcast matmuls, not einsum: a three-operand einsum is not optimised by default
+    # and cost 8 ms of a 9 ms forward pass at T = 1000, N_a = 7
+    closed_loop = A + B @ policy.K
     offset = policy.k @ B.T + dynamics.b
-    noise = np.einsum('ij,tjk,lk->til', B, policy.cov, B) + dynamics.noise
+    noise = B @ policy.cov @ B.T + dynamics.noise
     closed_loop_T = np.swapaxes(closed_loop, 1, 2).copy()
     mean = np.empty((T, dynamics.n_state))
     cov = np.empty((T, dynamics.n_state, dynamics.n_state))
