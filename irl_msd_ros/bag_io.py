@@ -451,11 +451,18 @@ def bag_files(path: str | Path) -> list[Path]:
         try:
             info = yaml.safe_load(metadata.read_text(encoding='utf-8'))
             names = info['rosbag2_bagfile_information']['relative_file_paths']
+            # metadata.yaml is not trusted: only plain, short names of files inside the
+            # bag count (no nested aliases turned into strings, no paths out of the bag)
+            if not isinstance(names, list) or len(names) > 10000:
+                names = []
             for name in names:
-                candidate = (path / str(name)).resolve()
+                if not isinstance(name, str) or len(name) > 4096:
+                    continue
+                candidate = (path / name).resolve()
                 if path.resolve() in candidate.parents and candidate.is_file():
                     files.append(candidate)
-        except (yaml.YAMLError, UnicodeDecodeError, KeyError, TypeError):
+        except (yaml.YAMLError, UnicodeDecodeError, KeyError, TypeError, ValueError,
+                OSError):
             files = []
     if not files:
         files = sorted(p for p in path.glob('*.mcap') if p.is_file())

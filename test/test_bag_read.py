@@ -338,3 +338,42 @@ def test_indexed_message_types_resolve():
     from trajectory_msgs.msg import JointTrajectory
     assert message_class('trajectory_msgs/msg/JointTrajectory') is JointTrajectory
     assert message_class('trajectory_msgs/JointTrajectory') is JointTrajectory
+
+
+LYING_METADATA = {
+    'escapes the bag': 'rosbag2_bagfile_information:\n'
+                       '  relative_file_paths: [../outside/outside_0.mcap]\n'
+                       '  message_count: 5\n',
+    'absolute path': 'rosbag2_bagfile_information:\n  relative_file_paths: [{outside}]\n',
+    'missing file': 'rosbag2_bagfile_information:\n  relative_file_paths: [nothere_0.mcap]\n',
+    'wrong counts and topics': 'rosbag2_bagfile_information:\n  version: 9\n'
+                               '  message_count: 1000000000\n  relative_file_paths: []\n'
+                               '  topics_with_message_count:\n    - topic_metadata: '
+                               '{name: /other, type: x/msg/Y}\n      message_count: 7\n',
+    'python tag': '!!python/object/apply:os.system ["touch {marker}"]\n',
+    'alias bomb': 'a: &a ["x","x","x","x","x","x","x","x","x"]\n'
+                  'b: &b [*a,*a,*a,*a,*a,*a,*a,*a,*a]\n'
+                  'c: &c [*b,*b,*b,*b,*b,*b,*b,*b,*b]\nd: &d [*c,*c,*c,*c,*c,*c,*c,*c,*c]\n'
+                  'rosbag2_bagfile_information: {relative_file_paths: *d}\n',
+    'not yaml': '\x00\x01{[: :',
+    'a list': '- 1\n- 2\n',
+}
+
+
+@pytest.mark.parametrize('lie', sorted(LYING_METADATA))
+def test_a_lying_metadata_yaml_changes_nothing_read(tmp_path, lie):
+    """The reader reads the bag's own .mcap files: never a path metadata.yaml points at
+    outside the bag, never its counts, and never anything it would execute."""
+    states, actions = demo_arrays(7, count=3)
+    bag = write_bag(tmp_path / 'bag', states, actions)
+    other_states, other_actions = demo_arrays(8, count=5)
+    outside = write_bag(tmp_path / 'outside', other_states, other_actions)
+    marker = tmp_path / 'executed'
+    text = LYING_METADATA[lie].replace('{outside}', str(outside / 'outside_0.mcap')) \
+        .replace('{marker}', str(marker))
+    (bag / 'metadata.yaml').write_text(text, encoding='utf-8', errors='surrogateescape')
+    reader, got = read_states(bag)
+    assert len(got) == 3 and reader.complete
+    np.testing.assert_array_equal(np.stack([s for s, _ in got]), states)
+    assert not marker.exists()
+    assert bag_info(bag)['message_count'] == 3
