@@ -45,3 +45,34 @@ def spin(node, executor=None) -> None:
     except Exception:  # noqa: B902 - see the docstring
         if node.context.ok():
             raise
+
+
+def run(name: str, make_node, args=None, *, executor=None, errors=(), spin_node=None) -> None:
+    """
+    The ``main()`` of every node: init, construct, spin until shutdown, destroy, shut down.
+
+    :param name: printed before a configuration error.
+    :param make_node: builds the node (after ``rclpy.init``).
+    :param executor: a factory for the executor (called after ``rclpy.init``); default
+        the global single-threaded one.
+    :param errors: exception types that mean "bad configuration": printed on one line.
+    :param spin_node: replaces :func:`spin` (the player stops when it is done).
+    """
+    import rclpy
+    from rclpy.executors import ExternalShutdownException
+    rclpy.init(args=args)
+    node = None
+    try:
+        node = make_node()
+        if spin_node is not None:
+            spin_node(node)
+        else:
+            spin(node, executor() if executor is not None else None)
+    except (KeyboardInterrupt, ExternalShutdownException):
+        pass
+    except errors as error:
+        print(f'{name}: error: {error}')
+    finally:
+        if node is not None:
+            node.destroy_node()
+        rclpy.try_shutdown()

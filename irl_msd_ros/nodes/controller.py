@@ -28,11 +28,9 @@ from irl_msd_ros.core.expert import make_expert, psd_factor
 from irl_msd_ros.core.lqg import expected_rewards, hard_backward_pass, state_marginals
 from irl_msd_ros.core.task import resolve_task
 from irl_msd_ros.core.types import QuadraticReward
-from irl_msd_ros.nodes import declare, spin
+from irl_msd_ros.nodes import declare, run
 from irl_msd_ros.nodes.inference import latched
 import numpy as np
-import rclpy
-from rclpy.executors import ExternalShutdownException
 from rclpy.node import Node
 from sensor_msgs.msg import JointState
 from std_msgs.msg import Float64, Float64MultiArray
@@ -127,17 +125,7 @@ class ControllerNode(Node):
 
 
 def main(args=None):
-    rclpy.init(args=args)
-    node = None
-    try:
-        node = ControllerNode()
-        spin(node)
-    except (KeyboardInterrupt, ExternalShutdownException):
-        pass
-    finally:
-        if node is not None:
-            node.destroy_node()
-        rclpy.try_shutdown()
+    run('controller', ControllerNode, args)
 
 
 if __name__ == '__main__':

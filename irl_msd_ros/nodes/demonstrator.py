@@ -26,11 +26,9 @@ from collections import deque
 from irl_msd_ros.conversions import demonstration_to_msg, joint_state
 from irl_msd_ros.core.expert import make_expert, simulate
 from irl_msd_ros.core.task import resolve_task
-from irl_msd_ros.nodes import declare, spin
+from irl_msd_ros.nodes import declare, run
 from irl_msd_ros.nodes.inference import latched
 import numpy as np
-import rclpy
-from rclpy.executors import ExternalShutdownException
 from rclpy.node import Node
 from sensor_msgs.msg import JointState
 from trajectory_msgs.msg import JointTrajectory
@@ -88,17 +86,7 @@ class DemonstratorNode(Node):
 
 
 def main(args=None):
-    rclpy.init(args=args)
-    node = None
-    try:
-        node = DemonstratorNode()
-        spin(node)
-    except (KeyboardInterrupt, ExternalShutdownException):
-        pass
-    finally:
-        if node is not None:
-            node.destroy_node()
-        rclpy.try_shutdown()
+    run('demonstrator', DemonstratorNode, args)
 
 
 if __name__ == '__main__':

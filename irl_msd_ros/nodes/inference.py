@@ -33,10 +33,9 @@ from irl_msd_ros.core.extraction import extract_goals
 from irl_msd_ros.core.irl_msd import irl_msd, METHODS, MsdOptions, STEP_RULES
 from irl_msd_ros.core.targets import TargetEstimator
 from irl_msd_ros.core.task import resolve_task
-from irl_msd_ros.nodes import declare as declare_parameter, spin
-import rclpy
+from irl_msd_ros.nodes import declare as declare_parameter, run
 from rclpy.callback_groups import MutuallyExclusiveCallbackGroup
-from rclpy.executors import ExternalShutdownException, MultiThreadedExecutor
+from rclpy.executors import MultiThreadedExecutor
 from rclpy.node import Node
 from rcl_interfaces.msg import SetParametersResult
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
@@ -253,19 +252,7 @@ class InferenceNode(Node):
 
 
 def main(args=None):
-    rclpy.init(args=args)
-    node = None
-    try:
-        node = InferenceNode()
-        spin(node, MultiThreadedExecutor())
-    except (KeyboardInterrupt, ExternalShutdownException):
-        pass
-    except ValueError as error:
-        print(f'inference: error: {error}')
-    finally:
-        if node is not None:
-            node.destroy_node()
-        rclpy.try_shutdown()
+    run('inference', InferenceNode, args, executor=MultiThreadedExecutor, errors=ValueError)
 
 
 if __name__ == '__main__':

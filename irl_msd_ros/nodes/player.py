@@ -22,7 +22,7 @@ after ``linger`` seconds (so that late subscribers of transient_local topics are
 import time
 
 from irl_msd_ros.bag_io import BagError, BagReader, message_class
-from irl_msd_ros.nodes import declare
+from irl_msd_ros.nodes import declare, run
 import rclpy
 from rclpy.executors import ExternalShutdownException
 from rclpy.node import Node
@@ -145,25 +145,21 @@ class PlayerNode(Node):
                                        f'{self.skipped} malformed skipped')
 
 
-def main(args=None):
-    rclpy.init(args=args)
-    node = None
+def play_until_done(node: PlayerNode) -> None:
+    """Spin until the bag has played and ``linger`` has passed (or shutdown)."""
     try:
-        node = PlayerNode()
-        while rclpy.ok() and not (node.done and time.monotonic() - node._done_at >
-                                  node.linger):
+        while rclpy.ok(context=node.context) and not (
+                node.done and time.monotonic() - node._done_at > node.linger):
             rclpy.spin_once(node, timeout_sec=0.05)
-    except (KeyboardInterrupt, ExternalShutdownException):
+    except ExternalShutdownException:
         pass
-    except (BagError, ValueError) as error:
-        print(f'player: error: {error}')
     except Exception:  # noqa: B902 - a signal mid-step: see irl_msd_ros.nodes.spin
-        if node is None or node.context.ok():
+        if node.context.ok():
             raise
-    finally:
-        if node is not None:
-            node.destroy_node()
-        rclpy.try_shutdown()
+
+
+def main(args=None):
+    run('player', PlayerNode, args, errors=(BagError, ValueError), spin_node=play_until_done)
 
 
 if __name__ == '__main__':

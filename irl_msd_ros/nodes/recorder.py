@@ -23,10 +23,8 @@ shutdown, SIGINT and SIGTERM.
 import time
 
 from irl_msd_ros.bag_io import BagError, BagWriter
-from irl_msd_ros.nodes import spin
-import rclpy
+from irl_msd_ros.nodes import run
 from rcl_interfaces.msg import ParameterDescriptor
-from rclpy.executors import ExternalShutdownException
 from rclpy.node import Node
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
 
@@ -111,19 +109,7 @@ class RecorderNode(Node):
 
 
 def main(args=None):
-    rclpy.init(args=args)
-    node = None
-    try:
-        node = RecorderNode()
-        spin(node)
-    except (KeyboardInterrupt, ExternalShutdownException):
-        pass
-    except BagError as error:
-        print(f'recorder: error: {error}')
-    finally:
-        if node is not None:
-            node.destroy_node()
-        rclpy.try_shutdown()
+    run('recorder', RecorderNode, args, errors=BagError)
 
 
 if __name__ == '__main__':
