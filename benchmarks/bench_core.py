@@ -141,26 +141,36 @@ def time_to_target(maxent_iterations: int, msd_iterations: int) -> dict:
     return out
 
 
-def profile_evaluation(repeat: int = 300) -> dict:
-    """Where one MSD-REG evaluation spends its time (default task), in microseconds."""
+def profile_evaluation(task=DEFAULT_TASK, *, iterations: int = 1000,
+                       repeat: int = 300) -> dict:
+    """
+    Where one MSD evaluation spends its time, in microseconds.
+
+    The parts are timed at the iterate MSD-REG (sigma0^2 = 1e4) reaches after
+    ``iterations`` iterations (its fixed point on the default task).  ``reference_terms``
+    is recomputed every iteration by MSD-ACL only.
+    """
     from irl_msd_ros.core import irl_msd as msd
     from irl_msd_ros.core.lqg import soft_backward_pass, state_marginals
-    task = DEFAULT_TASK
     dynamics = task.dynamics()
-    targets = msd._prepare_targets(make_expert(task).marginals, np.arange(6), 1e-9)
-    terms = msd.reference_terms(msd.reference_policy(50, 6, 3, 1e4), 1.0, 6)
-    converged = irl_msd(dynamics, task.initial_mean, task.initial_cov,
-                        make_expert(task).marginals, MsdOptions(sigma0_sq=1e4))
-    reward, policy = converged.reward, converged.policy
-    marginals = converged.marginals
+    n, m, T = task.n_state, task.joints, task.horizon
+    keep = np.arange(n)
+    marginals_q = make_expert(task).marginals
+    targets = msd._prepare_targets(marginals_q, keep, 1e-9)
+    result = irl_msd(dynamics, task.initial_mean, task.initial_cov, marginals_q,
+                     MsdOptions(sigma0_sq=1e4, max_iterations=iterations))
+    reference = msd.reference_policy(T, n, m, 1e4)
+    terms = msd.reference_terms(reference, 1.0, n)
+    reward, policy, marginals = result.reward, result.policy, result.marginals
     S, lin, c = msd.state_terms(targets, marginals)
     parts = {
         'backward_pass': lambda: soft_backward_pass(dynamics, reward, 1.0),
         'forward_pass': lambda: state_marginals(dynamics, policy, task.initial_mean,
                                                 task.initial_cov),
         'new_state_terms': lambda: msd.state_terms(targets, marginals),
-        'build_reward': lambda: msd.build_reward(S, lin, c, np.arange(6), terms, 6),
+        'build_reward': lambda: msd.build_reward(S, lin, c, keep, terms, n),
         'objective': lambda: msd._objective_parts(targets, marginals, policy, terms),
+        'reference_terms': lambda: msd.reference_terms(policy, 1.0, n),
     }
     out = {}
     for name, function in parts.items():
@@ -168,8 +178,6 @@ def profile_evaluation(repeat: int = 300) -> dict:
         for _ in range(repeat):
             function()
         out[name] = 1e6 * (time.perf_counter() - started) / repeat
-    result = irl_msd(dynamics, task.initial_mean, task.initial_cov,
-                     make_expert(task).marginals, MsdOptions(sigma0_sq=1e4))
     steps = np.asarray(result.history['step'][1:])
     out['adaptive_iterations'] = result.iterations
     out['adaptive_mean_step'] = float(steps.mean())
@@ -192,9 +200,12 @@ def main(argv=None) -> int:
                           'processor': platform.processor() or platform.machine()},
               'per_iteration': per_iteration(sizes, args.iterations)}
     report['profile_us'] = profile = profile_evaluation()
-    print('\none MSD-REG evaluation, default task (microseconds):')
+    report['profile_us_1000x7'] = long = profile_evaluation(make_task(1000, 7),
+                                                            iterations=20, repeat=10)
+    print('\none MSD evaluation (microseconds): default task | T=1000, N_a=7 (after 20 '
+          'iterations)')
     for name, value in profile.items():
-        print(f'  {name:22s} {value:10.1f}')
+        print(f'  {name:22s} {value:10.1f} | {long[name]:10.1f}')
     report['time_to_target'] = target = time_to_target(args.maxent_iterations,
                                                        args.msd_iterations)
     print(f"\nMaxCausalEnt-IRL gap after {args.maxent_iterations} iterations: "

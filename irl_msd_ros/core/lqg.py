@@ -178,7 +178,7 @@ def state_marginals(dynamics: LinearGaussianDynamics, policy: LinearGaussianPoli
     T = policy.horizon
     A, B = dynamics.A, dynamics.B
     # broadcast matmuls, not einsum: a three-operand einsum is not optimised by default
-    # and cost 8 ms of a 9 ms forward pass at T = 1000, N_a = 7
+    # and was most of the forward pass's time at long horizons
     closed_loop = A + B @ policy.K
     offset = policy.k @ B.T + dynamics.b
     noise = B @ policy.cov @ B.T + dynamics.noise
