@@ -81,10 +81,15 @@ def soak(total: int, rate_hz: float, max_demos: int, window: int, seed: int,
     seen = [0.0]   # time of the newest entry already copied
 
     def collect():
-        for entry in list(node.publish_log):
-            if entry[0] > seen[0]:
-                arrivals.append(entry[:2])
-                seen[0] = entry[0]
+        # called on every publish: walk back only over the entries not seen yet
+        new = []
+        for entry in reversed(list(node.publish_log)):
+            if entry[0] <= seen[0]:
+                break
+            new.append(entry[:2])
+        if new:
+            arrivals.extend(reversed(new))
+            seen[0] = new[0][0]
     executor.add_node(node)
     executor.add_node(probe)
     thread = threading.Thread(target=executor.spin, daemon=True)
