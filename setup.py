@@ -14,7 +14,7 @@ setup(
         ('share/' + package_name + '/tasks', glob('irl_msd_ros/tasks/*.yaml')),
     ],
     package_data={package_name: ['tasks/*.yaml']},
-    install_requires=['setuptools', 'numpy', 'scipy', 'PyYAML', 'mcap'],
+    install_requires=['setuptools', 'numpy', 'scipy', 'PyYAML', 'mcap', 'numba'],
     zip_safe=True,
     maintainer='irl_msd_ros authors',
     maintainer_email='irl-msd-ros@users.noreply.github.com',

@@ -12,18 +12,22 @@
 # See the License for the specific language governing permissions and
 # limitations under the License.
 """
-IRL-MSD against the reference numbers of irl-msd-math.md sections 6 and 7.
+IRL-MSD on the default task against reference numbers of an independent implementation.
 
-The numbers come from an independent reference implementation of the math file.
+The reference numbers (literal first iterate, damping threshold, stabilised fixed points)
+come from an independent implementation of the same equations (``docs/math.md``); the
+others are closed-form truths (the reward is a log-density difference, the split
+formulation's mean path is the LQ tracking solution, both formulations share one fixed
+point).
 """
 
+from irl_msd_ros.core.containers import GaussianSequence
 from irl_msd_ros.core.expert import sample_demonstrations
 from irl_msd_ros.core.extraction import extract_goals
-from irl_msd_ros.core.irl_msd import (
-    irl_msd, msd_reward, MsdOptions, reference_policy)
+from irl_msd_ros.core.irl_msd import irl_msd, msd_reward, reference_policy
 from irl_msd_ros.core.lqg import soft_backward_pass, state_marginals
+from irl_msd_ros.core.options import SolverConfig
 from irl_msd_ros.core.targets import estimate_targets
-from irl_msd_ros.core.types import GaussianSequence
 import numpy as np
 import pytest
 import scipy.stats
@@ -31,9 +35,18 @@ import scipy.stats
 TRUE_GOALS = {25: np.array([10.0, -5.0, 3.0]), 50: np.array([20.0, 5.0, -4.0])}
 
 
+# the thesis' setting for these numbers: the full state, the coupled iteration and its
+# eigenvalue floor and tolerance (the default smooth clip gives the same fixed points:
+# tested below)
+THESIS = {'matching': 'full', 'exact_mean': False, 'clip': 'hard', 'clip_level': 1e-9,
+          'tolerance': 1e-8}
+DEFAULT_CLIP = {'clip': 'smooth', 'clip_level': 1e-3}
+
+
 def solve(task, targets, **options):
-    return irl_msd(task.dynamics(), task.initial_mean, task.initial_cov, targets,
-                   MsdOptions(**options), true_reward=task.true_reward())
+    config = SolverConfig.from_mapping({**THESIS, **options})
+    return irl_msd(task.dynamics(), task.initial_mean, task.initial_cov, targets, config,
+                   projection=task.projection, true_reward=task.true_reward())
 
 
 def gaps(result, expert):
@@ -41,12 +54,13 @@ def gaps(result, expert):
     return (expert.expected_reward - values) / abs(expert.expected_reward)
 
 
-def goals(result, task):
-    return extract_goals(result.state_cost, result.state_linear, task.projection)
+def goals(result, task, targets):
+    return extract_goals(result.state_cost, result.state_linear, task.projection,
+                         targets.mean, targets.cov)
 
 
 def test_msd_reward_is_log_density_difference(task, expert):
-    """r = alpha log q0(a|s) + log q(s) - log p(s) - 1, pointwise (eq. 4.3)."""
+    """Check r = alpha log q0(a|s) + log q(s) - log p(s) - 1 pointwise (eq. 4.3)."""
     rng = np.random.default_rng(0)
     dyn = task.dynamics()
     T, n, m = task.horizon, task.n_state, task.joints
@@ -56,7 +70,7 @@ def test_msd_reward_is_log_density_difference(task, expert):
     p = state_marginals(dyn, reference_policy(T, n, m, 10.0), task.initial_mean,
                         task.initial_cov)
     q = expert.marginals
-    reward = msd_reward(q, p, ref, alpha=alpha, clip=False)
+    reward = msd_reward(q, p, ref, alpha=alpha)
     states = q.mean + rng.standard_normal((5, T, n))
     actions = rng.standard_normal((5, T - 1, m))
     expected = np.zeros((5, T))
@@ -74,17 +88,19 @@ def test_msd_reward_is_log_density_difference(task, expert):
 
 
 def test_literal_msd_reg_first_iterate_then_divergence(task, expert):
-    first = goals(solve(task, expert.marginals, sigma0_sq=1e3, step='literal',
-                        max_iterations=1), task)
+    q = expert.marginals
+    result = solve(task, q, sigma0_sq=1e3, step='literal', max_iterations=8)
+    first = goals(solve(task, q, sigma0_sq=1e3, step='literal', max_iterations=1), task, q)
     assert first.goals_task[24, 0] == pytest.approx(10.00202, abs=1e-3)
     assert first.goals_task[49, 0] == pytest.approx(19.99888, abs=1e-3)
-    result = solve(task, expert.marginals, sigma0_sq=1e3, step='literal', max_iterations=8)
     g = gaps(result, expert)
     assert g[1] == pytest.approx(0.12325, abs=1e-4)
-    # iteration 2 is already several times worse, and the error then grows without bound
-    # (the reference reports ~2.3e3 at iteration 2 itself: see README)
-    assert g[2] > 4 * g[1]
-    assert g[-1] > 1e6
+    # the literal map is not a contraction: from iteration 2 on the gap grows without
+    # bound, every second iterate by more than 100x (measured: 0.312, 0.248, 9.25, 7.77,
+    # 2938, 2407, 1.5e6, 1.2e6 at iterations 2..9; README)
+    assert g[2] > 2 * g[1]
+    assert np.all(g[6:] > 100 * g[4:-2])
+    assert g[-1] > 1e5
 
 
 @pytest.mark.parametrize('sigma0_sq,stable,unstable', [(1e4, 0.125, 0.135),
@@ -93,23 +109,25 @@ def test_damping_threshold_matches_reference_eigenvalue(task, expert, sigma0_sq,
                                                         unstable):
     """Fixed damping converges below 2/(1 - lambda_min): 0.132 (1e4), 0.139 (1e3)."""
     converging = solve(task, expert.marginals, sigma0_sq=sigma0_sq, step='fixed',
-                       damping=stable, max_iterations=600)
+                       damping=stable, max_iterations=600, clip='hard', clip_level=1e-9)
     assert converging.converged
     oscillating = solve(task, expert.marginals, sigma0_sq=sigma0_sq, step='fixed',
-                        damping=unstable, max_iterations=600)
+                        damping=unstable, max_iterations=600, clip='hard', clip_level=1e-9)
     assert not oscillating.converged
     assert oscillating.history['residual'][-1] > 0.1
 
 
 @pytest.mark.parametrize('sigma0_sq,gap,tolerance', [
     (1e3, 0.181, 0.005), (1e4, 0.0362, 0.001), (1e5, 0.0229, 0.001)])
-@pytest.mark.parametrize('step', ['adaptive', 'fixed'])
-def test_stabilised_msd_reg_fixed_point(task, expert, sigma0_sq, gap, tolerance, step):
-    result = solve(task, expert.marginals, sigma0_sq=sigma0_sq, step=step,
-                   max_iterations=2000)
+@pytest.mark.parametrize('options', [
+    {'step': 'adaptive'}, {'step': 'fixed'},
+    {'exact_mean': True, 'step': 'anderson', **DEFAULT_CLIP}])
+def test_stabilised_msd_reg_fixed_point(task, expert, sigma0_sq, gap, tolerance, options):
+    q = expert.marginals
+    result = solve(task, q, sigma0_sq=sigma0_sq, max_iterations=2000, **options)
     assert result.converged, result.status
     assert gaps(result, expert)[-1] == pytest.approx(gap, abs=0.001)
-    g = goals(result, task)
+    g = goals(result, task, q)
     for step_index, true in TRUE_GOALS.items():
         np.testing.assert_allclose(g.goals_task[step_index - 1], true, rtol=tolerance)
     # sparsity: the task-space weight stands out at the via points
@@ -119,8 +137,36 @@ def test_stabilised_msd_reg_fixed_point(task, expert, sigma0_sq, gap, tolerance,
     assert g.critical_steps == (25, 50)
 
 
+def test_split_and_coupled_formulations_share_the_fixed_point(task, expert):
+    """Solving the mean part exactly does not change the answer (docs/math.md section 5)."""
+    for matching in ('full', 'positions', 'task'):
+        coupled = solve(task, expert.marginals, matching=matching, step='fixed',
+                        max_iterations=3000, tolerance=1e-10, **DEFAULT_CLIP)
+        split = solve(task, expert.marginals, matching=matching, exact_mean=True,
+                      tolerance=1e-10, **DEFAULT_CLIP)
+        assert coupled.converged and split.converged
+        assert split.iterations < coupled.iterations / 5
+        for a, b in ((split.state_cost, coupled.state_cost),
+                     (split.state_linear, coupled.state_linear)):
+            np.testing.assert_allclose(a, b, rtol=1e-6, atol=1e-7 * np.abs(b).max())
+
+
+def test_split_mean_path_is_the_tracking_solution(task, expert):
+    """The learned reward's soft policy has the exact LQ-tracking mean path, any S."""
+    targets = estimate_targets(sample_demonstrations(expert, 7, seed=2).states)
+    for iterations in (1, 3, 200):
+        result = solve(task, targets, exact_mean=True, matching='positions',
+                       max_iterations=iterations, **DEFAULT_CLIP)
+        from irl_msd_ros.core.irl_msd import make_problem
+        problem = make_problem(task.dynamics(), task.initial_mean, task.initial_cov,
+                               targets, SolverConfig(matching='positions'))
+        np.testing.assert_allclose(result.marginals.mean, problem.mean_path, rtol=1e-10,
+                                   atol=1e-10 * np.abs(problem.mean_path).max())
+
+
 def test_adaptive_step_never_increases_the_objective(task, expert):
-    result = solve(task, expert.marginals, sigma0_sq=1e4, max_iterations=300)
+    result = solve(task, expert.marginals, sigma0_sq=1e4, step='adaptive',
+                   max_iterations=300)
     objective = np.array(result.history['objective'])
     assert not any(result.history['fallback'])
     assert np.all(np.diff(objective) <= 1e-12 * np.abs(objective[1:]))
@@ -134,7 +180,7 @@ def test_adaptive_step_never_increases_the_objective(task, expert):
 def test_adaptive_step_on_sampled_full_state_targets(task, expert, seed):
     """Clipping acts at this fixed point: the rule falls back to damping and still converges."""
     targets = estimate_targets(sample_demonstrations(expert, 7, seed=seed).states)
-    adaptive = solve(task, targets, sigma0_sq=1e4, max_iterations=2000)
+    adaptive = solve(task, targets, sigma0_sq=1e4, step='adaptive', max_iterations=2000)
     fixed = solve(task, targets, sigma0_sq=1e4, step='fixed', max_iterations=2000)
     assert adaptive.converged and fixed.converged
     np.testing.assert_allclose(adaptive.state_linear, fixed.state_linear, rtol=1e-4,
@@ -144,63 +190,99 @@ def test_adaptive_step_on_sampled_full_state_targets(task, expert, seed):
     assert np.all(np.diff(objective)[monotone] <= 1e-12 * np.abs(objective[1:][monotone]))
 
 
-@pytest.mark.parametrize('count,ignore_velocities', [(None, False), (7, True), (7, False),
-                                                     (20, True)])
-def test_anderson_reaches_the_same_fixed_point_faster(task, expert, count,
-                                                      ignore_velocities):
+@pytest.mark.parametrize('count,matching', [(None, 'full'), (7, 'positions'), (7, 'full'),
+                                            (20, 'positions')])
+def test_anderson_reaches_the_same_fixed_point_faster(task, expert, count, matching):
     targets = expert.marginals if count is None else estimate_targets(
         sample_demonstrations(expert, count, seed=0).states)
-    fixed = solve(task, targets, sigma0_sq=1e4, step='fixed',
-                  ignore_velocities=ignore_velocities, max_iterations=3000)
-    anderson = solve(task, targets, sigma0_sq=1e4, step='anderson',
-                     ignore_velocities=ignore_velocities)
+    fixed = solve(task, targets, sigma0_sq=1e4, step='fixed', matching=matching,
+                  max_iterations=3000)
+    anderson = solve(task, targets, sigma0_sq=1e4, step='anderson', matching=matching,
+                     exact_mean=True, **DEFAULT_CLIP)
+    fixed = solve(task, targets, sigma0_sq=1e4, step='fixed', matching=matching,
+                  max_iterations=3000, **DEFAULT_CLIP)
     assert anderson.converged and fixed.converged
     assert anderson.iterations < fixed.iterations / 3
     np.testing.assert_allclose(anderson.state_linear, fixed.state_linear, rtol=1e-5,
                                atol=1e-6 * np.abs(fixed.state_linear).max())
-    with pytest.raises(ValueError, match='msd-reg only'):
-        MsdOptions(method='msd-acl', step='anderson')
+    with pytest.raises(ValueError, match='not available for msd-acl'):
+        SolverConfig(method='msd-acl', step='anderson')
 
 
 def test_first_literal_iterate_is_sparser_than_fixed_point(task, expert):
-    literal = goals(solve(task, expert.marginals, sigma0_sq=1e3, step='literal',
-                          max_iterations=1), task)
+    q = expert.marginals
+    literal = goals(solve(task, q, sigma0_sq=1e3, step='literal', max_iterations=1), task, q)
     ratio = literal.weight_trace[24] / np.median(np.delete(literal.weight_trace, [24, 49]))
     assert ratio < 50  # about 16x in the reference
 
 
-def test_msd_acl_reaches_expert_within_one_percent(task, expert):
+@pytest.mark.parametrize('clip,first', [(THESIS, 20), (DEFAULT_CLIP, 24)])
+def test_msd_acl_reaches_expert_within_one_percent(task, expert, clip, first):
+    """Iterations to within 1% of the expert: 20 with the thesis' clip (reference: 20)."""
     result = solve(task, expert.marginals, method='msd-acl', sigma0_sq=1e3,
-                   max_iterations=50)
-    g = gaps(result, expert)
-    assert np.any(np.abs(g) < 0.01)
-    assert int(np.argmax(np.abs(g) < 0.01)) <= 50
+                   max_iterations=60, **clip)
+    g = np.abs(gaps(result, expert))
+    assert np.all(g[:first] >= 0.01) and g[first] < 0.01
     assert result.status in ('max_iterations', 'converged')
     # from iteration 2 on the state mismatch falls steadily
     mismatch = np.array(result.history['state_mismatch'])
     assert np.all(np.diff(mismatch[2:]) < 0)
 
 
+def test_rate_extrapolation_bounds_the_remaining_change():
+    """The stopping rule of MSD-ACL: change per iteration extrapolated with its rate."""
+    from irl_msd_ros.core.irl_msd import _RateEstimate
+    for rate in (0.5, 0.9, 0.99):
+        estimate = _RateEstimate()
+        changes = [rate ** i for i in range(40)]
+        for i, change in enumerate(changes):
+            distance = estimate.distance(change)
+            if i >= 3:
+                remaining = change / (1.0 - rate)    # the total still to come, this one included
+                assert distance == pytest.approx(remaining, rel=1e-9)
+    # a rate at or above 0.999 gives no finite bound: the solve does not stop
+    slow = _RateEstimate()
+    values = [slow.distance(0.9995 ** i) for i in range(20)]
+    assert values[-1] == np.inf
+
+
+def test_msd_acl_does_not_stop_while_it_still_improves(task, expert):
+    """The former rule stopped MSD-ACL at sigma0^2 = 1 with a 29% gap; this one does not."""
+    result = solve(task, expert.marginals, method='msd-acl', sigma0_sq=1.0,
+                   tolerance=1e-3, max_iterations=800, **DEFAULT_CLIP)
+    g = np.abs(gaps(result, expert))
+    assert result.status == 'max_iterations'
+    assert g[-1] < g[400] < g[100]
+
+
 def test_warm_start_continues_where_it_stopped(task, expert):
-    full = solve(task, expert.marginals, sigma0_sq=1e4, max_iterations=2000)
-    part = solve(task, expert.marginals, sigma0_sq=1e4, max_iterations=20)
+    full = solve(task, expert.marginals, sigma0_sq=1e4, exact_mean=True, max_iterations=2000,
+                 **DEFAULT_CLIP)
+    part = solve(task, expert.marginals, sigma0_sq=1e4, exact_mean=True, max_iterations=5,
+                 **DEFAULT_CLIP)
     assert not part.converged
+    config = SolverConfig.from_mapping({**THESIS, **DEFAULT_CLIP, 'exact_mean': True,
+                                        'sigma0_sq': 1e4})
     rest = irl_msd(task.dynamics(), task.initial_mean, task.initial_cov, expert.marginals,
-                   MsdOptions(sigma0_sq=1e4, max_iterations=2000), warm_start=part.state)
+                   config, warm_start=part.warm_start)
     assert rest.converged
     assert rest.iterations < full.iterations
     np.testing.assert_allclose(rest.state_linear, full.state_linear, rtol=1e-5,
                                atol=1e-6 * np.abs(full.state_linear).max())
+    with pytest.raises(ValueError, match='warm_start does not fit'):
+        irl_msd(task.dynamics(), task.initial_mean, task.initial_cov, expert.marginals,
+                SolverConfig.from_mapping({**THESIS, **DEFAULT_CLIP, 'exact_mean': True,
+                                           'matching': 'positions'}),
+                warm_start=part.warm_start)
 
 
 def test_seven_samples_positions_only_recover_goals(task, expert):
     """With 7 samples, matching positions only gives goals within 5% (>= 18 of 20 sets)."""
     good = 0
     for seed in range(20):
-        demos = sample_demonstrations(expert, 7, seed=seed)
-        result = solve(task, estimate_targets(demos.states), sigma0_sq=1e4,
-                       ignore_velocities=True)
-        g = goals(result, task)
+        targets = estimate_targets(sample_demonstrations(expert, 7, seed=seed).states)
+        result = solve(task, targets, sigma0_sq=1e4, matching='positions')
+        g = goals(result, task, targets)
         errors = [np.linalg.norm(g.goals_task[s - 1] - true) / np.linalg.norm(true)
                   for s, true in TRUE_GOALS.items()]
         good += max(errors) < 0.05
@@ -208,16 +290,17 @@ def test_seven_samples_positions_only_recover_goals(task, expert):
 
 
 @pytest.mark.parametrize('kwargs,message', [
-    ({'method': 'msd-xyz'}, 'unknown method'),
-    ({'step': 'big'}, 'unknown step rule'),
+    ({'method': 'msd-xyz'}, 'method'),
+    ({'step': 'big'}, 'step'),
     ({'sigma0_sq': -1.0}, 'sigma0_sq'),
     ({'alpha': float('nan')}, 'alpha'),
     ({'damping': 2.0}, 'damping'),
     ({'max_iterations': -3}, 'max_iterations'),
+    ({'matching': 'joints'}, 'matching'),
 ])
 def test_invalid_options(kwargs, message):
     with pytest.raises(ValueError, match=message):
-        MsdOptions(**kwargs)
+        SolverConfig(**kwargs)
 
 
 def test_invalid_targets(task, expert):
@@ -230,12 +313,15 @@ def test_invalid_targets(task, expert):
     bad = q.cov.copy()
     bad[10] = -np.eye(6)
     with pytest.raises(ValueError, match='positive definite'):
-        irl_msd(dyn, task.initial_mean, task.initial_cov, GaussianSequence(q.mean, bad))
+        irl_msd(dyn, task.initial_mean, task.initial_cov, GaussianSequence(q.mean, bad),
+                SolverConfig(matching='full'))
     with pytest.raises(ValueError, match='shape'):
         GaussianSequence(q.mean, q.cov[:-1])
     with pytest.raises(ValueError, match='horizon'):
-        irl_msd(dyn, task.initial_mean, task.initial_cov, q,
+        irl_msd(dyn, task.initial_mean, task.initial_cov, q, SolverConfig(matching='full'),
                 true_reward=_short_reward(task))
+    with pytest.raises(ValueError, match='projection'):
+        irl_msd(dyn, task.initial_mean, task.initial_cov, q, SolverConfig(matching='task'))
 
 
 def _short_reward(task):

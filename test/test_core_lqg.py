@@ -14,11 +14,11 @@
 """LQG passes against closed-form truths: DARE, entropy identity, Monte Carlo."""
 
 from hypothesis import given, strategies as st
+from irl_msd_ros.core.containers import LinearGaussianDynamics, QuadraticReward
 from irl_msd_ros.core.expert import simulate
 from irl_msd_ros.core.lqg import (
     expected_return, expected_rewards, expected_value, hard_backward_pass, policy_entropies,
     soft_backward_pass, state_marginals)
-from irl_msd_ros.core.types import LinearGaussianDynamics, QuadraticReward
 import numpy as np
 import pytest
 import scipy.linalg

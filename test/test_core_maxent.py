@@ -13,14 +13,23 @@
 # limitations under the License.
 """MaxCausalEnt-IRL: gradient vs finite differences, dual vs expert log-likelihood."""
 
-from irl_msd_ros.core.maxent_irl import maxent_irl, MaxEntOptions, MaxEntProblem, time_basis
+from irl_msd_ros.core.expert import sample_demonstrations
+from irl_msd_ros.core.maxent_irl import maxent_irl, MaxEntProblem, time_basis
+from irl_msd_ros.core.options import SolverConfig
+from irl_msd_ros.core.targets import estimate_targets, reachable_targets
 import numpy as np
 import pytest
 
 
+def config(**options):
+    return SolverConfig.from_mapping({'method': 'maxcausalent', 'matching': 'full',
+                                      **options})
+
+
 def problem(task, expert, **options):
     return MaxEntProblem(task.dynamics(), task.initial_mean, task.initial_cov,
-                         expert.marginals, np.diag(task.action_cost), MaxEntOptions(**options))
+                         expert.marginals, np.diag(task.action_cost), config(**options),
+                         projection=task.projection)
 
 
 def random_parameters(prob, rng):
@@ -29,7 +38,8 @@ def random_parameters(prob, rng):
     return L, g + rng.standard_normal(g.shape)
 
 
-@pytest.mark.parametrize('options', [{}, {'ignore_velocities': True}, {'basis': 8}])
+@pytest.mark.parametrize('options', [{}, {'matching': 'positions'}, {'matching': 'task'},
+                                     {'basis': 8}])
 def test_gradient_matches_finite_differences(task, expert, options):
     rng = np.random.default_rng(1)
     prob = problem(task, expert, **options)
@@ -85,7 +95,7 @@ def test_dual_is_negative_expert_log_likelihood(task, expert):
 def test_descent_improves_and_step_rule(task, expert):
     result = maxent_irl(task.dynamics(), task.initial_mean, task.initial_cov,
                         expert.marginals, np.diag(task.action_cost),
-                        MaxEntOptions(max_iterations=300), true_reward=task.true_reward())
+                        config(max_iterations=300), true_reward=task.true_reward())
     dual = np.array(result.history['dual'])
     assert np.all(np.diff(dual) <= 0)
     rates = np.array(result.history['step_size'])
@@ -107,8 +117,57 @@ def test_time_basis_is_normalised_and_skips_step_one():
     np.testing.assert_array_equal(plain[1:], np.eye(4))
 
 
+@pytest.mark.parametrize('seed', [0, 2])
+@pytest.mark.parametrize('matching', ['full', 'positions'])
+def test_from_samples_the_solution_stays_finite(task, expert, seed, matching):
+    """
+    Keep the dual bounded and the controller finite from 20 samples.
+
+    The uninfluenced features are dropped and the targets lifted to the dynamics noise
+    (README, suite).
+    """
+    samples = estimate_targets(sample_demonstrations(expert, 20, seed=seed).states)
+    dynamics = task.dynamics()
+    result = maxent_irl(dynamics, task.initial_mean, task.initial_cov,
+                        reachable_targets(samples, dynamics), np.diag(task.action_cost),
+                        config(matching=matching, max_iterations=2000),
+                        true_reward=task.true_reward())
+    assert result.status in ('max_iterations', 'converged')
+    assert np.all(np.isfinite(result.reward.M))
+    dual = np.array(result.history['dual'])
+    assert np.all(np.diff(dual) <= 0) and dual[-1] > -1e6
+    gap = (expert.expected_reward - result.history['expected_true_reward'][-1]) / \
+        abs(expert.expected_reward)
+    assert 0 <= gap < 1.0
+
+
+def test_uninfluenced_features_are_dropped(task, expert):
+    """Step 1, and the positions at step 2, carry no MaxCausalEnt features."""
+    prob = problem(task, expert)
+    assert np.all(prob.mask[0] == 0)
+    np.testing.assert_array_equal(prob.mask[1], [0, 0, 0, 1, 1, 1])
+    assert np.all(prob.mask[2:] == 1)
+    R, r = prob.reward_terms(*prob.initial_parameters())
+    assert np.all(R[1, :3, :] == 0) and np.all(R[1, :, :3] == 0) and np.all(r[1, :3] == 0)
+
+
+def test_reachable_targets_floor_at_the_dynamics_noise(task, expert):
+    samples = estimate_targets(sample_demonstrations(expert, 5, seed=1).states)
+    dynamics = task.dynamics()
+    lifted = reachable_targets(samples, dynamics)
+    root = np.linalg.cholesky(dynamics.noise)
+    inverse = np.linalg.inv(root)
+    whitened = inverse @ lifted.cov[1:] @ inverse.T
+    assert np.linalg.eigvalsh(whitened).min() >= 1.0 - 1e-9
+    np.testing.assert_array_equal(lifted.mean, samples.mean)
+    np.testing.assert_array_equal(lifted.cov[0], samples.cov[0])
+    # known statistics are reachable already: (almost) unchanged
+    known = reachable_targets(expert.marginals, dynamics)
+    np.testing.assert_allclose(known.cov, expert.marginals.cov, rtol=1e-6, atol=1e-9)
+
+
 def test_invalid_options():
     with pytest.raises(ValueError, match='learning_rate'):
-        MaxEntOptions(learning_rate=0)
+        config(learning_rate=0.0)
     with pytest.raises(ValueError, match='basis'):
-        MaxEntOptions(basis=-1)
+        config(basis=-1)

@@ -38,19 +38,23 @@ def test_incremental_equals_batch(seed, count):
         np.testing.assert_allclose(estimator.sample_cov, expected, rtol=1e-8, atol=1e-10)
 
 
-def test_shrinkage_keeps_variances_and_is_positive_definite():
+def test_estimators_keep_variances_and_are_positive_definite():
     rng = np.random.default_rng(0)
     states = rng.standard_normal((4, 3, 6))  # fewer samples than dimensions: singular
     raw = TargetEstimator(3, 6)
     for demo in states:
         raw.add(demo)
     assert np.linalg.matrix_rank(raw.sample_cov[0]) < 6
-    q = estimate_targets(states)
-    np.testing.assert_allclose(np.einsum('tii->ti', q.cov),
-                               np.einsum('tii->ti', raw.sample_cov), rtol=1e-9)
-    assert np.all(np.linalg.eigvalsh(q.cov)[:, 0] > 0)
-    none = estimate_targets(states, shrinkage='none', min_variance=0.0)
-    np.testing.assert_allclose(none.cov, raw.sample_cov, atol=1e-12)
+    for covariance in ('sample', 'oas'):
+        q = estimate_targets(states, covariance=covariance)
+        np.testing.assert_allclose(np.einsum('tii->ti', q.cov),
+                                   np.einsum('tii->ti', raw.sample_cov), rtol=1e-6)
+        assert np.all(np.linalg.eigvalsh(q.cov)[:, 0] > 0)
+    # the default is the unbiased sample covariance (floored only where singular)
+    full = rng.standard_normal((40, 3, 6))
+    plain = estimate_targets(full)
+    np.testing.assert_allclose(plain.cov, np.stack([np.cov(full[:, t].T) for t in range(3)]),
+                               rtol=1e-10)
 
 
 def test_oas_intensity_falls_with_more_samples():
@@ -80,7 +84,5 @@ def test_invalid_inputs():
     assert estimator.count == 0
     with pytest.raises(ValueError, match='no demonstrations'):
         estimator.targets()
-    with pytest.raises(ValueError, match='shrinkage'):
-        regularize_covariances(np.eye(2)[None], 3, shrinkage='lots')
-    with pytest.raises(ValueError, match='shrinkage'):
-        regularize_covariances(np.eye(2)[None], 3, shrinkage=1.5)
+    with pytest.raises(ValueError, match='covariance'):
+        regularize_covariances(np.eye(2)[None], 3, covariance='lots')

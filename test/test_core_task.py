@@ -26,7 +26,7 @@ PACKAGE_TASK = Path(__file__).resolve().parents[1] / 'irl_msd_ros' / 'tasks' / '
 
 
 def test_default_expert_expected_reward(expert):
-    # irl-msd-math.md section 7
+    # docs/math.md section 12
     assert expert.expected_reward == pytest.approx(-66129.52, rel=1e-6)
 
 

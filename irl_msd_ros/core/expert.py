@@ -20,12 +20,11 @@ and seeded demonstrations ("samples", sec. 5.2).
 
 from dataclasses import dataclass
 
-import numpy as np
-
+from irl_msd_ros.core.containers import (
+    FloatArray, GaussianSequence, LinearGaussianDynamics, LinearGaussianPolicy)
 from irl_msd_ros.core.lqg import expected_rewards, hard_backward_pass, state_marginals
 from irl_msd_ros.core.task import Task
-from irl_msd_ros.core.types import (
-    FloatArray, GaussianSequence, LinearGaussianDynamics, LinearGaussianPolicy)
+import numpy as np
 
 
 @dataclass(frozen=True)
@@ -103,6 +102,6 @@ def sample_demonstrations(expert: Expert, count: int, seed: int) -> Demonstratio
 
 
 def psd_factor(cov: FloatArray) -> FloatArray:
-    """A factor ``L`` with ``L L' = cov`` that also works for singular PSD matrices."""
+    """Return a factor ``L`` with ``L L' = cov`` that also works for singular PSD matrices."""
     eigenvalues, vectors = np.linalg.eigh(0.5 * (cov + cov.T))
     return vectors * np.sqrt(np.clip(eigenvalues, 0.0, None))

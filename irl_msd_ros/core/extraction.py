@@ -14,29 +14,34 @@
 """
 Goals and weights of a learned state reward, in joint and task space.
 
-A state reward ``-s'R_t s + s'r_t`` is ``-(s - g_t)'R_t(s - g_t) + const`` with the goal
-``g_t = R_t^+ r_t / 2`` (math section 3).  For the task space ``y = P_ts x`` the
-velocities are maximised out first (math section 6):
-``R^TS = P^+' (R_xx - R_xv R_vv^+ R_vx) P^+`` and ``g^TS = P_ts g_x``.  Just before a
-via point the learned reward sits on ``x + dt v`` (it is predictive), so the plain
-``R_xx`` block would mislead.
+The state reward ``-s'S_t s + s'l_t`` is first maximised over the velocities (``docs/math.md``
+section 8): the joint-position weight is the Schur complement
+``W_t = S_xx - S_xv S_vv^+ S_vx`` and the linear term ``w_t = l_x - S_xv S_vv^+ l_v``, so that
+a reward that sits on ``x + dt v`` just before a via point (it is predictive) is read as a
+reward on the position.  The goal is measured from the demonstrated mean ``mu_t``:
 
-**Critical steps** are decided from the size of the task-space weight,
-``w_t = tr(R^TS_t)``, over steps ``2..T`` (step 1 cannot be influenced): step ``t`` is
-critical when ``w_t`` is at least ``ratio`` (10) times the median of ``w``, the largest
-within ``window`` (2) steps either side, and at least ``prominence`` (2) times its larger
-immediate neighbour.  The last test separates a via point (a spike) from the smooth
-ramp of weight that IRL-MSD learns at the first few steps, where the demonstrations are
-still tighter than a soft policy's own spread.  It is a heuristic: with few samples a
-via point can be missed or a spurious step added, so the full per-step goals and
-weights are always reported too.
+    g_t = mu_t + (2 W_t)^+_tau (w_t - 2 W_t mu_t)
+
+where the pseudo-inverse keeps only the eigen-directions of ``W_t`` whose weight is at
+least ``tau`` (``goal_threshold``) times the largest weight over all steps.  In every other
+direction the reward is too weak to locate a goal, which therefore stays at the
+demonstrated mean.  Where ``W_t`` is invertible and above the threshold this equals
+``W_t^{-1} w_t / 2``; below the threshold ``g = R^+ r / 2`` would be amplified noise.  A step
+below the threshold in every direction has no goal: NaN.
+
+Task space ``y = P x``: ``R^TS_t = P^+' W_t P^+`` and ``g^TS_t = P g_t``.  At steps whose
+positions no action reaches (steps 1 and 2 of the double integrator) the learned weight
+only reports the sampling noise of the demonstrations; it is dropped, so those steps
+have no goal.
+
+Critical steps come from the demonstrations themselves (:func:`critical_steps`): where
+the demonstrated task-space spread narrows into a funnel and widens again.
 """
 
 from dataclasses import dataclass
 
+from irl_msd_ros.core.containers import FloatArray, symmetrize
 import numpy as np
-
-from irl_msd_ros.core.types import FloatArray, symmetrize
 
 
 @dataclass(frozen=True)
@@ -44,70 +49,158 @@ class Goals:
     """Per-step goals and weights."""
 
     goals_joint: FloatArray
-    """Goal state ``g_t``, shape ``(T, n)`` (velocities included; zero where unmatched)."""
+    """Goal joint positions ``g_t``, shape ``(T, N_a)``; NaN rows where undetermined."""
     weights_joint: FloatArray
     """Joint-position weight with velocities maximised out, shape ``(T, N_a, N_a)``."""
     goals_task: FloatArray
-    """Task-space goals, shape ``(T, d)``."""
+    """Task-space goals, shape ``(T, d)``; NaN rows where undetermined."""
     weights_task: FloatArray
     """Task-space weights, shape ``(T, d, d)``."""
     weight_trace: FloatArray
     """``tr(R^TS_t)``, shape ``(T,)``."""
+    determined: FloatArray
+    """Number of goal directions above the threshold per step, shape ``(T,)`` (int)."""
     critical_steps: tuple[int, ...]
-    """1-based steps (module docstring)."""
+    """1-based steps where the demonstrations funnel (:func:`critical_steps`)."""
 
 
-def position_weights(R: FloatArray, joints: int, *, rcond: float = 1e-12) -> FloatArray:
-    """``R_xx - R_xv R_vv^+ R_vx`` per step, shape ``(T, N_a, N_a)``."""
-    R = symmetrize(R)
-    Rxx = R[:, :joints, :joints]
-    if R.shape[1] == joints:
-        return Rxx
-    Rxv = R[:, :joints, joints:]
-    Rvv_pinv = np.linalg.pinv(R[:, joints:, joints:], rcond=rcond, hermitian=True)
-    return symmetrize(Rxx - Rxv @ Rvv_pinv @ np.swapaxes(Rxv, 1, 2))
-
-
-def goals_from_reward(R: FloatArray, r: FloatArray, *, rcond: float = 1e-12) -> FloatArray:
-    """``g_t = R_t^+ r_t / 2``, shape ``(T, n)``."""
-    return 0.5 * np.einsum('tij,tj->ti',
-                           np.linalg.pinv(symmetrize(R), rcond=rcond, hermitian=True), r)
-
-
-def critical_steps(weight_trace: FloatArray, *, ratio: float = 10.0, window: int = 2,
-                   prominence: float = 2.0) -> tuple[int, ...]:
-    """1-based steps whose weight stands out (module docstring)."""
-    w = np.asarray(weight_trace, dtype=np.float64)
-    if w.size < 2:
-        return ()
-    threshold = ratio * max(float(np.median(w[1:])), 1e-300)
-    steps = []
-    for i in range(1, w.size):
-        lo, hi = max(1, i - window), min(w.size, i + window + 1)
-        neighbour = max(w[i - 1] if i > 1 else 0.0, w[i + 1] if i + 1 < w.size else 0.0)
-        if w[i] >= threshold and w[i] > 0 and w[i] == w[lo:hi].max() and \
-                w[i] >= prominence * neighbour:
-            steps.append(i + 1)
-    return tuple(steps)
-
-
-def extract_goals(R: FloatArray, r: FloatArray, projection: FloatArray, *,
-                  ratio: float = 10.0, window: int = 2, prominence: float = 2.0) -> Goals:
+def position_terms(S: FloatArray, lin: FloatArray, joints: int, *,
+                   rcond: float = 1e-12) -> tuple[FloatArray, FloatArray]:
     """
-    Goals and weights of the state reward ``-s'R_t s + s'r_t``.
+    Return the position reward with the velocities maximised out (module docstring).
 
-    :param R: state cost, shape ``(T, n, n)`` with ``n = 2 N_a`` (or ``N_a``).
-    :param r: linear term, shape ``(T, n)``.
+    :param S: ``(T, n, n)`` with ``n = 2 N_a`` (or ``N_a``: returned as is).
+    :param lin: ``(T, n)``.
+    :return: ``W`` ``(T, N_a, N_a)`` and ``w`` ``(T, N_a)``.
+    """
+    S = symmetrize(S)
+    if S.shape[1] == joints:
+        return S, lin
+    Sxv = S[:, :joints, joints:]
+    Svv_pinv = np.linalg.pinv(S[:, joints:, joints:], rcond=rcond, hermitian=True)
+    gain = Sxv @ Svv_pinv
+    W = symmetrize(S[:, :joints, :joints] - gain @ np.swapaxes(Sxv, 1, 2))
+    w = lin[:, :joints] - np.einsum('tij,tj->ti', gain, lin[:, joints:])
+    return W, w
+
+
+def position_weights(S: FloatArray, joints: int, *, rcond: float = 1e-12) -> FloatArray:
+    """``S_xx - S_xv S_vv^+ S_vx`` per step, shape ``(T, N_a, N_a)``."""
+    return position_terms(S, np.zeros(S.shape[:2]), joints, rcond=rcond)[0]
+
+
+def goals_from_mean(W: FloatArray, w: FloatArray, mean: FloatArray,
+                    threshold: float) -> tuple[FloatArray, FloatArray]:
+    """
+    ``g_t = mu_t + (2 W_t)^+_tau (w_t - 2 W_t mu_t)`` (module docstring).
+
+    :param W: ``(T, N_a, N_a)``; :param w: ``(T, N_a)``; :param mean: ``mu_t``, ``(T, N_a)``.
+    :param threshold: ``tau``, relative to the largest eigenvalue of ``W`` over all steps.
+    :return: goals ``(T, N_a)`` (NaN rows where no direction is above the threshold) and
+        the number of determined directions per step ``(T,)``.
+    """
+    values, vectors = np.linalg.eigh(symmetrize(W))
+    largest = float(values.max()) if values.size else 0.0
+    keep = values >= threshold * largest if largest > 0 else np.zeros_like(values, bool)
+    keep &= values > 0
+    inverse = np.where(keep, 1.0 / np.where(keep, 2.0 * values, 1.0), 0.0)
+    residual = w - 2.0 * np.einsum('tij,tj->ti', W, mean)
+    projected = np.einsum('tji,tj->ti', vectors, residual) * inverse
+    goals = mean + np.einsum('tij,tj->ti', vectors, projected)
+    count = keep.sum(axis=1)
+    goals[count == 0] = np.nan
+    return goals, count
+
+
+CRITICAL_Z = 3.0
+"""A funnel must be deeper than this many noise levels to make a step critical."""
+
+
+def spread_profile(cov: FloatArray, projection: FloatArray) -> FloatArray:
+    """
+    ``v_t``: the log geometric-mean variance of the task-space positions, shape ``(T,)``.
+
+    ``v_t = log|B Sigma_x,t B'| / r`` with ``B`` an orthonormal basis ``(r, N_a)`` of the row
+    space of ``P`` (so a rank-deficient projection counts each direction once).
+
+    :param cov: state covariances ``(T, n, n)`` (or joint positions ``(T, N_a, N_a)``).
+    """
+    joints = projection.shape[1]
+    _, values, rows = np.linalg.svd(projection, full_matrices=False)
+    rank = max(int(np.sum(values > 1e-10 * max(values.max(initial=0.0), 1e-300))), 1)
+    basis = rows[:rank]
+    task_cov = basis @ np.asarray(cov)[:, :joints, :joints] @ basis.T
+    sign, logdet = np.linalg.slogdet(task_cov)
+    logdet = np.where(sign > 0, logdet, -np.inf)
+    return logdet / rank
+
+
+def critical_steps(profile: FloatArray, *, z: float = CRITICAL_Z) -> tuple[int, ...]:
+    """
+    1-based steps where the demonstrated task-space spread has a significant funnel.
+
+    A via point is where the demonstrator narrows the spread of its task-space positions
+    and lets it widen again right after, so the spread ``v_t`` (:func:`spread_profile`) has
+    a local minimum over time there; between via points it only grows or only shrinks.
+    Step ``t >= 3`` is critical when ``min(v_{t-1}, v_{t+1}) - v_t`` exceeds ``z`` noise
+    levels, or when ``t, t+1`` form a two-step plateau (adjacent via points) below both
+    outer neighbours by that much.  The noise level is estimated from the data: the
+    robust spread (1.4826 MAD) of the second differences of ``v`` over all steps, which
+    sampling noise dominates and the few via points do not move.  Steps 1 and 2 are never
+    critical: no action reaches the positions there.  Measured precision and recall per
+    number of demonstrations: README, "Evaluation suite".
+    """
+    v = np.asarray(profile, dtype=np.float64)
+    T = v.size
+    if T < 4 or not np.all(np.isfinite(v[1:])):
+        return ()
+    second = v[3:] - 2.0 * v[2:-1] + v[1:-2]
+    noise = 1.4826 * float(np.median(np.abs(second - np.median(second))))
+    threshold = z * max(noise, 1e-12 * max(float(np.abs(v[1:]).max()), 1.0))
+    below = np.full(T + 3, np.inf)
+    below[1:T + 1] = v
+    found = set()
+    for t in range(2, T):          # 0-based index of step t + 1 >= 3
+        prev, nxt, after = below[t], below[t + 2], below[t + 3]
+        if min(prev, nxt) - v[t] > threshold:
+            found.add(t + 1)
+        elif t + 1 < T and prev - v[t] > threshold and after - v[t + 1] > threshold and \
+                abs(v[t] - v[t + 1]) < threshold:
+            found.update((t + 1, t + 2))
+    return tuple(sorted(found))
+
+
+def extract_goals(S: FloatArray, lin: FloatArray, projection: FloatArray,
+                  demonstrated_mean: FloatArray, demonstrated_cov: FloatArray, *,
+                  threshold: float = 1e-3, reachable: FloatArray | None = None) -> Goals:
+    """
+    Goals and weights of the state reward ``-s'S_t s + s'l_t`` (module docstring).
+
+    :param S: state cost, shape ``(T, n, n)`` with ``n = 2 N_a`` (or ``N_a``).
+    :param lin: linear term, shape ``(T, n)``.
     :param projection: ``P_ts``, shape ``(d, N_a)``.
+    :param demonstrated_mean: the demonstrated mean joint positions ``mu_t``, ``(T, N_a)``
+        (a ``(T, 2 N_a)`` state mean is cut to its positions).
+    :param demonstrated_cov: the demonstrated covariances, ``(T, n, n)`` or ``(T, N_a, N_a)``
+        (for the critical steps).
+    :param threshold: ``goal_threshold``.
+    :param reachable: ``(T,)`` of 0/1: the steps whose joint positions some action
+        reaches (:func:`~irl_msd_ros.core.matching.influenced_coordinates`); the weight
+        learned at the others only reports sampling noise and is dropped.  All steps when
+        ``None``.
     :return: :class:`Goals`.
     """
     joints = projection.shape[1]
-    goals = goals_from_reward(R, r)
-    weights_joint = position_weights(R, joints)
+    W, w = position_terms(S, lin, joints)
+    if reachable is not None:
+        keep = np.asarray(reachable, dtype=np.float64)
+        W = W * keep[:, None, None]
+        w = w * keep[:, None]
+    goals, determined = goals_from_mean(W, w, np.asarray(demonstrated_mean)[:, :joints],
+                                        threshold)
     pinv = np.linalg.pinv(projection)
-    weights_task = symmetrize(pinv.T @ weights_joint @ pinv)
-    goals_task = goals[:, :joints] @ projection.T
+    weights_task = symmetrize(pinv.T @ W @ pinv)
+    goals_task = goals @ projection.T
     trace = np.einsum('tii->t', weights_task)
-    return Goals(goals, weights_joint, goals_task, weights_task, trace,
-                 critical_steps(trace, ratio=ratio, window=window,
-                                prominence=prominence))
+    return Goals(goals, W, goals_task, weights_task, trace, determined,
+                 critical_steps(spread_profile(demonstrated_cov, projection)))

@@ -14,213 +14,101 @@
 """
 IRL-MSD: inverse reinforcement learning by matching state distributions.
 
-Problem (``irl-msd-math.md`` section 3, thesis ch. 4): find the policy minimising
+Problem (``docs/math.md`` section 3, thesis ch. 4): find the policy minimising
 
-    J(pi) = sum_t KL(p_t || q_t) + alpha sum_{t<T} E_{p_t}[KL(pi_t || q0_t)]
+    J(pi) = sum_t KL(p~_t || q~_t) + alpha sum_{t<T} E_{p_t}[KL(pi_t || q0_t)]
 
-where ``p_t`` is the state distribution ``pi`` induces, ``q_t`` the demonstrated one and
-``q0_t`` a reference policy.  Its stationarity conditions are a soft Bellman recursion on
-``r_t = alpha log q0_t(a|s) + log q_t(s) - log p_t(s) - 1`` (eq. 4.3), which for
-Gaussians is quadratic with the *state terms* (marginals over the kept dimensions ``D``,
-eq. 4.8)
+where ``p_t`` is the state distribution ``pi`` induces, ``q_t`` the demonstrated one
+(``~``: the marginal over the matched dimensions ``D``) and ``q0_t`` a reference policy.
+Its stationarity conditions are a soft Bellman recursion on the reward of eq. (4.3),
+``alpha log q0_t(a|s) + log q_t(s) - log p_t(s) - 1``, quadratic for Gaussians with the
+*state terms* (eq. 4.8)
 
-    S_t = 1/2 D'(Sigma_q~^{-1} - Sigma_p~^{-1}) D,    l_t = D'(Sigma_q~^{-1} mu_q~ -
-    Sigma_p~^{-1} mu_p~)
+    S_t = 1/2 D'(Sigma_q~^{-1} - Sigma_p~^{-1}) D,    l_t = 2 S_t mu_p + D' Sigma_q~^{-1}
+    (mu_q~ - mu_p~)
 
-plus the action terms of ``alpha log q0``.  ``S_t`` is the Schur complement of the reward
-after maximising out the action, so it is the matrix that must be positive definite:
-negative eigenvalues are raised to a small positive floor and ``l_t`` is corrected by
-``2 (S_clipped - S_t) mu_p`` so that the change acts on the covariance only
-(math section 6).
+(``l_t`` written as the centred form of ``D'(Sigma_q~^{-1} mu_q~ - Sigma_p~^{-1} mu_p~)``,
+which it equals).  ``S_t`` is the matrix that must stay positive semi-definite
+(``docs/math.md`` section 4): it is clipped in ``Sigma_q~``-whitened coordinates,
+smoothly by default (:func:`kernels.covariance_state_terms`), and ``l_t`` keeps the
+force ``D' Sigma_q~^{-1}(mu_q~ - mu_p~)`` at the current mean, so clipping acts on the
+covariance only.
 
-Variants: **MSD-REG** keeps ``q0 = N(0, sigma0^2 I)`` (a regulariser; learned action cost
-``alpha / (2 sigma0^2) I``); **MSD-ACL** sets ``q0`` to the previous iteration's policy
+Variants: **MSD-REG** keeps ``q0 = N(0, sigma0^2 I)`` (a regulariser; learned action
+cost ``alpha / (2 sigma0^2) I``); **MSD-ACL** sets ``q0`` to the previous iteration's policy
 (learns action costs).
 
-Step rules (``step``):
+Formulations (``docs/math.md`` section 5):
 
-- ``'literal'``: Algorithm 1 as printed.  For MSD-REG it is not a contraction and
-  diverges after the first iteration (math section 6); kept to show that.
-- ``'fixed'``: ``theta <- theta + damping (theta_new - theta)`` on ``theta = (S, l)``.
-- ``'anderson'`` (MSD-REG only): Anderson acceleration (type II, history 6) of the
-  damped map with step 0.1.  It reaches the same fixed point in far fewer iterations
-  (default task, known statistics: 42 instead of 110; 7 samples with the full state: 39
-  instead of 342) but gives no monotonicity in ``J``.  Safeguard: a candidate that cannot
-  be evaluated, or whose fixed-point residual is more than 10x the current one, is
-  replaced by the plain damped step and the history is cleared (flagged in
-  ``history['fallback']``).  The inference node uses it for latency.
-- ``'adaptive'`` (default): the same update with a step ``beta`` chosen by backtracking
-  so that the closed-form objective never increases: a trial is accepted only if
-  ``J`` decreased; ``beta`` doubles (up to 1) after an accepted step and halves after a
-  rejected one.  ``J >= 0`` is then a non-increasing sequence, so it converges.
+- **split** (MSD-REG with ``exact_mean``, the default): for a fixed reference without
+  state feedback, ``J`` separates into a mean part, a deterministic LQ tracking problem
+  solved exactly once, and a covariance part; only ``theta = S`` is iterated.  The mean
+  loop is what makes the thesis' iteration diverge at long horizons.
+- **coupled** (the thesis' Algorithm 1; MSD-ACL always): ``theta = (S, l)`` is iterated.
 
-For MSD-ACL the reference policy moves: iteration ``i`` minimises
-``J_i(pi) = sum KL(p || q) + alpha E KL(pi || pi_i)``.  With state terms ``beta theta_new``
-and ``q0 = pi_i`` the step interpolates between keeping ``pi_i`` (``beta = 0``, exactly:
-a reward that is ``alpha log pi_i`` alone reproduces ``pi_i``) and the literal update
-(``beta = 1``); accepting only ``J_i(pi) < J_i(pi_i) = sum KL(p_i || q)`` makes the state
-mismatch ``sum_t KL(p_t || q_t)`` decrease monotonically.  That guarantee needs the
-state terms to be a descent direction, which clipping can break: on the default task
-(known statistics, sigma0^2 = 1e3) no step size decreases ``J_i`` at iteration 2, where
-the literal step raises ``sum KL(p || q)`` from 44.78 to 45.82 and then converges
-steadily (within 1% of the expert's expected reward after 20 iterations, against 51 for
-the adaptive rule, which falls back to damped steps 17 times).  MSD-ACL therefore
-defaults to the literal step (stable with centred clipping for sigma0^2 in
-[10, 1000], math section 6); the literal rule still stops with status ``'diverged'`` if
-an iterate cannot be evaluated or its objective is not finite.
-
-Convergence: the relative fixed-point residual ``|theta_new - theta| / |theta_new|``
-(max over ``S`` and ``l``) below ``tolerance`` for MSD-REG; for MSD-ACL, whose iterates
-move by design, the relative decrease of ``sum_t KL(p_t || q_t)`` below ``tolerance``.
+Step rules (:mod:`steps`) decide how to move from ``theta`` to its proposal.
+Convergence (``docs/math.md`` section 6): MSD-REG stops when the relative fixed-point
+residual ``|F(theta) - theta| / |F(theta)|`` is below ``tolerance``; MSD-ACL, whose
+iterates move by design, when the relative change of the learned reward, extrapolated
+to the limit with the observed rate, is.
 """
 
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 from typing import Callable
 
+from irl_msd_ros.core import kernels
+from irl_msd_ros.core.containers import (
+    as_float_array, FloatArray, GaussianSequence, LinearGaussianDynamics, LinearGaussianPolicy,
+    precision_and_logdet, QuadraticReward, symmetrize)
+from irl_msd_ros.core.lqg import action_first, homogeneous_transition, LOG_2PI
+from irl_msd_ros.core.matching import matching_matrix
+from irl_msd_ros.core.options import SolverConfig
+from irl_msd_ros.core.results import embed, hard_controller_scores, SolverResult
+from irl_msd_ros.core.steps import Evaluation, RULES
 import numpy as np
 
-from irl_msd_ros.core.lqg import (
-    expected_rewards, LOG_2PI, soft_backward_pass, state_marginals)
-from irl_msd_ros.core.types import (
-    as_float_array, FloatArray, GaussianSequence, LinearGaussianDynamics,
-    LinearGaussianPolicy, precision_and_logdet, QuadraticReward, symmetrize)
-
-METHODS = ('msd-reg', 'msd-acl')
-STEP_RULES = ('adaptive', 'fixed', 'literal', 'anderson')
-ANDERSON_DEPTH = 6
-ANDERSON_MIXING = 0.1
-"""Anderson acceleration: history length and the damping of the map it accelerates."""
-STEP_GROWTH = 1.25
-FALLBACK_MIN_STEP = 1e-4
-"""The smallest damped step the fallback of the adaptive rule tries."""
-"""Factor on the adaptive step after an accepted trial (a rejected one halves it)."""
+RATE_WINDOW = 5
+"""Number of recent changes from which MSD-ACL's convergence rate is estimated."""
+MAX_RATE = 0.999
 
 
 @dataclass(frozen=True)
-class MsdOptions:
-    """Solver options (see the module docstring)."""
+class Targets:
+    """``q_t`` on the matched dimensions, with the factorisations every iteration uses."""
 
-    method: str = 'msd-reg'
-    """``'msd-reg'`` or ``'msd-acl'``."""
-    sigma0_sq: float = 1e4
-    """Variance of the initial reference policy ``q0 = N(0, sigma0^2 I)``."""
-    alpha: float = 1.0
-    """Weight of the policy KL (the temperature of the soft backward pass)."""
-    ignore_velocities: bool = False
-    """Match only the marginals of the positions (eq. 4.8)."""
-    step: str | None = None
-    """``'adaptive'``, ``'fixed'`` or ``'literal'``; ``None`` picks ``'adaptive'`` for
-    MSD-REG and ``'literal'`` for MSD-ACL (module docstring)."""
-    damping: float = 0.05
-    """Step for ``step='fixed'``; initial step for ``'adaptive'`` MSD-REG."""
-    min_step: float = 0.01
-    """Below this step the adaptive line search gives up for the iteration and takes a
-    damped fixed-point step instead (module docstring; flagged in ``history['fallback']``)."""
-    clip_floor: float = 1e-9
-    """Eigenvalue floor of ``S_t``, relative to the largest eigenvalue of
-    ``Sigma_q~^{-1}`` at that step."""
-    max_iterations: int = 1000
-    tolerance: float = 1e-8
-    """Convergence threshold (module docstring)."""
-
-    def __post_init__(self):
-        if self.method not in METHODS:
-            raise ValueError(f'unknown method {self.method!r}; expected one of '
-                             f'{", ".join(METHODS)}')
-        if self.step is None:
-            object.__setattr__(self, 'step',
-                               'adaptive' if self.method == 'msd-reg' else 'literal')
-        if self.step not in STEP_RULES:
-            raise ValueError(f'unknown step rule {self.step!r}; expected one of '
-                             f'{", ".join(STEP_RULES)}')
-        if self.step == 'anderson' and self.method != 'msd-reg':
-            raise ValueError("step 'anderson' is for msd-reg only")
-        for name in ('sigma0_sq', 'alpha', 'damping', 'min_step', 'tolerance'):
-            value = getattr(self, name)
-            if isinstance(value, bool) or not isinstance(value, (int, float)) or \
-                    not np.isfinite(value) or value <= 0:
-                raise ValueError(f'{name} must be a positive number, got {value!r}')
-        if self.damping > 1.0:
-            raise ValueError(f'damping must be in (0, 1], got {self.damping}')
-        if not (np.isfinite(self.clip_floor) and self.clip_floor >= 0):
-            raise ValueError(f'clip_floor must be non-negative, got {self.clip_floor}')
-        if isinstance(self.max_iterations, bool) or int(self.max_iterations) != \
-                self.max_iterations or self.max_iterations < 0:
-            raise ValueError(f'max_iterations must be a non-negative integer, got '
-                             f'{self.max_iterations!r}')
+    D: FloatArray
+    """The matching matrix, ``(k, n)`` with orthonormal rows."""
+    mean: FloatArray
+    """``mu_q~``, shape ``(T, k)``."""
+    cov: FloatArray
+    """``Sigma_q~``, shape ``(T, k, k)``."""
+    chol: FloatArray
+    """Lower Cholesky factors ``L_q`` of ``Sigma_q~``, shape ``(T, k, k)``."""
+    inv_chol: FloatArray
+    """``L_q^{-1}``, shape ``(T, k, k)``."""
+    precision: FloatArray
+    """``Sigma_q~^{-1}``, shape ``(T, k, k)``."""
+    logdet: FloatArray
+    """``log|Sigma_q~|``, shape ``(T,)``."""
 
 
-@dataclass(frozen=True)
-class MsdState:
-    """What a later solve needs to continue (warm start)."""
+def prepare_targets(targets: GaussianSequence, D: FloatArray) -> Targets:
+    """
+    Factorise the matched marginals of ``targets``, the distributions of ``D s``.
 
-    S: FloatArray
-    """State cost on the kept dimensions, shape ``(T, k, k)``."""
-    linear: FloatArray
-    """Linear state term ``l_t`` on the kept dimensions, shape ``(T, k)``."""
-    reference: LinearGaussianPolicy
-    """The ``q0`` that produced the last iterate (for MSD-ACL the policy before it; MSD-REG
-    rebuilds ``q0`` from ``sigma0_sq``, so a warm start may change it)."""
-    step: float
-    """The adaptive step the solve ended with."""
-
-
-@dataclass(frozen=True)
-class MsdResult:
-    """Result of :func:`irl_msd`."""
-
-    reward: QuadraticReward
-    """The learned reward (state terms plus the action terms of ``alpha log q0``)."""
-    state_cost: FloatArray
-    """``S_t`` embedded in the full state, shape ``(T, n, n)``: the state reward after
-    maximising out the action is ``-s'S_t s + s'l_t``."""
-    state_linear: FloatArray
-    """``l_t``, shape ``(T, n)``."""
-    policy: LinearGaussianPolicy
-    """Soft policy of the learned reward (temperature ``alpha``)."""
-    marginals: GaussianSequence
-    """State distribution ``p_t`` of that policy."""
-    iterations: int
-    converged: bool
-    status: str
-    """``'converged'``, ``'max_iterations'`` or ``'diverged'``."""
-    history: dict = field(default_factory=dict)
-    """Per accepted iterate ``0..iterations``: ``objective``, ``residual``, ``step`` and,
-    when the true reward was given, ``expected_true_reward`` and
-    ``expected_learned_reward`` of the hard controller of each learned reward."""
-    state: MsdState | None = None
-    """Warm start for a later call."""
-
-
-@dataclass(frozen=True)
-class _Targets:
-    keep: np.ndarray
-    mean: FloatArray          # (T, k)
-    precision: FloatArray     # (T, k, k)
-    logdet: FloatArray        # (T,)
-    floor: FloatArray         # (T,) absolute clip floor
-
-
-@dataclass
-class _Evaluation:
-    S: FloatArray
-    lin: FloatArray
-    reference: 'ReferenceTerms'
-    reward: QuadraticReward | None = None
-    policy: LinearGaussianPolicy | None = None
-    marginals: GaussianSequence | None = None
-    objective: float = np.inf
-    state_mismatch: float = np.inf
-    proposal: tuple | None = None
-    error: str = ''
-
-
-def _prepare_targets(targets: GaussianSequence, keep: np.ndarray,
-                     clip_floor: float) -> _Targets:
-    marginal = targets.marginal(keep)
-    precision, logdet = precision_and_logdet(marginal.cov, 'targets')
-    floor = clip_floor * np.linalg.eigvalsh(precision)[:, -1]
-    return _Targets(keep, marginal.mean, precision, logdet, floor)
+    :raises ValueError: when a matched covariance is not positive definite.
+    """
+    marginal = targets.project(D)
+    try:
+        chol = np.linalg.cholesky(marginal.cov)
+    except np.linalg.LinAlgError:
+        raise ValueError('targets: a covariance is not positive definite') from None
+    eye = np.broadcast_to(np.eye(D.shape[0]), chol.shape)
+    inv_chol = np.linalg.solve(chol, eye)
+    precision = symmetrize(np.swapaxes(inv_chol, 1, 2) @ inv_chol)
+    logdet = 2.0 * np.log(np.einsum('tii->ti', chol)).sum(axis=1)
+    return Targets(np.ascontiguousarray(D), marginal.mean, marginal.cov, chol, inv_chol,
+                   precision, logdet)
 
 
 def reference_policy(horizon: int, n_state: int, n_action: int,
@@ -230,45 +118,6 @@ def reference_policy(horizon: int, n_state: int, n_action: int,
                                 np.zeros((horizon - 1, n_action)),
                                 np.broadcast_to(sigma0_sq * np.eye(n_action),
                                                 (horizon - 1, n_action, n_action)))
-
-
-def state_terms(targets: _Targets, marginals: GaussianSequence, *, clip: bool = True,
-                skip_first: bool = True) -> tuple[FloatArray, FloatArray, FloatArray]:
-    """
-    ``(S_t, l_t, c_t)`` of ``log q_t - log p_t`` on the kept dimensions (eq. 4.8).
-
-    With ``clip`` the negative eigenvalues of ``S_t`` are raised to the floor, centred at
-    the mean of ``p_t`` (module docstring).  ``c_t`` is the constant, so that
-    ``-s'S s + s'l + c == log q~(s) - log p~(s)`` when nothing is clipped.  With
-    ``skip_first`` the terms of step 1 are zero: ``p_1 = mu_1`` is fixed, so that term is a
-    constant of ``J`` and cannot change the policy, and with sampled targets it would
-    only report the sampling error of ``q_1`` as a (meaningless) weight.
-    """
-    keep = targets.keep
-    mean_p = marginals.mean[:, keep]
-    cov_p = marginals.cov[:, keep][:, :, keep]
-    precision_p = symmetrize(np.linalg.inv(cov_p))
-    logdet_p = np.linalg.slogdet(cov_p)[1]
-    S = 0.5 * (targets.precision - precision_p)
-    l_q = np.einsum('tij,tj->ti', targets.precision, targets.mean)
-    l_p = np.einsum('tij,tj->ti', precision_p, mean_p)
-    lin = l_q - l_p
-    c = 0.5 * (logdet_p - targets.logdet
-               - np.einsum('ti,ti->t', targets.mean, l_q) + np.einsum('ti,ti->t', mean_p, l_p))
-    if clip and not _all_above_floor(S, targets.floor):
-        eigenvalues, vectors = np.linalg.eigh(S)
-        low = eigenvalues < targets.floor[:, None]
-        if np.any(low):
-            eigenvalues = np.where(low, targets.floor[:, None], eigenvalues)
-            clipped = symmetrize((vectors * eigenvalues[:, None, :]) @
-                                 np.swapaxes(vectors, 1, 2))
-            shift = ((clipped - S) @ mean_p[..., None])[..., 0]
-            lin = lin + 2.0 * shift
-            c = c - np.einsum('ti,ti->t', mean_p, shift)
-            S = clipped
-    if skip_first:
-        S[0], lin[0], c[0] = 0.0, 0.0, 0.0
-    return S, lin, c
 
 
 @dataclass(frozen=True)
@@ -287,11 +136,11 @@ class ReferenceTerms:
 def reference_terms(reference: LinearGaussianPolicy, alpha: float,
                     n_state: int) -> ReferenceTerms:
     """
-    ``alpha log q0(a|s)`` as a quadratic (math section 3).
+    ``alpha log q0(a|s)`` as a quadratic (``docs/math.md`` section 3).
 
     ``H = (alpha/2) Sigma_0^{-1}``, ``F = -(alpha/2) K0' Sigma_0^{-1}``,
     ``h = alpha Sigma_0^{-1} k0``, ``R += (alpha/2) K0' Sigma_0^{-1} K0``,
-    ``r -= alpha K0' Sigma_0^{-1} k0``.
+    ``r -= alpha K0' Sigma_0^{-1} k0`` (thesis eq. 4.6a-e with the sign of 4.6d corrected).
     """
     T = reference.horizon
     m = reference.K.shape[1]
@@ -314,63 +163,523 @@ def reference_terms(reference: LinearGaussianPolicy, alpha: float,
     return ReferenceTerms(reference, symmetrize(M), precision0, logdet)
 
 
-def _all_above_floor(S: FloatArray, floor: FloatArray) -> bool:
-    """Whether every ``S_t - floor_t I`` is positive definite (a cheap pre-test for eigh)."""
-    try:
-        np.linalg.cholesky(S - floor[:, None, None] * np.eye(S.shape[1]))
-    except np.linalg.LinAlgError:
-        return False
-    return True
-
-
-def build_reward(S: FloatArray, lin: FloatArray, c: FloatArray, keep: np.ndarray,
+def build_reward(S: FloatArray, lin: FloatArray, c: FloatArray, D: FloatArray,
                  reference: ReferenceTerms, n_state: int) -> QuadraticReward:
     """
-    The quadratic reward of ``theta = (S, l, c)`` plus ``alpha log q0`` (math section 3).
+    Build the quadratic reward ``-(Ds)'S(Ds) + (Ds)'l + c + alpha log q0``.
 
     :param S: shape ``(T, k, k)``; :param lin: shape ``(T, k)``; :param c: shape ``(T,)``.
-    :param keep: the kept state dimensions, shape ``(k,)``.
+    :param D: the matching matrix, shape ``(k, n)``.
     :param reference: :func:`reference_terms` of ``q0``.
     """
     M = reference.M.copy()
-    T = M.shape[0]
-    M[np.ix_(np.arange(T), keep, keep)] += S
-    M[:, keep, -1] -= 0.5 * lin
-    M[:, -1, keep] -= 0.5 * lin
+    n = n_state
+    cost, linear = embed(S, lin, D)
+    M[:, :n, :n] += cost
+    M[:, :n, -1] -= 0.5 * linear
+    M[:, -1, :n] -= 0.5 * linear
     M[:, -1, -1] -= c
     if not np.all(np.isfinite(M)):
         raise ValueError('the reward is not finite')
     return QuadraticReward.trusted(M, n_state)
 
 
+def log_density_terms(targets: Targets, mean_p: FloatArray,
+                      cov_p: FloatArray) -> tuple[FloatArray, FloatArray, FloatArray]:
+    """
+    ``(S, l, c)`` with ``-s'S s + s'l + c = log q~(s) - log p~(s)`` exactly (unclipped).
+
+    :param mean_p: ``mu_p~``, ``(T, k)``; :param cov_p: ``Sigma_p~``, ``(T, k, k)``.
+    """
+    precision_p, logdet_p = precision_and_logdet(cov_p, 'model covariance')
+    S = 0.5 * (targets.precision - precision_p)
+    l_q = np.einsum('tij,tj->ti', targets.precision, targets.mean)
+    l_p = np.einsum('tij,tj->ti', precision_p, mean_p)
+    c = 0.5 * (logdet_p - targets.logdet - np.einsum('ti,ti->t', targets.mean, l_q)
+               + np.einsum('ti,ti->t', mean_p, l_p))
+    return S, l_q - l_p, c
+
+
 def msd_reward(targets: GaussianSequence, marginals: GaussianSequence,
                reference: LinearGaussianPolicy, *, alpha: float = 1.0,
-               keep=None, clip: bool = True) -> QuadraticReward:
+               D: FloatArray | None = None) -> QuadraticReward:
     """
-    The MSD reward ``alpha log q0(a|s) + log q(s) - log p(s) - 1`` as a quadratic.
+    Return the MSD reward ``alpha log q0(a|s) + log q(s) - log p(s) - 1`` as a quadratic (eq. 4.3).
+
+    Unclipped, so that it equals the log-density expression pointwise.
 
     :param targets: ``q_t``; :param marginals: ``p_t``; :param reference: ``q0``.
-    :param keep: indices of the matched state dimensions (all when ``None``).
-    :param clip: clip ``S_t`` as the solver does (the identity then no longer holds
-        pointwise where clipping acted).
+    :param D: the matching matrix (the identity when ``None``).
     """
     n = targets.dim
-    keep = np.arange(n) if keep is None else np.asarray(keep)
-    prepared = _prepare_targets(targets, keep, 0.0)
-    S, lin, c = state_terms(prepared, marginals, clip=clip, skip_first=False)
-    return build_reward(S, lin, c - 1.0, keep, reference_terms(reference, alpha, n), n)
+    D = np.eye(n) if D is None else np.asarray(D, dtype=np.float64)
+    prepared = prepare_targets(targets, D)
+    projected = marginals.project(D)
+    S, lin, c = log_density_terms(prepared, projected.mean, projected.cov)
+    return build_reward(S, lin, c - 1.0, D, reference_terms(reference, alpha, n), n)
+
+
+@dataclass(frozen=True)
+class WarmStart:
+    """What a later solve on similar data can continue from."""
+
+    formulation: str
+    """``'split'`` or ``'coupled'``."""
+    theta: FloatArray
+    """The iterated parameters (flat)."""
+    shape: tuple
+    """``(T, k)`` of the problem they belong to."""
+    reference: LinearGaussianPolicy | None
+    """MSD-ACL's reference policy ``q0`` at the end (``None`` for MSD-REG)."""
+
+
+class _MsdProblem:
+    """What both formulations share: the targets, the kernels' inputs, clipping."""
+
+    formulation = ''
+
+    def __init__(self, dynamics: LinearGaussianDynamics, initial_mean: FloatArray,
+                 initial_cov: FloatArray, targets: Targets, config: SolverConfig):
+        self.dynamics = dynamics
+        self.initial_mean = initial_mean
+        self.initial_cov = initial_cov
+        self.targets = targets
+        self.config = config
+        self.alpha = float(config.alpha)
+        self.T = targets.mean.shape[0]
+        self.n, self.m = dynamics.n_state, dynamics.n_action
+        self.D = targets.D
+        self.k = self.D.shape[0]
+        # step 1 is fixed (p_1 = mu_1): its state terms are constants of J.  The other
+        # coordinates no action reaches (the positions at step 2) are left in: their
+        # block is a constant too but their cross terms are not, and a PSD state cost
+        # needs the block; goal extraction ignores them (docs/math.md sections 3, 8).
+        self.influenced = np.ones((self.T, self.k))
+        self.influenced[0] = 0.0
+        self.transition = homogeneous_transition(dynamics)
+        self.clip_mode = kernels.SMOOTH if config.clip == 'smooth' else kernels.HARD
+        self.clip_level = float(config.clip_level)
+        # the thesis' floor: relative to the largest target precision of each step
+        self.floors = self.clip_level * np.linalg.eigvalsh(targets.precision)[:, -1]
+        self.zero_linear = np.zeros((self.T, self.k))
+        self.zero_k = np.zeros((self.T - 1, self.m))
+
+    def soft_policy(self, reward_af: FloatArray, S: FloatArray, lin: FloatArray):
+        """Gains, noise and ``log|Q_aa|`` of the soft policy, or a failure reason."""
+        solution, _, policy_cov, logdet_qaa, W, bad = kernels.riccati(
+            reward_af, S, lin, self.D, self.transition, self.m, self.alpha, True)
+        if bad >= 0:
+            return None, f'Q_aa is not positive definite at step {bad + 1}'
+        if not np.all(np.isfinite(solution)):
+            return None, 'the gains are not finite'
+        return (-solution, policy_cov, logdet_qaa, W), ''
+
+    def forward(self, K: FloatArray, k: FloatArray, policy_cov: FloatArray):
+        """Means, covariances and feedback power of ``p_t``."""
+        d = self.dynamics
+        return kernels.propagate(d.A, d.B, d.b, d.noise, K, k, policy_cov,
+                                 self.initial_mean, self.initial_cov)
+
+    def covariance_terms(self, cov: FloatArray):
+        """Clipped ``S_t`` and the pieces of ``KL(p~ || q~)`` (:mod:`kernels`)."""
+        t = self.targets
+        return kernels.covariance_state_terms(cov, self.D, t.chol, t.inv_chol,
+                                              self.clip_level, self.floors, self.clip_mode,
+                                              self.influenced)
+
+    def state_kl(self, trace_qp: FloatArray, logdet_p: FloatArray,
+                 mean_p: FloatArray) -> float:
+        """``sum_t KL(p~_t || q~_t)`` from the kernel's pieces and ``mu_p~`` ``(T, k)``."""
+        t = self.targets
+        diff = t.mean - mean_p
+        maha = np.einsum('ti,tij,tj->t', diff, t.precision, diff)
+        return float(0.5 * (trace_qp + maha - self.k + t.logdet - logdet_p).sum())
+
+    def admissible(self, theta: FloatArray) -> FloatArray:
+        """``theta`` with each ``S_t`` symmetric positive semi-definite (step 1 zero)."""
+        S = self.unpack_cost(theta)
+        S = symmetrize(S)
+        values, vectors = np.linalg.eigh(S)
+        if np.any(values < 0.0):
+            S = symmetrize((vectors * np.maximum(values, 0.0)[:, None, :]) @
+                           np.swapaxes(vectors, 1, 2))
+        S[0] = 0.0
+        return self.with_cost(theta, S)
+
+    def final_terms(self, S: FloatArray, mean_p: FloatArray,
+                    cov_p: FloatArray) -> tuple[FloatArray, FloatArray]:
+        """
+        ``l_t`` and ``c_t`` that go with ``S_t`` at the model mean ``mu_p~`` (module docstring).
+
+        ``l = 2 S mu_p + Sigma_q~^{-1}(mu_q~ - mu_p~)`` keeps the log-density difference's
+        gradient at ``mu_p``; ``c`` is its constant, shifted like ``l``.
+        """
+        t = self.targets
+        S_raw, _, c = log_density_terms(t, mean_p, cov_p)
+        lin = self.linear_terms(S, mean_p)
+        c = c - np.einsum('ti,tij,tj->t', mean_p, S - S_raw, mean_p)
+        c[~self.influenced.any(axis=1)] = 0.0
+        return lin, c
+
+    def linear_terms(self, S: FloatArray, mean_p: FloatArray) -> FloatArray:
+        """``l = 2 S mu_p + Sigma_q~^{-1}(mu_q~ - mu_p~)`` on the influenced coordinates."""
+        t = self.targets
+        lin = 2.0 * np.einsum('tij,tj->ti', S, mean_p) + \
+            np.einsum('tij,tj->ti', t.precision, t.mean - mean_p)
+        return lin * self.influenced
+
+
+class SplitMsd(_MsdProblem):
+    """MSD-REG with the mean part solved exactly (module docstring); ``theta = S``."""
+
+    formulation = 'split'
+
+    def __init__(self, dynamics, initial_mean, initial_cov, targets: Targets,
+                 config: SolverConfig):
+        super().__init__(dynamics, initial_mean, initial_cov, targets, config)
+        self.sigma0_sq = float(config.sigma0_sq)
+        self.reference = reference_terms(
+            reference_policy(self.T, self.n, self.m, self.sigma0_sq), self.alpha, self.n)
+        self.reference_af = action_first(self.reference.M, self.n)
+        self._solve_mean()
+
+    def _solve_mean(self) -> None:
+        """
+        Solve the mean part once: a deterministic LQ tracking problem (docs/math.md 5).
+
+        ``min sum_t 1/2 |mu_q~ - mu~_t|^2_{Sigma_q~^{-1}} + alpha/2 sum_t |a_t|^2 / sigma0^2``
+        subject to the mean dynamics.
+        """
+        t = self.targets
+        mask = self.influenced
+        cost = 0.5 * t.precision * (1.0 - (1.0 - mask[:, :, None]) * (1.0 - mask[:, None, :]))
+        linear = np.einsum('tij,tj->ti', t.precision, t.mean) * mask
+        solution, _, _, _, _, bad = kernels.riccati(
+            self.reference_af, cost, linear, self.D, self.transition, self.m,
+            self.alpha, False)
+        if bad >= 0:
+            raise ValueError(f'the mean problem is not concave in the action at step {bad + 1}')
+        gains = -solution
+        mean, _, _ = self.forward(gains[:, :, :self.n], gains[:, :, self.n],
+                                  np.zeros((self.T - 1, self.m, self.m)))
+        self.mean_path = mean                                       # (T, n)
+        self.mean_actions = np.einsum('tij,tj->ti', gains[:, :, :self.n], mean[:-1]) + \
+            gains[:, :, self.n]                                     # (T-1, m)
+        self.mean_kept = mean @ self.D.T
+
+    def initial_theta(self, warm_start: WarmStart | None) -> FloatArray:
+        """Zero state cost, or the warm start's."""
+        if warm_start is not None:
+            return warm_start.theta.copy()
+        return np.zeros(self.T * self.k * self.k)
+
+    def unpack_cost(self, theta: FloatArray) -> FloatArray:
+        """``S``, shape ``(T, k, k)``."""
+        return theta.reshape(self.T, self.k, self.k).copy()
+
+    def with_cost(self, theta: FloatArray, S: FloatArray) -> FloatArray:
+        """``theta`` with its cost replaced by ``S``."""
+        del theta
+        return S.ravel()
+
+    def scaled(self, vector: FloatArray) -> FloatArray:
+        """Return the vector in the norm of the residual (plain)."""
+        return vector
+
+    def damped(self, current: Evaluation, beta: float) -> FloatArray:
+        """``theta + beta (F(theta) - theta)``."""
+        return current.theta + beta * (current.proposal - current.theta)
+
+    def residual(self, ev: Evaluation) -> float:
+        """``|F(theta) - theta| / |F(theta)|`` (inf for a failed evaluation)."""
+        if ev.proposal is None:
+            return np.inf
+        return _relative_change(ev.proposal, ev.theta)
+
+    def evaluate(self, theta: FloatArray) -> Evaluation:
+        """Return the soft policy of ``S``, its covariances and the proposal ``F(S)``."""
+        ev = Evaluation(theta)
+        S = theta.reshape(self.T, self.k, self.k)
+        policy, error = self.soft_policy(self.reference_af, S, self.zero_linear)
+        if policy is None:
+            ev.error = error
+            return ev
+        gains, policy_cov, logdet_qaa, _ = policy
+        K = gains[:, :, :self.n]
+        _, cov, power = self.forward(K, self.zero_k, policy_cov)
+        proposal, logdet_p, trace_qp, _, bad = self.covariance_terms(cov)
+        if bad >= 0 or not np.all(np.isfinite(proposal)):
+            ev.error = f'the model covariance is not positive definite at step {bad + 1}'
+            return ev
+        state_kl = self.state_kl(trace_qp, logdet_p, self.mean_kept)
+        m, s2 = self.m, self.sigma0_sq
+        logdet_pi = m * np.log(0.5 * self.alpha) - logdet_qaa
+        action_power = np.einsum('ti,ti->t', self.mean_actions, self.mean_actions)
+        policy_kl = 0.5 * ((np.einsum('tii->t', policy_cov) + power + action_power) / s2
+                           - m + m * np.log(s2) - logdet_pi)
+        ev.state_mismatch = state_kl
+        ev.objective = state_kl + self.alpha * float(policy_kl.sum())
+        if not np.isfinite(ev.objective):
+            ev.error, ev.objective = 'non-finite objective', np.inf
+            return ev
+        ev.proposal = proposal.ravel()
+        ev.payload = cov
+        return ev
+
+    def advance(self, ev: Evaluation) -> None:
+        """Nothing moves between iterations for MSD-REG."""
+
+    def reward_of(self, ev: Evaluation) -> tuple[QuadraticReward, FloatArray, FloatArray]:
+        """Return the complete learned reward of an evaluated iterate and its state terms."""
+        S = ev.theta.reshape(self.T, self.k, self.k)
+        cov_p = symmetrize(self.D @ ev.payload @ self.D.T)
+        lin, c = self.final_terms(S, self.mean_kept, cov_p)
+        return build_reward(S, lin, c, self.D, self.reference, self.n), S, lin
+
+    def warm_start(self, ev: Evaluation) -> WarmStart:
+        """Continue from ``S``."""
+        return WarmStart('split', ev.theta.copy(), (self.T, self.k), None)
+
+
+class CoupledMsd(_MsdProblem):
+    """Algorithm 1 of the thesis on ``theta = (S, l)``: MSD-REG and MSD-ACL."""
+
+    formulation = 'coupled'
+
+    def __init__(self, dynamics, initial_mean, initial_cov, targets: Targets,
+                 config: SolverConfig, warm_start: WarmStart | None = None):
+        super().__init__(dynamics, initial_mean, initial_cov, targets, config)
+        self.acl = config.method == 'msd-acl'
+        reference = reference_policy(self.T, self.n, self.m, float(config.sigma0_sq))
+        if self.acl and warm_start is not None and warm_start.reference is not None:
+            reference = warm_start.reference
+        self._set_reference(reference)
+        self.size = self.T * self.k * self.k
+
+    def _set_reference(self, policy: LinearGaussianPolicy) -> None:
+        self.reference = reference_terms(policy, self.alpha, self.n)
+        self.reference_af = action_first(self.reference.M, self.n)
+
+    def initial_theta(self, warm_start: WarmStart | None) -> FloatArray:
+        """Zero state terms, or the warm start's."""
+        if warm_start is not None:
+            return warm_start.theta.copy()
+        return np.zeros(self.size + self.T * self.k)
+
+    def unpack_cost(self, theta: FloatArray) -> FloatArray:
+        """``S``, shape ``(T, k, k)``."""
+        return theta[:self.size].reshape(self.T, self.k, self.k).copy()
+
+    def with_cost(self, theta: FloatArray, S: FloatArray) -> FloatArray:
+        """``theta`` with its cost replaced by ``S``."""
+        return np.concatenate([S.ravel(), theta[self.size:]])
+
+    def _split(self, theta: FloatArray) -> tuple[FloatArray, FloatArray]:
+        return (theta[:self.size].reshape(self.T, self.k, self.k),
+                theta[self.size:].reshape(self.T, self.k))
+
+    def scaled(self, vector: FloatArray) -> FloatArray:
+        """Weigh ``S`` and ``l`` alike in Anderson's least squares (they differ in units)."""
+        out = vector.copy()
+        out[:self.size] /= max(self._scale[0], 1e-300)
+        out[self.size:] /= max(self._scale[1], 1e-300)
+        return out
+
+    def damped(self, current: Evaluation, beta: float) -> FloatArray:
+        """
+        MSD-REG: ``theta + beta (F(theta) - theta)``.  MSD-ACL: ``beta F(theta)``.
+
+        For MSD-ACL the reference policy moves to the current policy, so the step
+        interpolates between keeping that policy (``beta = 0``: a reward that is
+        ``alpha log pi_i`` alone reproduces ``pi_i``) and the literal update (``beta = 1``).
+        """
+        if self.acl:
+            return beta * current.proposal
+        return current.theta + beta * (current.proposal - current.theta)
+
+    def residual(self, ev: Evaluation) -> float:
+        """``max`` over ``S`` and ``l`` of ``|F - theta| / |F|`` (inf for a failed one)."""
+        if ev.proposal is None:
+            return np.inf
+        S_new, l_new = self._split(ev.proposal)
+        S, lin = self._split(ev.theta)
+        return max(_relative_change(S_new, S), _relative_change(l_new, lin))
+
+    def evaluate(self, theta: FloatArray) -> Evaluation:
+        """Return the soft policy of ``(S, l)`` with the current reference, and the proposal."""
+        ev = Evaluation(theta)
+        S, lin = self._split(theta)
+        policy, error = self.soft_policy(self.reference_af, S, lin)
+        if policy is None:
+            ev.error = error
+            return ev
+        gains, policy_cov, logdet_qaa, _ = policy
+        K, k = gains[:, :, :self.n], gains[:, :, self.n]
+        mean, cov, _ = self.forward(K, k, policy_cov)
+        S_new, logdet_p, trace_qp, _, bad = self.covariance_terms(cov)
+        if bad >= 0 or not np.all(np.isfinite(S_new)):
+            ev.error = f'the model covariance is not positive definite at step {bad + 1}'
+            return ev
+        mean_p = mean @ self.D.T
+        l_new = self.linear_terms(S_new, mean_p)
+        state_kl = self.state_kl(trace_qp, logdet_p, mean_p)
+        policy_kl = _policy_kl(K, k, policy_cov, logdet_qaa, self.alpha, mean, cov,
+                               self.reference)
+        ev.state_mismatch = state_kl
+        ev.objective = state_kl + self.alpha * policy_kl
+        if not (np.isfinite(ev.objective) and np.all(np.isfinite(l_new))):
+            ev.error, ev.objective = 'non-finite objective', np.inf
+            return ev
+        ev.proposal = np.concatenate([S_new.ravel(), l_new.ravel()])
+        self._scale = (np.linalg.norm(S_new), np.linalg.norm(l_new))
+        ev.payload = (LinearGaussianPolicy.trusted(K, k, policy_cov), mean, cov,
+                      self.reference)
+        return ev
+
+    def advance(self, ev: Evaluation) -> None:
+        """MSD-ACL: the next reference policy is the policy of the accepted iterate."""
+        if self.acl:
+            self._set_reference(ev.payload[0])
+
+    def reward_of(self, ev: Evaluation) -> tuple[QuadraticReward, FloatArray, FloatArray]:
+        """Return the complete learned reward of an evaluated iterate and its state terms."""
+        S, lin = self._split(ev.theta)
+        _, mean, cov, reference = ev.payload
+        mean_p, cov_p = mean @ self.D.T, symmetrize(self.D @ cov @ self.D.T)
+        _, c = self.final_terms(S, mean_p, cov_p)
+        return build_reward(S, lin, c, self.D, reference, self.n), S, lin
+
+    def warm_start(self, ev: Evaluation) -> WarmStart:
+        """Continue from ``(S, l)`` (and, for MSD-ACL, the reference policy)."""
+        reference = self.reference.policy if self.acl else None
+        return WarmStart('coupled', ev.theta.copy(), (self.T, self.k), reference)
+
+
+def _policy_kl(K, k, policy_cov, logdet_qaa, alpha, mean, cov, reference: ReferenceTerms):
+    """``sum_{t<T} E_p KL(pi_t || q0_t)`` in closed form."""
+    m = K.shape[1]
+    q0 = reference.policy
+    dK = K - q0.K
+    dmean = np.einsum('tij,tj->ti', dK, mean[:-1]) + k - q0.k
+    spread = dK @ cov[:-1] @ np.swapaxes(dK, 1, 2)
+    logdet_pi = m * np.log(0.5 * alpha) - logdet_qaa
+    kl = 0.5 * (np.einsum('tij,tji->t', reference.precision, policy_cov + spread)
+                + np.einsum('ti,tij,tj->t', dmean, reference.precision, dmean) - m
+                + reference.logdet - logdet_pi)
+    return float(kl.sum())
 
 
 def _relative_change(new: FloatArray, old: FloatArray) -> float:
     scale = np.linalg.norm(new)
-    return float(np.linalg.norm(new - old) / scale) if scale > 0 else \
-        float(np.linalg.norm(new - old) > 0)
+    difference = np.linalg.norm(new - old)
+    return float(difference / scale) if scale > 0 else float(difference > 0)
+
+
+def make_problem(dynamics: LinearGaussianDynamics, initial_mean, initial_cov,
+                 targets: GaussianSequence, config: SolverConfig,
+                 warm_start: WarmStart | None = None,
+                 projection: FloatArray | None = None) -> _MsdProblem:
+    """
+    Validate the inputs and build the formulation the configuration asks for.
+
+    :raises ValueError: on inconsistent shapes, non-finite or non-PD inputs, or a warm
+        start of another problem.
+    """
+    n = dynamics.n_state
+    if not isinstance(targets, GaussianSequence):
+        raise ValueError('targets: expected a GaussianSequence')
+    if targets.dim != n:
+        raise ValueError(f'targets have dimension {targets.dim}, the state has {n}')
+    if targets.horizon < 2:
+        raise ValueError(f'horizon must be at least 2, got {targets.horizon}')
+    initial_mean = as_float_array(initial_mean, 'initial_mean', (n,))
+    initial_cov = as_float_array(initial_cov, 'initial_cov', (n, n))
+    D = matching_matrix(config.matching, n, projection)
+    prepared = prepare_targets(targets, D)
+    formulation = 'split' if config.uses_exact_mean else 'coupled'
+    if warm_start is not None and (warm_start.formulation != formulation or
+                                   warm_start.shape != (targets.horizon, D.shape[0])):
+        raise ValueError('warm_start does not fit this problem (horizon, state size, '
+                         'matching or the formulation changed)')
+    if formulation == 'split':
+        return SplitMsd(dynamics, initial_mean, initial_cov, prepared, config)
+    return CoupledMsd(dynamics, initial_mean, initial_cov, prepared, config, warm_start)
+
+
+class _History:
+    """The per-iterate record of a solve (see :func:`irl_msd`)."""
+
+    KEYS = ('objective', 'residual', 'step', 'state_mismatch', 'fallback')
+
+    def __init__(self, problem, true_reward, callback):
+        self.problem = problem
+        self.true_reward = true_reward
+        self.callback = callback
+        self.data = {key: [] for key in self.KEYS}
+        if true_reward is not None:
+            self.data['expected_true_reward'] = []
+            self.data['expected_learned_reward'] = []
+
+    def record(self, iteration: int, ev: Evaluation, residual: float, step: float,
+               fallback: bool) -> None:
+        data = self.data
+        data['objective'].append(float(ev.objective))
+        data['residual'].append(float(residual))
+        data['step'].append(float(step))
+        data['state_mismatch'].append(float(ev.state_mismatch))
+        data['fallback'].append(bool(fallback))
+        entry = {key: data[key][-1] for key in ('objective', 'residual', 'step')}
+        if self.true_reward is not None:
+            problem = self.problem
+            reward, _, _ = problem.reward_of(ev)
+            policy = _final_policy(problem, reward)
+            true_value, learned_value = hard_controller_scores(
+                problem.dynamics, policy, [self.true_reward, reward], problem.initial_mean,
+                problem.initial_cov)
+            data['expected_true_reward'].append(true_value)
+            data['expected_learned_reward'].append(learned_value)
+            entry['expected_true_reward'] = true_value
+        if self.callback is not None:
+            self.callback(iteration, entry)
+
+
+def _final_policy(problem: _MsdProblem, reward: QuadraticReward) -> LinearGaussianPolicy:
+    """Return the soft policy of a complete learned reward."""
+    solution, _, policy_cov, _, _, bad = kernels.riccati(
+        action_first(reward.M, problem.n), np.zeros((problem.T, 0, 0)),
+        np.zeros((problem.T, 0)), np.zeros((0, problem.n)), problem.transition, problem.m,
+        problem.alpha, True)
+    if bad >= 0:
+        raise ValueError(f'Q_aa is not positive definite at step {bad + 1}')
+    return LinearGaussianPolicy(-solution[:, :, :problem.n], -solution[:, :, problem.n],
+                                policy_cov)
+
+
+class _RateEstimate:
+    """MSD-ACL's stopping rule: the change per iteration, extrapolated with its rate."""
+
+    def __init__(self):
+        self.changes: list[float] = []
+
+    def distance(self, change: float) -> float:
+        """Estimated total remaining change (inf until the rate is known)."""
+        self.changes.append(change)
+        recent = self.changes[-(RATE_WINDOW + 1):]
+        if len(recent) < 3:
+            return np.inf
+        ratios = [b / a for a, b in zip(recent, recent[1:]) if a > 0]
+        if not ratios:
+            return 0.0
+        rate = min(float(np.median(ratios)), MAX_RATE)
+        return np.inf if rate >= MAX_RATE else change * max(rate, 0.0) / (1.0 - rate) + \
+            change
 
 
 def irl_msd(dynamics: LinearGaussianDynamics, initial_mean, initial_cov,
-            targets: GaussianSequence, options: MsdOptions = MsdOptions(), *,
-            warm_start: MsdState | None = None, true_reward: QuadraticReward | None = None,
-            callback: Callable[[int, dict], None] | None = None) -> MsdResult:
+            targets: GaussianSequence, config: SolverConfig = SolverConfig(), *,
+            projection: FloatArray | None = None, warm_start: WarmStart | None = None,
+            true_reward: QuadraticReward | None = None,
+            callback: Callable[[int, dict], None] | None = None) -> SolverResult:
     """
     Learn a reward whose soft-optimal policy matches ``targets`` (module docstring).
 
@@ -378,280 +687,74 @@ def irl_msd(dynamics: LinearGaussianDynamics, initial_mean, initial_cov,
     :param initial_mean: ``m_1``, shape ``(n,)``; :param initial_cov: ``S_1``, ``(n, n)``.
     :param targets: ``q_t``, horizon ``T >= 2``, covariances positive definite on the
         matched dimensions.
-    :param options: :class:`MsdOptions`.
-    :param warm_start: continue from an earlier result's ``state``.
+    :param config: :class:`~irl_msd_ros.core.options.SolverConfig` (method ``msd-reg`` or
+        ``msd-acl``).
+    :param projection: the task-space map ``P``, shape ``(d, N_a)`` (needed by the
+        ``'task'`` matching).
+    :param warm_start: continue from an earlier result's ``warm_start``.
     :param true_reward: when known, every iterate is also scored on it (history).
-    :param callback: called as ``callback(iteration, record)`` after each accepted
-        iterate (progress reporting).
-    :return: :class:`MsdResult`.
+    :param callback: called as ``callback(iteration, record)`` after each iterate.
+    :return: a :class:`~irl_msd_ros.core.results.SolverResult`; its ``history`` has, per
+        iterate ``0..iterations``, ``objective`` (``J``), ``residual``, ``step``,
+        ``state_mismatch``, ``fallback`` and, with a true reward,
+        ``expected_true_reward`` / ``expected_learned_reward`` of the hard controller.
     :raises ValueError: on inconsistent shapes, non-finite or non-PD inputs.
     """
-    n, m = dynamics.n_state, dynamics.n_action
-    if not isinstance(targets, GaussianSequence):
-        raise ValueError('targets: expected a GaussianSequence')
-    T = targets.horizon
-    if targets.dim != n:
-        raise ValueError(f'targets have dimension {targets.dim}, the state has {n}')
-    if T < 2:
-        raise ValueError(f'horizon must be at least 2, got {T}')
-    initial_mean = as_float_array(initial_mean, 'initial_mean', (n,))
-    initial_cov = as_float_array(initial_cov, 'initial_cov', (n, n))
-    if true_reward is not None and (true_reward.horizon != T or
-                                    true_reward.n_state != n):
+    if config.method not in ('msd-reg', 'msd-acl'):
+        raise ValueError(f'irl_msd solves msd-reg and msd-acl, not {config.method}')
+    if true_reward is not None and (true_reward.horizon != targets.horizon or
+                                    true_reward.n_state != dynamics.n_state):
         raise ValueError(f'true reward has horizon {true_reward.horizon} and n='
-                         f'{true_reward.n_state}; the targets have {T} and {n}')
-    keep = np.arange(n // 2) if options.ignore_velocities else np.arange(n)
-    prepared = _prepare_targets(targets, keep, options.clip_floor)
-    alpha = float(options.alpha)
-    acl = options.method == 'msd-acl'
-    k_dim = keep.size
-
-    if warm_start is not None:
-        if warm_start.S.shape != (T, k_dim, k_dim) or warm_start.linear.shape != (T, k_dim) \
-                or warm_start.reference.K.shape != (T - 1, m, n):
-            raise ValueError('warm_start does not fit this problem (horizon, state size '
-                             'or ignore_velocities changed)')
-        S0, l0 = warm_start.S, warm_start.linear
-        reference = warm_start.reference if acl else reference_policy(
-            T, n, m, options.sigma0_sq)
-        reference = reference_terms(reference, alpha, n)
-        beta = float(np.clip(warm_start.step, options.min_step, 1.0))
-    else:
-        S0, l0 = np.zeros((T, k_dim, k_dim)), np.zeros((T, k_dim))
-        reference = reference_terms(reference_policy(T, n, m, options.sigma0_sq), alpha, n)
-        beta = 1.0 if acl else options.damping
-
-    def evaluate(S, lin, c, ref: ReferenceTerms) -> _Evaluation:
-        ev = _Evaluation(S, lin, ref)
-        try:
-            ev.reward = build_reward(S, lin, c, keep, ref, n)
-            ev.policy = soft_backward_pass(dynamics, ev.reward, alpha).policy
-            ev.marginals = state_marginals(dynamics, ev.policy, initial_mean, initial_cov)
-            ev.state_mismatch, policy_kl = _objective_parts(prepared, ev.marginals,
-                                                            ev.policy, ref)
-            ev.objective = ev.state_mismatch + alpha * policy_kl
-            ev.proposal = state_terms(prepared, ev.marginals)
-        except (ValueError, np.linalg.LinAlgError, FloatingPointError) as error:
-            ev.error = str(error)
-            ev.objective = ev.state_mismatch = np.inf
-        if not np.isfinite(ev.objective):
-            ev.objective = ev.state_mismatch = np.inf
-            ev.error = ev.error or 'non-finite objective'
-        return ev
-
-    history = {'objective': [], 'residual': [], 'step': [], 'state_mismatch': [],
-               'fallback': []}
-    if true_reward is not None:
-        history['expected_true_reward'] = []
-        history['expected_learned_reward'] = []
-
-    def record(i: int, ev: _Evaluation, residual: float, step: float,
-               fallback: bool = False) -> None:
-        history['fallback'].append(bool(fallback))
-        history['objective'].append(float(ev.objective))
-        history['state_mismatch'].append(float(ev.state_mismatch))
-        history['residual'].append(float(residual))
-        history['step'].append(float(step))
-        entry = {key: values[-1] for key, values in history.items()
-                 if key not in ('expected_true_reward', 'expected_learned_reward',
-                                'fallback')}
-        if true_reward is not None:
-            true_value, learned_value = _hard_controller_scores(
-                dynamics, ev, true_reward, initial_mean, initial_cov)
-            history['expected_true_reward'].append(true_value)
-            history['expected_learned_reward'].append(learned_value)
-            entry['expected_true_reward'] = true_value
-        if callback is not None:
-            callback(i, entry)
-
-    zero_c = np.zeros(T)
-    fallbacks = recorded_fallbacks = 0
-    accepted_step = beta
-    memory = {'G': [], 'R': []}
-    current = evaluate(S0, l0, zero_c, reference)
+                         f'{true_reward.n_state}; the targets have {targets.horizon} and '
+                         f'{dynamics.n_state}')
+    problem = make_problem(dynamics, initial_mean, initial_cov, targets, config, warm_start,
+                           projection)
+    rule = RULES[config.step_rule](config)
+    history = _History(problem, true_reward, callback)
+    current = problem.evaluate(problem.initial_theta(warm_start))
     if current.error:
         raise ValueError(f'the initial reward cannot be evaluated: {current.error}')
-    record(0, current, np.nan, 0.0)
-    status = 'max_iterations'
-    iterations = 0
-    for iteration in range(1, options.max_iterations + 1):
-        S_new, l_new, c_new = current.proposal
+    acl = config.method == 'msd-acl'
+    rate = _RateEstimate()
+    status, iterations = 'max_iterations', 0
+    residual = problem.residual(current)
+    history.record(0, current, np.nan if acl else residual, 0.0, False)
+    previous_reward = problem.reward_of(current)[0].M if acl else None
+    for iteration in range(1, config.iteration_limit + 1):
+        if not acl and residual < config.tolerance:
+            status = 'converged'
+            break
+        outcome = rule.step(problem, current)
+        trial = outcome.trial
+        if trial.error:
+            status, current = 'diverged', trial
+            break
         if acl:
-            residual = np.nan
-            anchor_S, anchor_l, anchor_c = (np.zeros_like(S_new), np.zeros_like(l_new),
-                                            np.zeros_like(c_new))
-            ref = reference_terms(current.policy, alpha, n)
-            reference_value = current.state_mismatch
-        else:
-            residual = max(_relative_change(S_new, current.S),
-                           _relative_change(l_new, current.lin))
-            if residual < options.tolerance:
-                status = 'converged'
-                break
-            anchor_S, anchor_l, anchor_c = current.S, current.lin, zero_c
-            ref = current.reference
-            reference_value = current.objective
-        if options.step == 'anderson':
-            trial, step, restarted = _anderson_step(current, evaluate, c_new, ref, memory,
-                                                    residual)
-            fallbacks += restarted
-            if trial.error:
-                status = 'diverged'
-                current = trial
-                break
-        elif options.step == 'literal':
-            trial = evaluate(S_new, l_new, c_new, ref)
-            step = 1.0
-            if trial.error:
-                status = 'diverged'
-                current = trial
-                break
-        else:
-            step = options.damping if options.step == 'fixed' else beta
-            while True:
-                trial = evaluate(anchor_S + step * (S_new - anchor_S),
-                                 anchor_l + step * (l_new - anchor_l),
-                                 anchor_c + step * (c_new - anchor_c), ref)
-                if options.step == 'fixed':
-                    break
-                tolerance = 1e-13 * abs(reference_value)
-                if trial.objective <= reference_value + tolerance:
-                    beta = min(1.0, STEP_GROWTH * step)
-                    break
-                step *= 0.5
-                if step < options.min_step:
-                    trial = None
-                    break
-            if trial is None:
-                # No step decreases J: where clipping acts, the clipped proposal need not
-                # be a descent direction, and near the fixed point the decrease falls below
-                # J's round-off.  Take a damped fixed-point step instead (flagged): the
-                # largest of min(damping, last accepted step) / 2^k that reduces the
-                # fixed-point residual, or the smallest one tried.
-                fallbacks += 1
-                step = min(options.damping, accepted_step)
-                while True:
-                    trial = evaluate(anchor_S + step * (S_new - anchor_S),
-                                     anchor_l + step * (l_new - anchor_l), c_new, ref)
-                    if acl or trial.error or step <= FALLBACK_MIN_STEP or \
-                            _residual(trial) < residual:
-                        break
-                    step *= 0.5
-            else:
-                accepted_step = step
-            if trial.error:
-                status = 'diverged'
-                current = trial
-                break
-        previous_mismatch = current.state_mismatch
-        current = trial
-        iterations = iteration
-        record(iteration, current, residual, step, fallback=fallbacks > recorded_fallbacks)
-        recorded_fallbacks = fallbacks
-        if acl:
-            decrease = previous_mismatch - current.state_mismatch
-            if abs(decrease) <= options.tolerance * max(current.state_mismatch, 1e-300):
-                status = 'converged'
-                break
-
-    if current.error:
-        # keep the solver's last good answer out of reach: report what diverged
-        return MsdResult(current.reward, *_embed(current.S, current.lin, keep, n),
-                         current.policy, current.marginals, iterations, False, 'diverged',
-                         history, None)
-    S_full, l_full = _embed(current.S, current.lin, keep, n)
-    state = MsdState(current.S, current.lin,
-                     current.reference.policy, beta)
-    return MsdResult(current.reward, S_full, l_full, current.policy, current.marginals,
-                     iterations, status == 'converged', status, history, state)
+            reward_matrices = problem.reward_of(trial)[0].M
+            change = _relative_change(reward_matrices, previous_reward)
+            previous_reward = reward_matrices
+        problem.advance(trial)
+        current, iterations = trial, iteration
+        residual = change if acl else problem.residual(current)
+        history.record(iteration, current, residual, outcome.step, outcome.fallback)
+        if acl and rate.distance(change) < config.tolerance:
+            status = 'converged'
+            break
+    return _result(problem, current, iterations, status, history.data)
 
 
-def _anderson_step(current: '_Evaluation', evaluate, c_new, ref, memory: dict,
-                   residual: float):
-    """One safeguarded Anderson step on ``theta = (S, l)``; returns (trial, step, restarted)."""
-    S_new, l_new, _ = current.proposal
-    size = current.S.size
-    theta = np.concatenate([current.S.ravel(), current.lin.ravel()])
-    image = np.concatenate([S_new.ravel(), l_new.ravel()])
-    difference = image - theta
-    damped = theta + ANDERSON_MIXING * difference
-    # weigh the blocks by their size, so that S and l count alike in the least squares
-    weights = np.empty_like(theta)
-    weights[:size] = 1.0 / max(np.linalg.norm(S_new), 1e-300)
-    weights[size:] = 1.0 / max(np.linalg.norm(l_new), 1e-300)
-    memory['G'].append(damped)
-    memory['R'].append(ANDERSON_MIXING * difference * weights)
-    if len(memory['G']) > ANDERSON_DEPTH + 1:
-        memory['G'].pop(0)
-        memory['R'].pop(0)
-    candidate = damped
-    if len(memory['G']) > 1:
-        dR = np.diff(np.stack(memory['R'], axis=1), axis=1)
-        dG = np.diff(np.stack(memory['G'], axis=1), axis=1)
-        gamma = np.linalg.lstsq(dR, memory['R'][-1], rcond=None)[0]
-        candidate = damped - dG @ gamma
-
-    def unpack(vector):
-        S = symmetrize(vector[:size].reshape(current.S.shape))
-        return S, vector[size:].reshape(current.lin.shape)
-
-    trial = evaluate(*unpack(candidate), c_new, ref)
-    if trial.error or not _residual(trial) < 10.0 * residual:
-        memory['G'].clear()
-        memory['R'].clear()
-        return evaluate(*unpack(damped), c_new, ref), ANDERSON_MIXING, True
-    return trial, 1.0, False
-
-
-def _residual(ev: _Evaluation) -> float:
-    """Relative fixed-point residual of an evaluated iterate (inf if it failed)."""
-    if ev.proposal is None:
-        return np.inf
-    return max(_relative_change(ev.proposal[0], ev.S), _relative_change(ev.proposal[1], ev.lin))
-
-
-def _embed(S: FloatArray, lin: FloatArray, keep: np.ndarray,
-           n: int) -> tuple[FloatArray, FloatArray]:
-    T = S.shape[0]
-    S_full = np.zeros((T, n, n))
-    S_full[np.ix_(np.arange(T), keep, keep)] = S
-    l_full = np.zeros((T, n))
-    l_full[:, keep] = lin
-    return S_full, l_full
-
-
-def _objective_parts(targets: _Targets, marginals: GaussianSequence,
-                     policy: LinearGaussianPolicy,
-                     terms: 'ReferenceTerms') -> tuple[float, float]:
-    """``(sum_t KL(p~_t || q~_t), sum_{t<T} E_p KL(pi_t || q0_t))`` in closed form."""
-    keep = targets.keep
-    k_dim = keep.size
-    mean_p = marginals.mean[:, keep]
-    cov_p = marginals.cov[:, keep][:, :, keep]
-    diff = targets.mean - mean_p
-    state_kl = 0.5 * (np.einsum('tij,tji->t', targets.precision, cov_p)
-                      + np.einsum('ti,ti->t', (targets.precision @ diff[..., None])[..., 0],
-                                  diff)
-                      - k_dim + targets.logdet - np.linalg.slogdet(cov_p)[1])
-    m = policy.K.shape[1]
-    reference = terms.policy
-    precision0 = terms.precision
-    dK = policy.K - reference.K
-    dmean = np.einsum('tij,tj->ti', dK, marginals.mean[:-1]) + policy.k - reference.k
-    spread = dK @ marginals.cov[:-1] @ np.swapaxes(dK, 1, 2)
-    policy_kl = 0.5 * (np.einsum('tij,tji->t', precision0, policy.cov + spread)
-                       + np.einsum('ti,ti->t', (precision0 @ dmean[..., None])[..., 0],
-                                   dmean) - m
-                       + terms.logdet - np.linalg.slogdet(policy.cov)[1])
-    return float(state_kl.sum()), float(policy_kl.sum())
-
-
-def _hard_controller_scores(dynamics, ev: _Evaluation, true_reward: QuadraticReward,
-                            initial_mean, initial_cov) -> tuple[float, float]:
-    """Expected true and learned return of the hard controller of ``ev.reward``."""
-    if ev.policy is None:
-        return float('nan'), float('nan')
-    hard = ev.policy.deterministic()
-    marginals = state_marginals(dynamics, hard, initial_mean, initial_cov)
-    return (float(expected_rewards(true_reward, marginals, hard).sum()),
-            float(expected_rewards(ev.reward, marginals, hard).sum()))
+def _result(problem: _MsdProblem, ev: Evaluation, iterations: int, status: str,
+            history: dict) -> SolverResult:
+    config = problem.config
+    if ev.error:
+        empty = np.zeros((problem.T, problem.n, problem.n))
+        return SolverResult(config.method, None, empty, np.zeros((problem.T, problem.n)),
+                            None, None, iterations, False, 'diverged', history, None)
+    reward, S, lin = problem.reward_of(ev)
+    policy = _final_policy(problem, reward)
+    marginals = GaussianSequence.trusted(*problem.forward(policy.K, policy.k,
+                                                          policy.cov)[:2])
+    state_cost, state_linear = embed(S, lin, problem.D)
+    return SolverResult(config.method, reward, state_cost, state_linear, policy, marginals,
+                        iterations, status == 'converged', status, history,
+                        problem.warm_start(ev))

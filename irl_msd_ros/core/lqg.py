@@ -14,28 +14,23 @@
 """
 Finite-horizon LQG: hard and soft backward passes, forward pass, expected rewards.
 
-Problem (``irl-msd-math.md`` section 2): dynamics ``s' = A s + B a + b + eps``, a
-quadratic reward ``r_t = -z'M_t z`` with ``z = [s; a; 1]``, values
-``V_t(s) = -s'P_t s + s'p_t + v_t``.  The backward pass computes the gains
-``K_t = -Q_aa^{-1} Q_sa'``, ``k_t = Q_aa^{-1} q_a / 2``; the hard controller is
-``a = K_t s + k_t``, the soft (maximum causal entropy) policy at temperature ``alpha``
-is ``N(K_t s + k_t, (alpha / 2) Q_aa^{-1})``.
+Problem (``docs/math.md`` section 2): dynamics ``s' = A s + B a + b + eps``, a quadratic
+reward ``r_t = -z'M_t z`` with ``z = [s; a; 1]``, values ``V_t(s) = -s'P_t s + s'p_t + v_t``.
+The backward pass computes the gains ``K_t = -Q_aa^{-1} Q_sa'``, ``k_t = Q_aa^{-1} q_a / 2``;
+the hard controller is ``a = K_t s + k_t``, the soft (maximum causal entropy) policy at
+temperature ``alpha`` is ``N(K_t s + k_t, (alpha / 2) Q_aa^{-1})``.
 
-Implementation: the recursion runs in homogeneous coordinates ``x = [s; 1]`` with the
-action first, ``z = [a; s; 1]``, so one step is a handful of small matrix products (Python
-call overhead, not arithmetic, dominates at these sizes: math section 6).  Everything
-that is not sequential (noise covariances, log-determinants, constants, closed-loop
-matrices) is computed for all steps at once after the loop.
+The sequential recursions run in the compiled kernels of :mod:`kernels` (in homogeneous
+coordinates ``[s; 1]`` with the action first, ``z = [a; s; 1]``); everything that is not
+sequential (noise constants, log-determinants) is batched over steps here.
 """
 
 from dataclasses import dataclass
 
+from irl_msd_ros.core import kernels
+from irl_msd_ros.core.containers import (
+    FloatArray, GaussianSequence, LinearGaussianDynamics, LinearGaussianPolicy, QuadraticReward)
 import numpy as np
-from scipy.linalg import lapack
-
-from irl_msd_ros.core.types import (
-    FloatArray, GaussianSequence, LinearGaussianDynamics, LinearGaussianPolicy,
-    QuadraticReward, symmetrize)
 
 LOG_2PI = float(np.log(2.0 * np.pi))
 
@@ -56,7 +51,7 @@ class BackwardPassResult:
     """Action curvature of ``Q_t``, shape ``(T-1, m, m)``."""
 
 
-def _homogeneous_transition(dynamics: LinearGaussianDynamics) -> FloatArray:
+def homogeneous_transition(dynamics: LinearGaussianDynamics) -> FloatArray:
     """``G`` with ``[s'; 1] = G [a; s; 1]`` (noise aside), shape ``(n+1, m+n+1)``."""
     n, m = dynamics.n_state, dynamics.n_action
     G = np.zeros((n + 1, m + n + 1))
@@ -67,11 +62,11 @@ def _homogeneous_transition(dynamics: LinearGaussianDynamics) -> FloatArray:
     return G
 
 
-def _action_first(reward: QuadraticReward) -> FloatArray:
-    """Reorder ``M_t`` from ``[s; a; 1]`` to ``[a; s; 1]``, steps ``1..T-1``."""
-    n, m = reward.n_state, reward.n_action
-    order = np.r_[n:n + m, 0:n, n + m]
-    return reward.M[:-1][:, order[:, None], order[None, :]]   # one gather, not two
+def action_first(M: FloatArray, n_state: int) -> FloatArray:
+    """Reorder reward matrices ``(T, n+m+1, n+m+1)`` from ``[s; a; 1]`` to ``[a; s; 1]``."""
+    size = M.shape[1]
+    order = np.r_[n_state:size - 1, 0:n_state, size - 1]
+    return np.ascontiguousarray(M[:, order[:, None], order[None, :]])
 
 
 def _check_compatible(dynamics: LinearGaussianDynamics, reward: QuadraticReward) -> None:
@@ -81,10 +76,28 @@ def _check_compatible(dynamics: LinearGaussianDynamics, reward: QuadraticReward)
             f'n={dynamics.n_state}, m={dynamics.n_action}')
 
 
+def value_constants(W: FloatArray, logdet_qaa: FloatArray, noise: FloatArray, m: int,
+                    alpha: float | None) -> FloatArray:
+    """
+    ``v_t`` of the value function from the homogeneous ``W`` of :func:`kernels.riccati`.
+
+    The expectation of ``V_{t+1}`` over the noise adds ``-tr(P_{t+1} Sigma_dyn)``; the soft
+    pass adds ``alpha/2 log|2 pi Sigma_pi|`` (thesis app. C).
+    """
+    n = W.shape[1] - 1
+    step_constant = -np.einsum('tij,ji->t', W[1:, :n, :n], noise)
+    if alpha is not None:
+        step_constant = step_constant + 0.5 * alpha * (
+            m * (LOG_2PI + np.log(0.5 * alpha)) - logdet_qaa)
+    v = -W[:, n, n].copy()
+    v[:-1] += np.cumsum(step_constant[::-1])[::-1]
+    return v
+
+
 def backward_pass(dynamics: LinearGaussianDynamics, reward: QuadraticReward, *,
                   alpha: float | None = None) -> BackwardPassResult:
     """
-    Run the LQG backward pass (math section 2).
+    Run the LQG backward pass (``docs/math.md`` section 2).
 
     :param dynamics: the system.
     :param reward: the reward to maximise, horizon ``T``.
@@ -98,52 +111,19 @@ def backward_pass(dynamics: LinearGaussianDynamics, reward: QuadraticReward, *,
     _check_compatible(dynamics, reward)
     if alpha is not None and not (np.isfinite(alpha) and alpha > 0.0):
         raise ValueError(f'alpha must be positive and finite, got {alpha}')
-    n, m, T = dynamics.n_state, dynamics.n_action, reward.horizon
-    G = _homogeneous_transition(dynamics)
-    GT = G.T.copy()
-    Mz = _action_first(reward)
-    # W_t is the value in homogeneous form: V_t(s) = -[s;1]' W_t [s;1] (noise constants
-    # are added after the loop: they do not change the gains).
-    W = np.empty((T, n + 1, n + 1))
-    W[-1] = reward.M[-1][np.r_[0:n, n + m]][:, np.r_[0:n, n + m]]
-    solution = np.empty((T - 1, m, n + 1))
-    chol = np.empty((T - 1, m, m))
-    dposv = lapack.dposv
-    for t in range(T - 2, -1, -1):
-        Q = Mz[t] + GT @ (W[t + 1] @ G)
-        # dposv reads one triangle of Q_aa (so Q_aa is symmetric by construction), solves
-        # Q_aa X = Q_ax by Cholesky and reports a Q_aa that is not positive definite.
-        c, x, info = dposv(Q[:m, :m], Q[:m, m:], lower=1)
-        if info != 0:
-            raise ValueError(f'Q_aa is not positive definite at step {t + 1}: the reward '
-                             'is not concave in the action')
-        solution[t] = x
-        chol[t] = c
-        Wt = Q[m:, m:] - Q[:m, m:].T @ x
-        # symmetrised every step: with ill-conditioned targets an unsymmetrised
-        # recursion loses all accuracy within tens of steps (math section 6)
-        np.add(Wt, Wt.T, out=W[t])
-        W[t] *= 0.5
+    n, m = dynamics.n_state, dynamics.n_action
+    solution, chol, policy_cov, logdet, W, bad = kernels.riccati(
+        action_first(reward.M, n), np.zeros((reward.horizon, 0, 0)),
+        np.zeros((reward.horizon, 0)), np.zeros((0, n)), homogeneous_transition(dynamics), m,
+        1.0 if alpha is None else float(alpha), alpha is not None)
+    if bad >= 0:
+        raise ValueError(f'Q_aa is not positive definite at step {bad + 1}: the reward '
+                         'is not concave in the action')
     gains = -solution
-    chol = np.tril(chol)  # dposv leaves the other triangle of its input in place
     Q_aa = chol @ np.swapaxes(chol, 1, 2)
-    P = W[:, :n, :n]
-    p = -2.0 * W[:, :n, n]
-    # Constants: the expectation of V_{t+1} over the noise adds -tr(P_{t+1} Sigma_dyn);
-    # the soft pass adds alpha/2 log|2 pi Sigma_pi| (app. C).
-    step_constant = -np.einsum('tij,ji->t', P[1:], dynamics.noise)
-    if alpha is None:
-        cov = np.zeros((T - 1, m, m))
-    else:
-        cov = symmetrize(0.5 * alpha * np.linalg.inv(Q_aa))
-        # log|Sigma_pi| = m log(alpha / 2) - log|Q_aa|, with log|Q_aa| from the factor
-        logdet_qaa = 2.0 * np.log(np.einsum('tii->ti', chol)).sum(axis=1)
-        step_constant = step_constant + 0.5 * alpha * (
-            m * (LOG_2PI + np.log(0.5 * alpha)) - logdet_qaa)
-    v = -W[:, n, n].copy()
-    v[:-1] += np.cumsum(step_constant[::-1])[::-1]
-    policy = LinearGaussianPolicy(gains[:, :, :n], gains[:, :, n], cov)
-    return BackwardPassResult(policy, P, p, v, Q_aa)
+    policy = LinearGaussianPolicy(gains[:, :, :n], gains[:, :, n], policy_cov)
+    v = value_constants(W, logdet, dynamics.noise, m, alpha)
+    return BackwardPassResult(policy, W[:, :n, :n], -2.0 * W[:, :n, n], v, Q_aa)
 
 
 def hard_backward_pass(dynamics: LinearGaussianDynamics,
@@ -164,7 +144,7 @@ def state_marginals(dynamics: LinearGaussianDynamics, policy: LinearGaussianPoli
     Forward pass: the Gaussian state distribution of each step under ``policy``.
 
     ``m_{t+1} = Acl m_t + B k_t + b``, ``S_{t+1} = Acl S_t Acl' + B Sigma_pi B' +
-    Sigma_dyn`` with ``Acl = A + B K_t`` (math section 2).
+    Sigma_dyn`` with ``Acl = A + B K_t`` (``docs/math.md`` section 2).
 
     :param dynamics: the system.
     :param policy: ``T - 1`` steps.
@@ -175,26 +155,11 @@ def state_marginals(dynamics: LinearGaussianDynamics, policy: LinearGaussianPoli
     if policy.K.shape[1:] != (dynamics.n_action, dynamics.n_state):
         raise ValueError(f'policy gains have shape {policy.K.shape[1:]}, dynamics need '
                          f'{(dynamics.n_action, dynamics.n_state)}')
-    T = policy.horizon
-    A, B = dynamics.A, dynamics.B
-    # broadcast matmuls, not einsum: a three-operand einsum is not optimised by default
-    # and was most of the forward pass's time at long horizons
-    closed_loop = A + B @ policy.K
-    offset = policy.k @ B.T + dynamics.b
-    noise = B @ policy.cov @ B.T + dynamics.noise
-    closed_loop_T = np.swapaxes(closed_loop, 1, 2).copy()
-    mean = np.empty((T, dynamics.n_state))
-    cov = np.empty((T, dynamics.n_state, dynamics.n_state))
-    mean[0] = initial_mean
-    cov[0] = initial_cov
-    matmul, add = np.matmul, np.add
-    for t in range(T - 1):
-        add(closed_loop[t] @ mean[t], offset[t], out=mean[t + 1])
-        add(matmul(closed_loop[t], cov[t]) @ closed_loop_T[t], noise[t], out=cov[t + 1])
-    # Rounding leaves A S A' asymmetric at the 1e-16 relative level; that asymmetric part
-    # propagates through the same linear map as S itself, so it stays at that relative
-    # level: symmetrise once, batched, instead of twice per step.
-    return GaussianSequence(mean, symmetrize(cov))
+    mean, cov, _ = kernels.propagate(dynamics.A, dynamics.B, dynamics.b, dynamics.noise,
+                                     policy.K, policy.k, policy.cov,
+                                     np.asarray(initial_mean, dtype=np.float64),
+                                     np.asarray(initial_cov, dtype=np.float64))
+    return GaussianSequence(mean, cov)
 
 
 def second_moments(marginals: GaussianSequence, policy: LinearGaussianPolicy) -> FloatArray:
@@ -227,7 +192,7 @@ def expected_rewards(reward: QuadraticReward, marginals: GaussianSequence,
     """
     Closed-form expected reward per step of a linear policy under Gaussian states.
 
-    ``E[-z'Mz] = -tr(M E[zz'])`` (math section 2).
+    ``E[-z'Mz] = -tr(M E[zz'])`` (``docs/math.md`` section 2).
 
     :return: shape ``(T,)``; sum it for the expected return.
     """
@@ -240,7 +205,7 @@ def expected_rewards(reward: QuadraticReward, marginals: GaussianSequence,
 def expected_return(dynamics: LinearGaussianDynamics, reward: QuadraticReward,
                     policy: LinearGaussianPolicy, initial_mean: FloatArray,
                     initial_cov: FloatArray) -> float:
-    """Expected total reward of ``policy`` under ``reward`` (closed form)."""
+    """Return the expected total reward of ``policy`` under ``reward`` (closed form)."""
     marginals = state_marginals(dynamics, policy, initial_mean, initial_cov)
     return float(expected_rewards(reward, marginals, policy).sum())
 

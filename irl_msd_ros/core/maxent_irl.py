@@ -14,11 +14,11 @@
 """
 MaxCausalEnt-IRL for LQG systems, the thesis' gradient-based baseline.
 
-Problem (``irl-msd-math.md`` section 4, thesis ch. 3): the reward is
+Problem (``docs/math.md`` section 7, thesis ch. 3): the reward is
 ``r_t(s, a) = -s'R_t s + s'r_t - a'H a`` with the action cost ``H`` known.  Per step the
 state reward is parametrised by a goal and a Cholesky factor, ``R_t = L_t L_t'`` and
-``r_t = 2 L_t L_t' g_t`` (the raw ``(L, r)`` form is badly scaled, math section 6).  The
-dual, minimised by gradient descent, is
+``r_t = 2 L_t L_t' g_t`` (the raw ``(L, r)`` form is badly scaled).  The dual, minimised by
+gradient descent, is
 
     G(theta) = E_{mu_1}[V_1] - E_q[sum_t (-s'R_t s + s'r_t)]
 
@@ -27,84 +27,45 @@ which equals the negative expected log-likelihood of the expert's actions minus 
 expert's expected action cost.  Its gradient is ``dG/dR_t = E_q[ss'] - E_p[ss']``,
 ``dG/dr_t = E_p[s] - E_q[s]``, taken to ``(L, g)`` by the chain rule.
 
-Step 1 has no features: ``p_1 = mu_1`` is fixed, and with sampled statistics they make
-the dual unbounded.  With ``ignore_velocities`` the features are the positions only.
+Features no policy can influence are dropped: all of step 1 (``p_1 = mu_1`` is fixed) and,
+at step 2, the state directions the first action cannot reach (outside the range of
+``B``: the positions of the double integrator).  With sampled statistics such a feature's
+empirical value differs from the model's by sampling error alone, and the dual is then
+unbounded.  The features are those of the matched coordinates ``D s`` (``matching``).
 With ``basis > 0`` the parameters live on normalised Gaussian bumps in time (thesis sec.
 3.2.2): ``R_t = sum_i phi_i(t) L_i L_i'``, ``r_t = sum_i phi_i(t) 2 L_i L_i' g_i``.
 
 Step size (thesis sec. 3.2.4): after an accepted step (``G`` decreased) it is multiplied
 by 1.01; a rejected step is withdrawn and the step size halved.
 
-Limitation (measured, math section 6): with sampled statistics a covariance smaller than
-``Sigma_dyn`` cannot be reached by any policy and the dual is unbounded below; the
-solver then reports status ``'unbounded'`` or keeps shrinking its step.
+From samples: a covariance smaller than the per-step noise ``Sigma_dyn`` cannot be
+reached by any policy, and a sample covariance below it makes the dual unbounded below.
+:func:`~irl_msd_ros.core.inference.solve` therefore passes the targets through
+:func:`~irl_msd_ros.core.targets.reachable_targets` (every method gets them), and the
+features no policy influences are dropped; a solve that still runs away reports status
+``'unbounded'``.
 """
 
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 from typing import Callable
 
+from irl_msd_ros.core.containers import (
+    as_float_array, FloatArray, GaussianSequence, LinearGaussianDynamics, LinearGaussianPolicy,
+    QuadraticReward)
+from irl_msd_ros.core.lqg import expected_value, soft_backward_pass, state_marginals
+from irl_msd_ros.core.matching import influenced_coordinates, matching_matrix
+from irl_msd_ros.core.options import SolverConfig
+from irl_msd_ros.core.results import embed, hard_controller_scores, SolverResult
 import numpy as np
 
-from irl_msd_ros.core.lqg import (
-    expected_rewards, expected_value, soft_backward_pass, state_marginals)
-from irl_msd_ros.core.types import (
-    as_float_array, FloatArray, GaussianSequence, LinearGaussianDynamics,
-    LinearGaussianPolicy, QuadraticReward)
 
-
-@dataclass(frozen=True)
-class MaxEntOptions:
-    """Options of :func:`maxent_irl`."""
-
-    ignore_velocities: bool = False
-    basis: int = 0
-    """Number of RBF bumps in time; 0 = independent parameters per step."""
-    basis_width: float | None = None
-    """Standard deviation of each bump in steps (default: the spacing of the centres)."""
-    initial_weight: float = 1.0
-    """``L = sqrt(initial_weight) I`` at the start."""
-    learning_rate: float = 1e-4
-    growth: float = 1.01
-    shrink: float = 0.5
-    max_iterations: int = 10000
-    tolerance: float = 1e-10
-    """Stop when an accepted step changes ``G`` by less than this, relatively."""
-
-    def __post_init__(self):
-        for name in ('initial_weight', 'learning_rate', 'growth', 'shrink', 'tolerance'):
-            value = getattr(self, name)
-            if isinstance(value, bool) or not isinstance(value, (int, float)) or \
-                    not np.isfinite(value) or value <= 0:
-                raise ValueError(f'{name} must be a positive number, got {value!r}')
-        if self.growth < 1.0 or self.shrink >= 1.0:
-            raise ValueError('growth must be >= 1 and shrink < 1')
-        if int(self.basis) != self.basis or self.basis < 0:
-            raise ValueError(f'basis must be a non-negative integer, got {self.basis!r}')
-        if int(self.max_iterations) != self.max_iterations or self.max_iterations < 0:
-            raise ValueError('max_iterations must be a non-negative integer')
-
-
-@dataclass(frozen=True)
-class MaxEntResult:
-    """Result of :func:`maxent_irl`."""
-
-    reward: QuadraticReward
-    state_cost: FloatArray
-    """``R_t``, shape ``(T, n, n)``."""
-    state_linear: FloatArray
-    """``r_t``, shape ``(T, n)``."""
-    L: FloatArray
-    """Cholesky factors, shape ``(B, k, k)``."""
-    g: FloatArray
-    """Goals on the kept dimensions, shape ``(B, k)``."""
-    policy: LinearGaussianPolicy
-    marginals: GaussianSequence
-    iterations: int
-    converged: bool
-    status: str
-    history: dict = field(default_factory=dict)
-    """Per iteration (accepted or not): ``dual``, ``step_size``, ``accepted`` and, with a
-    true reward, ``expected_true_reward`` of the hard controller."""
+INITIAL_WEIGHT = 1.0
+"""``L = sqrt(INITIAL_WEIGHT) I`` at the start (goals at the target means)."""
+GROWTH = 1.01
+SHRINK = 0.5
+"""Step-size factors after an accepted / a rejected step (thesis sec. 3.2.4)."""
+UNBOUNDED = -1e15
+"""A dual below this is reported as unbounded."""
 
 
 def time_basis(horizon: int, count: int, width: float | None = None) -> FloatArray:
@@ -148,10 +109,13 @@ class MaxEntProblem:
     :param initial_mean: ``m_1``; :param initial_cov: ``S_1``.
     :param targets: expert state statistics ``q_t``.
     :param action_cost: known ``H``, shape ``(m, m)`` or ``(T-1, m, m)``.
+    :param config: ``matching`` and ``basis`` are read.
+    :param projection: the task-space map ``P`` (for the ``'task'`` matching).
     """
 
     def __init__(self, dynamics: LinearGaussianDynamics, initial_mean, initial_cov,
-                 targets: GaussianSequence, action_cost, options: MaxEntOptions):
+                 targets: GaussianSequence, action_cost, config: SolverConfig,
+                 projection: FloatArray | None = None):
         n, m = dynamics.n_state, dynamics.n_action
         T = targets.horizon
         if targets.dim != n:
@@ -163,17 +127,17 @@ class MaxEntProblem:
         if H.shape == (m, m):
             H = np.broadcast_to(H, (T - 1, m, m))
         self.H = as_float_array(H, 'action_cost', (T - 1, m, m))
-        self.keep = np.arange(n // 2) if options.ignore_velocities else np.arange(n)
-        self.phi = time_basis(T, int(options.basis), options.basis_width)
-        keep = self.keep
-        self.mean_q = targets.mean[:, keep]
-        self.second_q = targets.cov[:, keep][:, :, keep] + \
-            self.mean_q[:, :, None] * self.mean_q[:, None, :]
+        self.D = matching_matrix(config.matching, n, projection)
+        self.phi = time_basis(T, int(config.basis))
+        self.mask = influenced_coordinates(dynamics, T, self.D)     # (T, k)
+        matched = targets.project(self.D)
+        self.mean_q = matched.mean
+        self.second_q = matched.cov + self.mean_q[:, :, None] * self.mean_q[:, None, :]
         self.n, self.m, self.T = n, m, T
 
-    def initial_parameters(self, weight: float) -> tuple[FloatArray, FloatArray]:
+    def initial_parameters(self, weight: float = INITIAL_WEIGHT) -> tuple[FloatArray, FloatArray]:
         """``L = sqrt(weight) I`` and goals at the basis-weighted target means."""
-        B, k = self.phi.shape[1], self.keep.size
+        B, k = self.phi.shape[1], self.D.shape[0]
         L = np.broadcast_to(np.sqrt(weight) * np.eye(k), (B, k, k)).copy()
         g = (self.phi.T @ self.mean_q)
         return L, g
@@ -182,15 +146,13 @@ class MaxEntProblem:
         """``(R_t, r_t)`` on the kept dimensions, shapes ``(T, k, k)`` and ``(T, k)``."""
         Rb = L @ np.swapaxes(L, 1, 2)
         rb = 2.0 * np.einsum('bij,bj->bi', Rb, g)
-        return np.einsum('tb,bij->tij', self.phi, Rb), self.phi @ rb
+        mask = self.mask
+        R = np.einsum('tb,bij->tij', self.phi, Rb) * mask[:, :, None] * mask[:, None, :]
+        return R, (self.phi @ rb) * mask
 
     def reward(self, R: FloatArray, r: FloatArray) -> QuadraticReward:
         """Embed ``(R, r)`` and the known action cost in a :class:`QuadraticReward`."""
-        T, n = self.T, self.n
-        R_full = np.zeros((T, n, n))
-        R_full[np.ix_(np.arange(T), self.keep, self.keep)] = R
-        r_full = np.zeros((T, n))
-        r_full[:, self.keep] = r
+        R_full, r_full = embed(R, r, self.D)
         return QuadraticReward.from_terms(R_full, r_full, self.H)
 
     def evaluate(self, L: FloatArray, g: FloatArray, *, gradient: bool = True) -> _Evaluation:
@@ -212,13 +174,14 @@ class MaxEntProblem:
         ev = _Evaluation(dual, reward=reward, policy=backward.policy, marginals=marginals,
                          R=R, r=r)
         if gradient:
-            keep = self.keep
-            mean_p = marginals.mean[:, keep]
-            second_p = marginals.cov[:, keep][:, :, keep] + \
-                mean_p[:, :, None] * mean_p[:, None, :]
-            grad_R = self.phi.T @ (self.second_q - second_p).reshape(self.T, -1)
+            matched = marginals.project(self.D)
+            mean_p = matched.mean
+            second_p = matched.cov + mean_p[:, :, None] * mean_p[:, None, :]
+            mask = self.mask
+            weight = mask[:, :, None] * mask[:, None, :]
+            grad_R = self.phi.T @ ((self.second_q - second_p) * weight).reshape(self.T, -1)
             grad_R = grad_R.reshape((-1,) + self.second_q.shape[1:])
-            grad_r = self.phi.T @ (mean_p - self.mean_q)
+            grad_r = self.phi.T @ ((mean_p - self.mean_q) * mask)
             # chain rule through R = L L', r = 2 L L' g
             outer = grad_r[:, :, None] * g[:, None, :]
             ev.grad_L = np.tril(2.0 * (grad_R + outer + np.swapaxes(outer, 1, 2)) @ L)
@@ -228,74 +191,85 @@ class MaxEntProblem:
 
 def maxent_irl(dynamics: LinearGaussianDynamics, initial_mean, initial_cov,
                targets: GaussianSequence, action_cost,
-               options: MaxEntOptions = MaxEntOptions(), *,
+               config: SolverConfig = SolverConfig(method='maxcausalent'), *,
+               projection: FloatArray | None = None,
                true_reward: QuadraticReward | None = None,
-               callback: Callable[[int, dict], None] | None = None) -> MaxEntResult:
+               callback: Callable[[int, dict], None] | None = None) -> SolverResult:
     """
     Run MaxCausalEnt-IRL (module docstring).
 
     :param action_cost: the known ``H``, shape ``(m, m)`` or ``(T-1, m, m)``.
+    :param config: ``matching``, ``basis``, ``learning_rate``, ``max_iterations`` and
+        ``tolerance`` are read.
+    :param projection: the task-space map ``P`` (for the ``'task'`` matching).
     :param true_reward: when known, each iterate is scored on it (history).
     :param callback: ``callback(iteration, record)`` after each iteration.
-    :return: :class:`MaxEntResult`.
+    :return: a :class:`~irl_msd_ros.core.results.SolverResult`; ``history`` has, per
+        iteration (accepted or not), ``dual``, ``step_size``, ``accepted``, ``residual``
+        (relative change of the reward) and, with a true reward,
+        ``expected_true_reward`` of the hard controller; ``extras`` holds ``L`` and ``g``.
     """
     problem = MaxEntProblem(dynamics, initial_mean, initial_cov, targets, action_cost,
-                            options)
-    L, g = problem.initial_parameters(options.initial_weight)
+                            config, projection)
+    L, g = problem.initial_parameters(INITIAL_WEIGHT)
     current = problem.evaluate(L, g)
     if not np.isfinite(current.dual):
         raise ValueError('the initial reward cannot be evaluated')
-    rate = options.learning_rate
-    history = {'dual': [current.dual], 'step_size': [rate], 'accepted': [True]}
+    rate = float(config.learning_rate)
+    history = {'dual': [current.dual], 'step_size': [rate], 'accepted': [True],
+               'residual': [np.nan]}
     if true_reward is not None:
         history['expected_true_reward'] = [_score(problem, current, true_reward)]
     status = 'max_iterations'
     iterations = 0
-    for iteration in range(1, options.max_iterations + 1):
+    for iteration in range(1, config.iteration_limit + 1):
         iterations = iteration
         L_try = L - rate * current.grad_L
         g_try = g - rate * current.grad_g
         trial = problem.evaluate(L_try, g_try)
         accepted = trial.dual < current.dual
+        change = 0.0
         if accepted:
-            change = current.dual - trial.dual
+            change = _reward_change(trial, current)
             L, g, current = L_try, g_try, trial
-            rate *= options.growth
+            rate *= GROWTH
         else:
-            rate *= options.shrink
+            rate *= SHRINK
         history['dual'].append(current.dual)
         history['step_size'].append(rate)
         history['accepted'].append(bool(accepted))
+        history['residual'].append(change)
         record = {'dual': current.dual, 'step_size': rate, 'accepted': accepted}
         if true_reward is not None:
-            if accepted or not history['expected_true_reward']:
-                score = _score(problem, current, true_reward)
-            else:
-                score = history['expected_true_reward'][-1]
+            score = _score(problem, current, true_reward) if accepted else \
+                history['expected_true_reward'][-1]
             history['expected_true_reward'].append(score)
             record['expected_true_reward'] = score
         if callback is not None:
             callback(iteration, record)
-        if current.dual < -1e15:
+        if current.dual < UNBOUNDED:
             status = 'unbounded'
             break
-        if accepted and change <= options.tolerance * max(abs(current.dual), 1.0):
+        if accepted and change < config.tolerance:
             status = 'converged'
             break
         if rate < 1e-300:
             status = 'stalled'
             break
-    T, n = problem.T, problem.n
-    R_full = np.zeros((T, n, n))
-    R_full[np.ix_(np.arange(T), problem.keep, problem.keep)] = current.R
-    r_full = np.zeros((T, n))
-    r_full[:, problem.keep] = current.r
-    return MaxEntResult(current.reward, R_full, r_full, L, g, current.policy,
-                        current.marginals, iterations, status == 'converged', status, history)
+    state_cost, state_linear = embed(current.R, current.r, problem.D)
+    return SolverResult('maxcausalent', current.reward, state_cost, state_linear,
+                        current.policy, current.marginals, iterations,
+                        status == 'converged', status, history, None,
+                        {'L': L, 'g': g})
+
+
+def _reward_change(new: _Evaluation, old: _Evaluation) -> float:
+    """Relative change of the learned state terms ``(R, r)`` between two iterates."""
+    scale = np.linalg.norm(new.R) + np.linalg.norm(new.r)
+    change = np.linalg.norm(new.R - old.R) + np.linalg.norm(new.r - old.r)
+    return float(change / scale) if scale > 0 else float(change > 0)
 
 
 def _score(problem: MaxEntProblem, ev: _Evaluation, true_reward: QuadraticReward) -> float:
-    hard = ev.policy.deterministic()
-    marginals = state_marginals(problem.dynamics, hard, problem.initial_mean,
-                                problem.initial_cov)
-    return float(expected_rewards(true_reward, marginals, hard).sum())
+    return hard_controller_scores(problem.dynamics, ev.policy, [true_reward],
+                                  problem.initial_mean, problem.initial_cov)[0]

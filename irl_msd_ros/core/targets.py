@@ -14,31 +14,39 @@
 """
 Target state distributions ``q_t`` estimated from demonstrations.
 
-Per step ``t`` the demonstrated states give a sample mean and the unbiased sample
-covariance ``C_t``.  With few demonstrations (the thesis uses 7 for a 6-dimensional
-state) ``C_t`` is noisy and can be singular, so it is regularised in two documented steps:
+Per step ``t`` the demonstrated states give a sample mean and a covariance estimate
+(``covariance``, the estimators of :data:`ESTIMATORS`):
 
-1. **Shrinkage toward the diagonal** (``shrinkage``): ``(1 - lam) C + lam diag(C)``, i.e.
-   the correlations are shrunk toward zero while every variance is kept.  ``'oas'``
-   chooses ``lam`` by the Oracle Approximating Shrinkage formula (Chen, Wiesel, Eldar and
-   Hero, IEEE TSP 2010) applied to the correlation matrix, which needs only ``C`` and
-   ``N``: it is ``1`` for ``N = 1`` and falls off like ``1/N``.  A float fixes ``lam``;
-   ``0`` or ``'none'`` keeps the sample covariance.
-2. **A variance floor**: every eigenvalue is raised to at least ``min_variance`` (1e-9)
-   times the largest variance of that step, and to at least ``ABSOLUTE_MIN_VARIANCE``
-   (1e-12, in squared state units: no information below numerical resolution), so that
-   zero-variance dimensions (identical demonstrations, a fixed initial state) stay
-   invertible with a finite precision.
+- ``'sample'`` (the default): the unbiased sample covariance ``C_t``.  The evaluation
+  suite chose it: it is as good or better than shrinkage on every cell.
+- ``'oas'``: the correlations shrunk toward zero, every variance kept,
+  ``(1 - lam) C + lam diag(C)`` with ``lam`` from the Oracle Approximating Shrinkage
+  formula (Chen, Wiesel, Eldar and Hero, IEEE TSP 2010) on the correlation matrix.  On
+  arms with more joints than the built-in task it breaks the joint-space structure a via
+  point imposes and the learned controllers are far worse (README, evaluation suite).
+
+Then a variance floor keeps zero-variance dimensions (identical demonstrations, a fixed
+initial state) invertible: every eigenvalue is raised to at least ``min_variance``
+(1e-9) times the largest variance of that step, and to at least ``ABSOLUTE_MIN_VARIANCE``
+(1e-12, in squared state units: nothing is resolved below that).
+
+Finally, what the dynamics imply (:func:`reachable_targets`, applied by every solver
+through :func:`~irl_msd_ros.core.inference.solve`): from step 2 on, no state covariance
+is below the per-step noise ``Sigma_dyn`` the model adds, so a sample covariance below it
+(few or identical demonstrations) is raised to it.  On real statistics it changes
+nothing; it keeps MaxCausalEnt-IRL's dual bounded and IRL-MSD's target precisions within
+what double precision can solve against the action cost.
 
 :class:`TargetEstimator` keeps Welford running sums, so adding one demonstration costs
 ``O(T n^2)`` and never revisits earlier ones (the online inference node uses it).
 """
 
+from irl_msd_ros.core.containers import (
+    as_float_array, FloatArray, GaussianSequence, LinearGaussianDynamics, symmetrize)
 import numpy as np
 
-from irl_msd_ros.core.types import as_float_array, FloatArray, GaussianSequence, symmetrize
-
 ABSOLUTE_MIN_VARIANCE = 1e-12
+MIN_VARIANCE = 1e-9
 
 
 def oas_shrinkage(correlation: FloatArray, count: int) -> FloatArray:
@@ -61,42 +69,46 @@ def oas_shrinkage(correlation: FloatArray, count: int) -> FloatArray:
     return np.clip(lam, 0.0, 1.0)
 
 
-def regularize_covariances(cov: FloatArray, count: int, *, shrinkage='oas',
-                           min_variance: float = 1e-9) -> FloatArray:
-    """
-    Apply the shrinkage and the variance floor of the module docstring.
+def _sample(cov: FloatArray, count: int) -> FloatArray:
+    del count
+    return cov
 
-    :param cov: sample covariances, shape ``(T, n, n)``.
+
+def _oas(cov: FloatArray, count: int) -> FloatArray:
+    variance = np.einsum('tii->ti', cov)
+    std = np.sqrt(variance)
+    std = np.where(std > 0.0, std, 1.0)  # a zero-variance dimension is uncorrelated
+    lam = oas_shrinkage(cov / std[:, :, None] / std[:, None, :], count)
+    diagonal = variance[:, :, None] * np.eye(cov.shape[1])
+    return (1.0 - lam)[:, None, None] * cov + lam[:, None, None] * diagonal
+
+
+ESTIMATORS = {'sample': _sample, 'oas': _oas}
+"""Covariance estimators by name (the ``covariance`` option)."""
+
+
+def regularize_covariances(cov: FloatArray, count: int, *, covariance: str = 'sample',
+                           min_variance: float = MIN_VARIANCE) -> FloatArray:
+    """
+    Apply the estimator and the variance floor of the module docstring.
+
+    :param cov: unbiased sample covariances, shape ``(T, n, n)``.
     :param count: number of demonstrations behind them.
-    :param shrinkage: ``'oas'``, ``'none'`` or a float in ``[0, 1]``.
+    :param covariance: a name in :data:`ESTIMATORS`.
     :param min_variance: relative eigenvalue floor, ``>= 0``.
     :return: symmetric positive definite covariances, shape ``(T, n, n)``.
     """
+    if covariance not in ESTIMATORS:
+        raise ValueError(f'covariance: {covariance!r} is not one of '
+                         f'{", ".join(map(repr, ESTIMATORS))}')
     if not (np.isfinite(min_variance) and min_variance >= 0.0):
         raise ValueError(f'min_variance must be a non-negative number, got {min_variance}')
-    cov = symmetrize(np.asarray(cov, dtype=np.float64))
-    variance = np.einsum('tii->ti', cov)
-    scale = np.maximum(variance.max(axis=1), 1e-300)
-    if isinstance(shrinkage, str):
-        if shrinkage == 'oas':
-            std = np.sqrt(variance)
-            std = np.where(std > 0.0, std, 1.0)  # a zero-variance dimension is uncorrelated
-            correlation = cov / std[:, :, None] / std[:, None, :]
-            lam = oas_shrinkage(correlation, count)
-        elif shrinkage == 'none':
-            lam = np.zeros(cov.shape[0])
-        else:
-            raise ValueError(f"shrinkage must be 'oas', 'none' or a number in [0, 1], "
-                             f'got {shrinkage!r}')
-    else:
-        value = float(shrinkage)
-        if not 0.0 <= value <= 1.0:
-            raise ValueError(f'shrinkage must be in [0, 1], got {shrinkage}')
-        lam = np.full(cov.shape[0], value)
-    diagonal = variance[:, :, None] * np.eye(cov.shape[1])
-    shrunk = (1.0 - lam)[:, None, None] * cov + lam[:, None, None] * diagonal
-    eigenvalues, vectors = np.linalg.eigh(shrunk)
+    cov = ESTIMATORS[covariance](symmetrize(np.asarray(cov, dtype=np.float64)), count)
+    scale = np.maximum(np.einsum('tii->ti', cov).max(axis=1), 1e-300)
     floor = np.maximum(min_variance * scale, ABSOLUTE_MIN_VARIANCE)[:, None]
+    eigenvalues, vectors = np.linalg.eigh(cov)
+    if np.all(eigenvalues >= floor):
+        return cov
     eigenvalues = np.maximum(eigenvalues, floor)
     return symmetrize((vectors * eigenvalues[:, None, :]) @ np.swapaxes(vectors, 1, 2))
 
@@ -163,17 +175,18 @@ class TargetEstimator:
         """Unbiased sample covariance, shape ``(T, n, n)`` (zeros for one sample)."""
         return symmetrize(self._scatter / max(self.count - 1, 1))
 
-    def targets(self, *, shrinkage='oas', min_variance: float = 1e-9) -> GaussianSequence:
-        """The regularised target distributions (module docstring)."""
+    def targets(self, *, covariance: str = 'sample',
+                min_variance: float = MIN_VARIANCE) -> GaussianSequence:
+        """Return the regularised target distributions (module docstring)."""
         if self.count == 0:
             raise ValueError('no demonstrations yet')
-        cov = regularize_covariances(self.sample_cov, self.count, shrinkage=shrinkage,
+        cov = regularize_covariances(self.sample_cov, self.count, covariance=covariance,
                                      min_variance=min_variance)
         return GaussianSequence(self._mean.copy(), cov)
 
 
-def estimate_targets(states: FloatArray, *, shrinkage='oas',
-                     min_variance: float = 1e-9) -> GaussianSequence:
+def estimate_targets(states: FloatArray, *, covariance: str = 'sample',
+                     min_variance: float = MIN_VARIANCE) -> GaussianSequence:
     """
     Target Gaussians from a batch of demonstrations.
 
@@ -186,4 +199,28 @@ def estimate_targets(states: FloatArray, *, shrinkage='oas',
     estimator = TargetEstimator(states.shape[1], states.shape[2])
     for demo in states:
         estimator.add(demo)
-    return estimator.targets(shrinkage=shrinkage, min_variance=min_variance)
+    return estimator.targets(covariance=covariance, min_variance=min_variance)
+
+
+def reachable_targets(targets: GaussianSequence,
+                      dynamics: LinearGaussianDynamics) -> GaussianSequence:
+    """
+    Raise each covariance of steps ``t >= 2`` to at least the per-step noise ``Sigma_dyn``.
+
+    In ``Sigma_dyn``-whitened coordinates every eigenvalue below 1 becomes 1 (directions
+    without noise are left as they are); means are unchanged.
+    """
+    noise = symmetrize(dynamics.noise)
+    values, vectors = np.linalg.eigh(noise)
+    active = values > 1e-12 * max(values.max(), 1e-300)
+    if not np.any(active):
+        return targets
+    root = vectors[:, active] * np.sqrt(values[active])        # noise = root root'
+    inverse = np.linalg.pinv(root)                              # (r, n)
+    cov = targets.cov.copy()
+    whitened = inverse @ cov[1:] @ inverse.T                    # (T-1, r, r)
+    w_values, w_vectors = np.linalg.eigh(symmetrize(whitened))
+    raise_by = np.maximum(1.0 - w_values, 0.0)
+    lift = (w_vectors * raise_by[:, None, :]) @ np.swapaxes(w_vectors, 1, 2)
+    cov[1:] = symmetrize(cov[1:] + root @ lift @ root.T)
+    return GaussianSequence(targets.mean, cov)

@@ -15,7 +15,7 @@
 The demonstrator's task: a double-integrator arm and a sparse via-point reward.
 
 A task file (YAML, or JSON) has the keys below; ``DEFAULT_TASK`` is the thesis task of
-``irl-msd-math.md`` section 7 (also shipped as ``irl_msd_ros/tasks/default.yaml``)::
+``docs/math.md`` section 12 (also shipped as ``irl_msd_ros/tasks/default.yaml``)::
 
     joints: 3                    # N_a
     dt: 0.1                      # seconds per step
@@ -39,11 +39,9 @@ import json
 import math
 from pathlib import Path
 
+from irl_msd_ros.core.containers import (
+    as_float_array, check_positive_definite, FloatArray, LinearGaussianDynamics, QuadraticReward)
 import numpy as np
-
-from irl_msd_ros.core.types import (
-    as_float_array, check_positive_definite, FloatArray, LinearGaussianDynamics,
-    QuadraticReward)
 
 _KNOWN_KEYS = {'joints', 'dt', 'horizon', 'action_cost', 'position_variance',
                'velocity_variance', 'initial_mean', 'initial_variance', 'projection',
@@ -109,7 +107,7 @@ class Task:
         return LinearGaussianDynamics(A, B, np.zeros(2 * N), noise)
 
     def true_reward(self) -> QuadraticReward:
-        """The demonstrator's reward; raises ``ValueError`` if there are no via points."""
+        """Return the demonstrator's reward; raises ``ValueError`` if there are no via points."""
         if not self.via_points:
             raise ValueError('the task has no via points: its true reward is unknown')
         T, n, N = self.horizon, self.n_state, self.joints
@@ -252,7 +250,7 @@ def load_task(path: str | Path) -> Task:
 
 
 def default_projection(joints: int, dims: int = 3) -> FloatArray:
-    """``P[i, j] = cos(pi i (2j + 1) / (2 N_a))`` (math section 7)."""
+    """``P[i, j] = cos(pi i (2j + 1) / (2 N_a))`` (``docs/math.md`` section 12)."""
     i = np.arange(dims)[:, None]
     j = np.arange(joints)[None, :]
     return np.cos(np.pi * i * (2 * j + 1) / (2 * joints))
@@ -278,7 +276,7 @@ DEFAULT_TASK = task_from_dict(DEFAULT_TASK_DICT)
 
 
 def resolve_task(spec: str | None) -> Task:
-    """``'default'``, ``''`` or ``None`` give :data:`DEFAULT_TASK`, anything else a file."""
+    """Return :data:`DEFAULT_TASK` for ``'default'``, ``''`` or ``None``, else load a file."""
     if spec in (None, '', 'default'):
         return DEFAULT_TASK
     return load_task(spec)

@@ -14,7 +14,7 @@
 """
 Containers of the numerical core: dynamics, Gaussians, policies, rewards.
 
-Conventions (``irl-msd-math.md`` section 1): steps are ``t = 1..T`` and are stored at
+Conventions (``docs/math.md`` section 1): steps are ``t = 1..T`` and are stored at
 array index ``t - 1``; states ``s`` have ``n`` entries ordered [positions; velocities],
 actions ``a`` have ``m`` entries; there is no action at the last step, so per-action
 arrays have ``T - 1`` entries.  Every container validates its shapes and finiteness in
@@ -130,7 +130,7 @@ class LinearGaussianDynamics:
 
     @property
     def n_action(self) -> int:
-        """Action dimension ``m``."""
+        """Return the action dimension ``m``."""
         return self.B.shape[1]
 
 
@@ -149,9 +149,17 @@ class GaussianSequence:
         object.__setattr__(self, 'mean', mean)
         object.__setattr__(self, 'cov', cov)
 
+    @classmethod
+    def trusted(cls, mean: FloatArray, cov: FloatArray) -> 'GaussianSequence':
+        """Wrap arrays the core computed itself (consistent shapes), skipping validation."""
+        sequence = object.__new__(cls)
+        object.__setattr__(sequence, 'mean', mean)
+        object.__setattr__(sequence, 'cov', cov)
+        return sequence
+
     @property
     def horizon(self) -> int:
-        """Number of steps ``T``."""
+        """Return the number of steps ``T``."""
         return self.mean.shape[0]
 
     @property
@@ -160,9 +168,13 @@ class GaussianSequence:
         return self.mean.shape[1]
 
     def marginal(self, keep: NDArray[np.intp]) -> 'GaussianSequence':
-        """Marginals over the dimensions ``keep`` (the rows of ``D``, math eq. 4.8)."""
+        """Marginals over the dimensions ``keep``."""
         keep = np.asarray(keep)
         return GaussianSequence(self.mean[:, keep], self.cov[:, keep][:, :, keep])
+
+    def project(self, D: FloatArray) -> 'GaussianSequence':
+        """Return the distributions of ``D s``, ``D`` of shape ``(k, n)`` (thesis eq. 4.8)."""
+        return GaussianSequence(self.mean @ D.T, symmetrize(D @ self.cov @ D.T))
 
 
 @dataclass(frozen=True)
@@ -183,13 +195,22 @@ class LinearGaussianPolicy:
         for key, value in (('K', K), ('k', k), ('cov', cov)):
             object.__setattr__(self, key, value)
 
+    @classmethod
+    def trusted(cls, K: FloatArray, k: FloatArray, cov: FloatArray) -> 'LinearGaussianPolicy':
+        """Wrap arrays the core computed itself (consistent shapes), skipping validation."""
+        policy = object.__new__(cls)
+        object.__setattr__(policy, 'K', K)
+        object.__setattr__(policy, 'k', k)
+        object.__setattr__(policy, 'cov', cov)
+        return policy
+
     @property
     def horizon(self) -> int:
-        """Number of state steps ``T`` the policy is defined for."""
+        """Return the number of state steps ``T`` the policy is defined for."""
         return self.K.shape[0] + 1
 
     def deterministic(self) -> 'LinearGaussianPolicy':
-        """The same gains without action noise (the hard controller)."""
+        """Return the same gains without action noise (the hard controller)."""
         return LinearGaussianPolicy(self.K, self.k, np.zeros_like(self.cov))
 
 
@@ -198,7 +219,7 @@ class QuadraticReward:
     """
     Time-varying quadratic reward ``r_t(s, a) = -z' M_t z`` with ``z = [s; a; 1]``.
 
-    In the thesis' terms (math section 1)
+    In the thesis' terms (``docs/math.md`` section 1)
     ``M_t = [[R, F, -r/2], [F', H, -h/2], [-r'/2, -h'/2, -c]]``, i.e.
     ``r_t = -s'Rs - 2 s'Fa - a'Ha + s'r + a'h + c``.  The last step has no action: the
     action rows and columns of ``M_T`` are zero.
@@ -266,12 +287,12 @@ class QuadraticReward:
 
     @property
     def horizon(self) -> int:
-        """Number of steps ``T``."""
+        """Return the number of steps ``T``."""
         return self.M.shape[0]
 
     @property
     def n_action(self) -> int:
-        """Action dimension ``m``."""
+        """Return the action dimension ``m``."""
         return self.M.shape[1] - self.n_state - 1
 
     @property
@@ -291,7 +312,7 @@ class QuadraticReward:
 
     @property
     def H(self) -> FloatArray:
-        """Action cost, shape ``(T-1, m, m)``."""
+        """Return the action cost, shape ``(T-1, m, m)``."""
         return self.M[:-1, self.n_state:-1, self.n_state:-1]
 
     @property

@@ -1,0 +1,460 @@
+# Copyright 2026 The irl_msd_ros authors
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+"""
+Compiled kernels of the sequential LQG recursions (numba, cached on disk).
+
+These are the only loops over time steps in the core.  At the sizes of an arm (``n`` up
+to about 30) a step is a few small dense products, so an interpreted loop is bound by
+Python call overhead, not arithmetic; compiled, a step costs what its floating-point
+operations cost (``benchmarks/bench_core.py`` prints the ratio to the machine's
+matrix-multiply rate).  The kernels work on plain float64 arrays with the shapes stated
+in each docstring; validation, the dataclasses and the math live in :mod:`lqg` and
+:mod:`irl_msd`, which are the public interface.  ``docs/math.md`` section 2 gives the
+recursions.
+
+``cache=True`` stores the machine code next to this file (or, where that is not
+writable, in numba's per-user cache directory), so only the first process on a machine
+compiles; ``irl_msd_ros.core.kernels.warm_up()`` compiles everything eagerly.
+"""
+
+import math
+
+import numba
+import numpy as np
+
+_JIT = {'cache': True, 'nogil': True}
+
+
+@numba.njit(**_JIT)
+def _cholesky_inplace(a, size):
+    """Lower Cholesky factor of ``a[:size, :size]`` in place; False if not positive definite."""
+    for j in range(size):
+        diagonal = a[j, j]
+        for k in range(j):
+            diagonal -= a[j, k] * a[j, k]
+        if not diagonal > 0.0:
+            return False
+        root = math.sqrt(diagonal)
+        a[j, j] = root
+        for i in range(j + 1, size):
+            value = a[i, j]
+            for k in range(j):
+                value -= a[i, k] * a[j, k]
+            a[i, j] = value / root
+    for j in range(size):
+        for i in range(j):
+            a[i, j] = 0.0
+    return True
+
+
+@numba.njit(**_JIT)
+def riccati(reward_af, state_cost, linear, D, transition, m, alpha, soft):
+    """
+    Backward pass in homogeneous, action-first coordinates ``z = [a; s; 1]``.
+
+    Step ``t`` (0-based, ``t < T-1``) uses the reward ``-z' M_t z`` with
+    ``M_t = reward_af[t]`` plus the state terms ``-(Ds)' S_t (Ds) + (Ds)' l_t`` on the matched
+    coordinates ``Ds``; the last step uses ``reward_af[T-1]`` (action rows zero) likewise.
+    ``V_t(s) = -[s;1]' W_t [s;1]``.
+
+    :param reward_af: shape ``(T, m+n+1, m+n+1)``.
+    :param state_cost: ``S_t``, shape ``(T, k, k)``; :param linear: ``l_t``, shape ``(T, k)``.
+    :param D: the matching matrix, shape ``(k, n)`` (``k = 0``: no state terms).
+    :param transition: ``G`` with ``[s'; 1] = G z``, shape ``(n+1, m+n+1)``.
+    :param m: action dimension.
+    :param alpha: temperature (used only when ``soft``).
+    :param soft: also return the soft policy's action covariance ``alpha/2 Q_aa^{-1}``.
+    :return: ``(solution, chol_qaa, policy_cov, logdet_qaa, W, bad)`` with ``solution =
+        Q_aa^{-1} Q_a[s;1]`` of shape ``(T-1, m, n+1)`` (the gains are its negative), the
+        lower Cholesky factors of ``Q_aa`` ``(T-1, m, m)``, ``policy_cov`` ``(T-1, m, m)``,
+        ``logdet_qaa`` ``(T-1,)``, ``W`` ``(T, n+1, n+1)`` and ``bad`` = the 0-based step
+        where ``Q_aa`` is not positive definite, or -1.
+    """
+    T = reward_af.shape[0]
+    size = reward_af.shape[1]
+    nh = size - m
+    n = nh - 1
+    k = D.shape[0]
+    solution = np.zeros((T - 1, m, nh))
+    chol = np.zeros((T - 1, m, m))
+    policy_cov = np.zeros((T - 1, m, m))
+    logdet = np.zeros(T - 1)
+    W = np.empty((T, nh, nh))
+    Q = np.empty((size, size))
+    WG = np.empty((nh, size))
+    L = np.empty((m, m))
+    Linv = np.empty((m, m))
+    Y = np.empty((m, nh))
+    SD = np.empty((k, n))
+    extra = np.zeros((n, n))
+    extra_linear = np.zeros(n)
+    # terminal value: the state block of the last reward (no action at step T)
+    for i in range(nh):
+        for j in range(nh):
+            W[T - 1, i, j] = reward_af[T - 1, m + i, m + j]
+    if k:
+        _state_terms(D, state_cost[T - 1], linear[T - 1], SD, extra, extra_linear)
+        for i in range(n):
+            for j in range(n):
+                W[T - 1, i, j] += extra[i, j]
+            W[T - 1, i, n] -= 0.5 * extra_linear[i]
+            W[T - 1, n, i] -= 0.5 * extra_linear[i]
+    for t in range(T - 2, -1, -1):
+        Wn = W[t + 1]
+        for i in range(nh):
+            for j in range(size):
+                value = 0.0
+                for c in range(nh):
+                    value += Wn[i, c] * transition[c, j]
+                WG[i, j] = value
+        for i in range(size):
+            for j in range(i, size):
+                value = reward_af[t, i, j]
+                for c in range(nh):
+                    value += transition[c, i] * WG[c, j]
+                Q[i, j] = value
+        if k:
+            _state_terms(D, state_cost[t], linear[t], SD, extra, extra_linear)
+            for i in range(n):
+                for j in range(i, n):
+                    Q[m + i, m + j] += extra[i, j]
+                Q[m + i, size - 1] -= 0.5 * extra_linear[i]
+        for i in range(size):
+            for j in range(i):
+                Q[i, j] = Q[j, i]
+        for i in range(m):
+            for j in range(m):
+                L[i, j] = Q[i, j]
+        if not _cholesky_inplace(L, m):
+            return solution, chol, policy_cov, logdet, W, t
+        # Y = L^{-1} Q_a[s;1]; solution = L^{-T} Y
+        for j in range(nh):
+            for i in range(m):
+                value = Q[i, m + j]
+                for c in range(i):
+                    value -= L[i, c] * Y[c, j]
+                Y[i, j] = value / L[i, i]
+            for i in range(m - 1, -1, -1):
+                value = Y[i, j]
+                for c in range(i + 1, m):
+                    value -= L[c, i] * solution[t, c, j]
+                solution[t, i, j] = value / L[i, i]
+        for i in range(nh):
+            for j in range(i, nh):
+                # W = Q_ss - Q_as' Q_aa^{-1} Q_as = Q_ss - Y'Y: symmetric by construction
+                value = Q[m + i, m + j]
+                for c in range(m):
+                    value -= Y[c, i] * Y[c, j]
+                W[t, i, j] = value
+                W[t, j, i] = value
+        total = 0.0
+        for i in range(m):
+            total += math.log(L[i, i])
+            for j in range(i + 1):
+                chol[t, i, j] = L[i, j]
+        logdet[t] = 2.0 * total
+        if soft:
+            _inverse_spd_from_factor(L, m, Linv, policy_cov[t], 0.5 * alpha)
+    return solution, chol, policy_cov, logdet, W, -1
+
+
+@numba.njit(**_JIT)
+def _state_terms(D, S, lin, SD, extra, extra_linear):
+    """``extra = D' S D`` (n, n) and ``extra_linear = D' l`` (n,) (``SD``: work array)."""
+    k, n = D.shape
+    for a in range(k):
+        for j in range(n):
+            value = 0.0
+            for c in range(k):
+                value += S[a, c] * D[c, j]
+            SD[a, j] = value
+    for i in range(n):
+        for j in range(i, n):
+            value = 0.0
+            for a in range(k):
+                value += D[a, i] * SD[a, j]
+            extra[i, j] = value
+            extra[j, i] = value
+        value = 0.0
+        for a in range(k):
+            value += D[a, i] * lin[a]
+        extra_linear[i] = value
+
+
+@numba.njit(**_JIT)
+def _inverse_spd_from_factor(L, size, inv, out, scale):
+    """``out = scale (L L')^{-1}`` for a lower Cholesky factor ``L`` (``inv``: work array)."""
+    for j in range(size):
+        for i in range(j):
+            inv[i, j] = 0.0
+        inv[j, j] = 1.0 / L[j, j]
+        for i in range(j + 1, size):
+            value = 0.0
+            for c in range(j, i):
+                value -= L[i, c] * inv[c, j]
+            inv[i, j] = value / L[i, i]
+    for i in range(size):
+        for j in range(i, size):
+            value = 0.0
+            for c in range(j, size):
+                value += inv[c, i] * inv[c, j]
+            out[i, j] = scale * value
+            out[j, i] = scale * value
+
+
+@numba.njit(**_JIT)
+def propagate(A, B, b, noise, K, k, policy_cov, mean0, cov0):
+    """
+    Forward pass ``m' = (A + B K) m + B k + b``, ``S' = Acl S Acl' + B Sigma_pi B' + noise``.
+
+    :param A: ``(n, n)``; :param B: ``(n, m)``; :param b: ``(n,)``; :param noise: ``(n, n)``.
+    :param K: ``(T-1, m, n)``; :param k: ``(T-1, m)``; :param policy_cov: ``(T-1, m, m)``.
+    :param mean0: ``(n,)``; :param cov0: ``(n, n)``.
+    :return: means ``(T, n)``, covariances ``(T, n, n)`` (symmetric by construction) and
+        ``tr(K_t S_t K_t')`` ``(T-1,)`` (the feedback's action power, for the policy KL).
+    """
+    T = K.shape[0] + 1
+    n = A.shape[0]
+    m = B.shape[1]
+    mean = np.empty((T, n))
+    cov = np.empty((T, n, n))
+    power = np.empty(T - 1)
+    KS = np.empty((m, n))
+    Acl = np.empty((n, n))
+    AS = np.empty((n, n))
+    BS = np.empty((n, m))
+    mean[0] = mean0
+    for i in range(n):
+        for j in range(n):
+            cov[0, i, j] = 0.5 * (cov0[i, j] + cov0[j, i])
+    for t in range(T - 1):
+        total = 0.0
+        for i in range(m):
+            for j in range(n):
+                value = 0.0
+                for c in range(n):
+                    value += K[t, i, c] * cov[t, c, j]
+                KS[i, j] = value
+            for j in range(n):
+                total += KS[i, j] * K[t, i, j]
+        power[t] = total
+        for i in range(n):
+            for j in range(n):
+                value = A[i, j]
+                for c in range(m):
+                    value += B[i, c] * K[t, c, j]
+                Acl[i, j] = value
+        for i in range(n):
+            value = b[i]
+            for c in range(m):
+                value += B[i, c] * k[t, c]
+            for j in range(n):
+                value += Acl[i, j] * mean[t, j]
+            mean[t + 1, i] = value
+        for i in range(n):
+            for j in range(n):
+                value = 0.0
+                for c in range(n):
+                    value += Acl[i, c] * cov[t, c, j]
+                AS[i, j] = value
+        for i in range(n):
+            for j in range(m):
+                value = 0.0
+                for c in range(m):
+                    value += B[i, c] * policy_cov[t, c, j]
+                BS[i, j] = value
+        for i in range(n):
+            for j in range(i, n):
+                value = noise[i, j]
+                for c in range(n):
+                    value += AS[i, c] * Acl[j, c]
+                for c in range(m):
+                    value += BS[i, c] * B[j, c]
+                cov[t + 1, i, j] = value
+                cov[t + 1, j, i] = value
+    return mean, cov, power
+
+
+SMOOTH, HARD = 0, 1
+"""Modes of :func:`covariance_state_terms`: the C^1 whitened clip of docs/math.md section 4,
+or the thesis' floor on the eigenvalues of ``S``."""
+
+
+@numba.njit(**_JIT)
+def _symmetric_clip(M, size, floor, values_out):
+    """Raise the eigenvalues of the symmetric ``M`` below ``floor`` to ``floor``, in place."""
+    values, vectors = np.linalg.eigh(M)
+    for c in range(size):
+        values_out[c] = max(values[c], floor)
+    for i in range(size):
+        for j in range(i, size):
+            entry = 0.0
+            for c in range(size):
+                entry += vectors[i, c] * values_out[c] * vectors[j, c]
+            M[i, j] = entry
+            M[j, i] = entry
+
+
+@numba.njit(**_JIT)
+def covariance_state_terms(cov, D, chol_q, inv_chol_q, eps, floors, mode, influenced):
+    """
+    Return the quadratic MSD state terms ``S_t = 1/2 (Sigma_q~^{-1} - Sigma_p~^{-1})``, clipped.
+
+    ``mode == SMOOTH`` (docs/math.md section 4): clipping acts on the whitened matrix
+    ``S^w = L_q' S L_q = 1/2 (I - L_q' Sigma_p~^{-1} L_q)`` (``L_q`` the Cholesky factor of
+    ``Sigma_q~``); each eigenvalue ``e < eps`` becomes ``eps exp(e / eps - 1)``, continuous
+    with a continuous derivative at ``eps``.  ``mode == HARD`` is the thesis' clipping:
+    the eigenvalues of ``S`` itself below ``floors[t]`` are raised to it.  A step whose
+    shifted matrix has a Cholesky factor needs no eigendecomposition.
+
+    :param cov: the model's state covariances ``Sigma_p``, ``(T, n, n)``.
+    :param D: the matching matrix, ``(k, n)``: ``Sigma_p~ = D Sigma_p D'``.
+    :param chol_q: ``L_q``, ``(T, k, k)``; :param inv_chol_q: ``L_q^{-1}``, ``(T, k, k)``.
+    :param eps: the smooth clip level, dimensionless.
+    :param floors: the hard floors per step, ``(T,)``.
+    :param influenced: ``(T, k)`` of 0/1: the matched coordinates whose state terms are
+        kept.  The block of ``S_t`` between two others is zero (a constant of ``J``:
+        docs/math.md section 3); a step with none is skipped.
+    :return: ``(S, logdet_p, trace_qp, clipped, bad)``: ``S`` ``(T, k, k)``, ``log|Sigma_p~|``
+        ``(T,)``, ``tr(Sigma_q~^{-1} Sigma_p~)`` ``(T,)``, whether clipping acted per step
+        ``(T,)``, and the first step whose ``Sigma_p~`` is not positive definite, or -1.
+    """
+    T = cov.shape[0]
+    k, n = D.shape
+    S = np.zeros((T, k, k))
+    DS = np.empty((k, n))
+    logdet_p = np.zeros(T)
+    trace_qp = np.zeros(T)
+    clipped = np.zeros(T, dtype=np.bool_)
+    Lp = np.empty((k, k))
+    Y = np.empty((k, k))
+    Sw = np.empty((k, k))
+    shifted = np.empty((k, k))
+    Z = np.empty((k, k))
+    values = np.empty(k)
+    for t in range(T):
+        for i in range(k):
+            for j in range(n):
+                value = 0.0
+                for c in range(n):
+                    value += D[i, c] * cov[t, c, j]
+                DS[i, j] = value
+        for i in range(k):
+            for j in range(i, k):
+                value = 0.0
+                for c in range(n):
+                    value += DS[i, c] * D[j, c]
+                Lp[i, j] = value
+                Lp[j, i] = value
+        if not _cholesky_inplace(Lp, k):
+            return S, logdet_p, trace_qp, clipped, t
+        total = 0.0
+        for i in range(k):
+            total += math.log(Lp[i, i])
+        logdet_p[t] = 2.0 * total
+        # tr(Sigma_q^{-1} Sigma_p) = |L_q^{-1} L_p|_F^2 (both lower triangular)
+        value = 0.0
+        for i in range(k):
+            for j in range(i + 1):
+                entry = 0.0
+                for c in range(j, i + 1):
+                    entry += inv_chol_q[t, i, c] * Lp[c, j]
+                value += entry * entry
+        trace_qp[t] = value
+        reachable = 0.0
+        for i in range(k):
+            reachable += influenced[t, i]
+        if reachable == 0.0:
+            continue
+        # Y = L_p^{-1} L_q, so that L_q' Sigma_p^{-1} L_q = Y'Y
+        for j in range(k):
+            for i in range(k):
+                entry = chol_q[t, i, j]
+                for c in range(i):
+                    entry -= Lp[i, c] * Y[c, j]
+                Y[i, j] = entry / Lp[i, i]
+        for i in range(k):
+            for j in range(i, k):
+                entry = 0.0
+                for c in range(k):
+                    entry += Y[c, i] * Y[c, j]
+                entry = -0.5 * entry
+                if i == j:
+                    entry += 0.5
+                Sw[i, j] = entry
+                Sw[j, i] = entry
+        if mode == SMOOTH:
+            for i in range(k):
+                for j in range(k):
+                    shifted[i, j] = Sw[i, j]
+                shifted[i, i] -= eps
+            if not _cholesky_inplace(shifted, k):
+                clipped[t] = True
+                eigenvalues, vectors = np.linalg.eigh(Sw)
+                for c in range(k):
+                    e = eigenvalues[c]
+                    values[c] = e if e >= eps else eps * math.exp(e / eps - 1.0)
+                for i in range(k):
+                    for j in range(i, k):
+                        entry = 0.0
+                        for c in range(k):
+                            entry += vectors[i, c] * values[c] * vectors[j, c]
+                        Sw[i, j] = entry
+                        Sw[j, i] = entry
+        # S = L_q^{-T} S^w L_q^{-1}
+        for i in range(k):
+            for j in range(k):
+                entry = 0.0
+                for c in range(k):
+                    entry += Sw[i, c] * inv_chol_q[t, c, j]
+                Z[i, j] = entry
+        for i in range(k):
+            for j in range(i, k):
+                entry = 0.0
+                for c in range(k):
+                    entry += inv_chol_q[t, c, i] * Z[c, j]
+                S[t, i, j] = entry
+                S[t, j, i] = entry
+        if mode == HARD:
+            for i in range(k):
+                for j in range(k):
+                    shifted[i, j] = S[t, i, j]
+                shifted[i, i] -= floors[t]
+            if not _cholesky_inplace(shifted, k):
+                clipped[t] = True
+                _symmetric_clip(S[t], k, floors[t], values)
+        for i in range(k):
+            for j in range(k):
+                # only the block between two excluded coordinates is a constant of J
+                S[t, i, j] *= 1.0 - (1.0 - influenced[t, i]) * (1.0 - influenced[t, j])
+    return S, logdet_p, trace_qp, clipped, -1
+
+
+def warm_up() -> None:
+    """Compile (or load from the cache) every kernel on tiny inputs."""
+    m, n, T = 1, 2, 3
+    D = np.eye(n)
+    G = np.zeros((n + 1, m + n + 1))
+    G[:n, m:m + n] = np.eye(n)
+    G[:n, :m] = 1.0
+    G[n, -1] = 1.0
+    reward = np.zeros((T, m + n + 1, m + n + 1))
+    reward[:-1, :m, :m] = np.eye(m)
+    riccati(reward, np.zeros((T, n, n)), np.zeros((T, n)), D, G, m, 1.0, True)
+    propagate(np.eye(n), np.ones((n, m)), np.zeros(n), np.eye(n), np.zeros((T - 1, m, n)),
+              np.zeros((T - 1, m)), np.zeros((T - 1, m, m)), np.zeros(n), np.eye(n))
+    chol = np.broadcast_to(np.eye(n), (T, n, n)).copy()
+    for mode in (SMOOTH, HARD):
+        covariance_state_terms(chol, D, chol, chol, 1e-3, np.full(T, 1e-3), mode,
+                               np.ones((T, n)))

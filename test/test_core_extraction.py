@@ -1,0 +1,94 @@
+# Copyright 2026 The irl_msd_ros authors
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+"""Goals, weights and critical steps of a learned reward (``docs/math.md`` sections 8-9)."""
+
+from irl_msd_ros.core.expert import make_expert, sample_demonstrations
+from irl_msd_ros.core.extraction import (
+    critical_steps, extract_goals, goals_from_mean, position_terms, spread_profile)
+from irl_msd_ros.core.targets import estimate_targets
+from irl_msd_ros.core.task import DEFAULT_TASK_DICT, task_from_dict
+import numpy as np
+import pytest
+
+
+def test_velocity_maximised_weight_is_the_schur_complement():
+    """max_v of -s'Ss + s'l over v leaves -x'Wx + x'w (closed form vs brute force)."""
+    rng = np.random.default_rng(0)
+    a = rng.standard_normal((4, 4))
+    S = (a @ a.T + 0.1 * np.eye(4))[None]
+    lin = rng.standard_normal((1, 4))
+    W, w = position_terms(S, lin, 2)
+    x = rng.standard_normal(2)
+    # the maximising v solves S_vv v = (l_v - 2 S_vx x) / 2
+    v = np.linalg.solve(S[0, 2:, 2:], 0.5 * lin[0, 2:] - S[0, 2:, :2] @ x)
+    s = np.concatenate([x, v])
+    best = -s @ S[0] @ s + s @ lin[0]
+    reduced = -x @ W[0] @ x + x @ w[0]
+    constant = 0.25 * lin[0, 2:] @ np.linalg.solve(S[0, 2:, 2:], lin[0, 2:])
+    assert best == pytest.approx(reduced + constant, rel=1e-10)
+
+
+def test_goals_above_the_threshold_are_w_inverse_w_and_below_stay_at_the_mean():
+    mean = np.array([[1.0, 2.0], [3.0, 4.0], [5.0, 6.0]])
+    W = np.array([np.diag([4.0, 2.0]), np.diag([4.0, 1e-6]), np.zeros((2, 2))])
+    goal = np.array([10.0, -3.0])
+    w = 2.0 * np.einsum('tij,j->ti', W, goal)     # a reward -(x - g)'W(x - g)
+    goals, count = goals_from_mean(W, w, mean, threshold=1e-3)
+    np.testing.assert_allclose(goals[0], goal)               # invertible: W^-1 w / 2
+    np.testing.assert_allclose(goals[1], [goal[0], mean[1, 1]])   # weak direction: mean
+    assert np.all(np.isnan(goals[2]))                        # no weight at all: no goal
+    np.testing.assert_array_equal(count, [2, 1, 0])
+
+
+def test_extract_goals_in_task_space_and_unreachable_steps():
+    T, joints = 5, 2
+    projection = np.array([[1.0, 1.0], [0.0, 2.0], [1.0, -1.0]])
+    goal_joint = np.array([0.5, -1.0])
+    S = np.zeros((T, 4, 4))
+    lin = np.zeros((T, 4))
+    S[:, :2, :2] = np.diag([3.0, 5.0])
+    lin[:, :2] = 2.0 * np.diag([3.0, 5.0]) @ goal_joint
+    mean = np.zeros((T, joints))
+    cov = np.tile(np.eye(4), (T, 1, 1))
+    reachable = np.array([False, False, True, True, True])
+    goals = extract_goals(S, lin, projection, mean, cov, reachable=reachable)
+    np.testing.assert_allclose(goals.goals_task[2:], np.tile(projection @ goal_joint, (3, 1)))
+    assert np.all(np.isnan(goals.goals_task[:2])) and np.all(goals.weights_task[:2] == 0)
+    # R^TS = P^+' W P^+ maps back to W on the row space of P
+    np.testing.assert_allclose(projection.T @ goals.weights_task[3] @ projection,
+                               np.diag([3.0, 5.0]), atol=1e-12)
+
+
+def test_critical_steps_of_the_default_task_with_known_statistics(task, expert):
+    profile = spread_profile(expert.marginals.cov, task.projection)
+    assert critical_steps(profile) == (25, 50)
+
+
+def test_adjacent_via_points_form_a_plateau():
+    task = task_from_dict({
+        **DEFAULT_TASK_DICT, 'horizon': 60,
+        'via_points': [{'step': 30, 'goal': [5, 0, 2], 'weight': 1e4},
+                       {'step': 31, 'goal': [5.5, 0, 2], 'weight': 1e4},
+                       {'step': 60, 'goal': [0, 4, 1], 'weight': 1e4}]})
+    expert = make_expert(task)
+    found = critical_steps(spread_profile(expert.marginals.cov, task.projection))
+    assert {30, 31, 60} <= set(found)
+
+
+def test_critical_steps_from_samples_ignore_the_first_two_steps(task, expert):
+    demos = sample_demonstrations(expert, 50, seed=3)
+    targets = estimate_targets(demos.states)
+    found = critical_steps(spread_profile(targets.cov, task.projection))
+    assert set(found) == {25, 50}
+    assert critical_steps(np.array([0.0, -5.0, 1.0, 2.0, 3.0])) == ()

@@ -1,0 +1,139 @@
+# Copyright 2026 The irl_msd_ros authors
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+"""
+The compiled state-terms kernel against numpy formulas (``docs/math.md`` sections 3-4).
+
+The backward and forward kernels are tested through :mod:`irl_msd_ros.core.lqg` against
+closed-form truths (``test_core_lqg.py``: the DARE, Monte Carlo).  Here the clipping:
+``S_t = 1/2 (Sigma_q~^{-1} - Sigma_p~^{-1})`` where nothing is clipped, the smooth clip
+``f(e) = eps exp(e / eps - 1)`` on the whitened eigenvalues below ``eps``, the hard floor
+on the eigenvalues of ``S`` itself, and the log-determinants and traces.
+"""
+
+from irl_msd_ros.core import kernels
+import numpy as np
+import pytest
+
+
+def random_spd(rng, k, scale=1.0):
+    a = rng.standard_normal((k, k))
+    return scale * (a @ a.T + k * np.eye(k))
+
+
+def inputs(rng, T=6, k=3, n=4, shrink=None):
+    """Targets q, model covariances p and a (k, n) matching matrix."""
+    D = rng.standard_normal((k, n))
+    cov_q = np.array([random_spd(rng, k) for _ in range(T)])
+    # Sigma_p chosen in matched coordinates: Sigma_p = D^+ Sigma_p~ D^+' + null-space part
+    pinv = np.linalg.pinv(D)
+    null = np.eye(n) - pinv @ D
+    cov_p_matched = np.array([c * (shrink if shrink is not None else 2.0) for c in cov_q])
+    if shrink is None:
+        cov_p_matched = np.array([random_spd(rng, k, 3.0) for _ in range(T)])
+    cov_p = np.array([pinv @ c @ pinv.T + null @ null.T for c in cov_p_matched])
+    chol = np.linalg.cholesky(cov_q)
+    return D, cov_q, cov_p_matched, cov_p, chol, np.linalg.inv(chol)
+
+
+def run(D, cov_p, chol, inv_chol, *, eps=1e-3, floors=None, mode=kernels.SMOOTH,
+        influenced=None):
+    T, k = chol.shape[0], D.shape[0]
+    floors = np.zeros(T) if floors is None else floors
+    influenced = np.ones((T, k)) if influenced is None else influenced
+    return kernels.covariance_state_terms(cov_p, np.ascontiguousarray(D), chol, inv_chol,
+                                          eps, floors, mode, influenced)
+
+
+def smooth_clip_reference(cov_q, cov_p, eps):
+    """numpy: whiten with L_q, clip the eigenvalues, unwhiten."""
+    out = []
+    for q, p in zip(cov_q, cov_p):
+        L = np.linalg.cholesky(q)
+        white = 0.5 * (np.eye(len(q)) - L.T @ np.linalg.inv(p) @ L)
+        e, V = np.linalg.eigh(white)
+        f = np.where(e >= eps, e, eps * np.exp(np.minimum(e / eps - 1.0, 0.0)))
+        inv_L = np.linalg.inv(L)
+        out.append(inv_L.T @ (V * f) @ V.T @ inv_L)
+    return np.array(out)
+
+
+def test_unclipped_terms_are_the_half_precision_difference():
+    rng = np.random.default_rng(0)
+    # Sigma_p~ = 2 Sigma_q~: S = 1/4 Sigma_q~^{-1} > 0, whitened eigenvalues 1/4 >> eps
+    D, cov_q, cov_pm, cov_p, chol, inv_chol = inputs(rng, shrink=2.0)
+    S, logdet, trace, clipped, bad = run(D, cov_p, chol, inv_chol)
+    assert bad == -1 and not clipped.any()
+    want = 0.5 * (np.linalg.inv(cov_q) - np.linalg.inv(cov_pm))
+    np.testing.assert_allclose(S, want, rtol=1e-9, atol=1e-12)
+    np.testing.assert_allclose(logdet, np.linalg.slogdet(cov_pm)[1], rtol=1e-12)
+    np.testing.assert_allclose(trace, np.einsum('tij,tji->t', np.linalg.inv(cov_q), cov_pm),
+                               rtol=1e-12)
+
+
+@pytest.mark.parametrize('eps', [1e-3, 0.05])
+def test_smooth_clip_matches_the_whitened_formula(eps):
+    rng = np.random.default_rng(1)
+    D, cov_q, cov_pm, cov_p, chol, inv_chol = inputs(rng)   # mixed signs: clipping acts
+    S, _, _, clipped, bad = run(D, cov_p, chol, inv_chol, eps=eps)
+    assert bad == -1 and clipped.any()
+    np.testing.assert_allclose(S, smooth_clip_reference(cov_q, cov_pm, eps), rtol=1e-8,
+                               atol=1e-12)
+    # positive semi-definite (a far negative e maps to eps exp(e / eps - 1), which
+    # underflows to 0)
+    for s, L in zip(S, chol):
+        values = np.linalg.eigvalsh(L.T @ s @ L)
+        assert values.min() >= -1e-12 * values.max()
+
+
+def test_smooth_clip_is_continuously_differentiable_at_eps():
+    eps = 1e-3
+    f = (lambda e: e if e >= eps else eps * np.exp(e / eps - 1.0))
+    h = 1e-9
+    assert f(eps - h) == pytest.approx(eps - h, abs=1e-14)
+    slope_below = (f(eps) - f(eps - h)) / h
+    assert slope_below == pytest.approx(1.0, abs=1e-5)
+
+
+def test_hard_clip_floors_the_eigenvalues_of_s():
+    rng = np.random.default_rng(2)
+    D, cov_q, cov_pm, cov_p, chol, inv_chol = inputs(rng)
+    floors = np.full(len(cov_q), 0.01)
+    S, _, _, clipped, bad = run(D, cov_p, chol, inv_chol, floors=floors, mode=kernels.HARD)
+    assert bad == -1 and clipped.any()
+    for s, q, p in zip(S, cov_q, cov_pm):
+        raw = 0.5 * (np.linalg.inv(q) - np.linalg.inv(p))
+        e, V = np.linalg.eigh(raw)
+        np.testing.assert_allclose(s, (V * np.maximum(e, 0.01)) @ V.T, rtol=1e-8,
+                                   atol=1e-12)
+
+
+def test_blocks_between_uninfluenced_coordinates_are_dropped():
+    rng = np.random.default_rng(3)
+    D, cov_q, cov_pm, cov_p, chol, inv_chol = inputs(rng, shrink=2.0)
+    influenced = np.ones((len(cov_q), 3))
+    influenced[0] = 0.0          # a step no action reaches: skipped
+    influenced[1, 2] = 0.0       # one coordinate: only its own block goes
+    S, *_ = run(D, cov_p, chol, inv_chol, influenced=influenced)
+    full, *_ = run(D, cov_p, chol, inv_chol)
+    assert np.all(S[0] == 0)
+    assert S[1, 2, 2] == 0 and S[1, 0, 2] == full[1, 0, 2]
+    np.testing.assert_array_equal(S[2:], full[2:])
+
+
+def test_reports_the_first_step_without_a_positive_definite_model_covariance():
+    rng = np.random.default_rng(4)
+    D, cov_q, cov_pm, cov_p, chol, inv_chol = inputs(rng, shrink=2.0)
+    cov_p = cov_p.copy()
+    cov_p[3] = -np.eye(cov_p.shape[1])
+    assert run(D, cov_p, chol, inv_chol)[4] == 3

@@ -1,0 +1,88 @@
+# Copyright 2026 The irl_msd_ros authors
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+"""The solver configuration: one home for every option's default, range and validation."""
+
+from dataclasses import replace
+
+from irl_msd_ros.core.options import (
+    BY_NAME, DEFAULT_MAX_ITERATIONS, METHODS, PARAMETERS, SolverConfig, STEP_RULES)
+from irl_msd_ros.core.steps import RULES
+import pytest
+
+
+def test_defaults_are_the_parameters_defaults():
+    config = SolverConfig()
+    for parameter in PARAMETERS:
+        assert getattr(config, parameter.name) == parameter.default
+    assert config.to_mapping() == {p.name: p.default for p in PARAMETERS}
+    assert SolverConfig.from_mapping(config.to_mapping()) == config
+
+
+def test_step_rules_are_the_registry():
+    assert STEP_RULES == tuple(RULES)
+    assert set(BY_NAME['step'].choices) == {''} | set(RULES)
+
+
+@pytest.mark.parametrize('name,value', [
+    ('method', 'magic'), ('matching', 'velocities'), ('sigma0_sq', 0.0),
+    ('sigma0_sq', -1.0), ('sigma0_sq', float('nan')), ('sigma0_sq', float('inf')),
+    ('alpha', 'one'), ('damping', 1.5), ('min_step', 0.0), ('anderson_depth', 0),
+    ('anderson_depth', 2.5), ('anderson_mixing', 0.0), ('max_iterations', -1),
+    ('tolerance', 0.0), ('clip', 'soft'), ('clip_level', 0.5), ('covariance', 'ledoit'),
+    ('goal_threshold', 2.0), ('exact_mean', 1), ('step', 'newton'), ('basis', -3),
+    ('learning_rate', True)])
+def test_invalid_values_name_the_parameter(name, value):
+    with pytest.raises(ValueError, match=name):
+        SolverConfig.from_mapping({name: value})
+
+
+def test_unknown_names_and_incompatible_steps():
+    with pytest.raises(ValueError, match='unknown option.*ignore_velocity'):
+        SolverConfig.from_mapping({'ignore_velocity': True})
+    with pytest.raises(ValueError, match='not available for msd-acl'):
+        SolverConfig.from_mapping({'method': 'msd-acl', 'step': 'anderson'})
+
+
+def test_from_mapping_is_atomic_over_its_base():
+    base = SolverConfig.from_mapping({'sigma0_sq': 10.0})
+    with pytest.raises(ValueError, match='tolerance'):
+        SolverConfig.from_mapping({'alpha': 0.5, 'tolerance': -1.0}, base=base)
+    assert base.alpha == 1.0 and base.sigma0_sq == 10.0   # frozen, untouched
+    changed = SolverConfig.from_mapping({'alpha': 0.5}, base=base)
+    assert (changed.alpha, changed.sigma0_sq) == (0.5, 10.0)
+
+
+def test_integers_are_accepted_for_floats_and_coerced():
+    config = SolverConfig.from_mapping({'sigma0_sq': 1000, 'max_iterations': 20.0})
+    assert isinstance(config.sigma0_sq, float) and config.sigma0_sq == 1000.0
+    assert isinstance(config.max_iterations, int) and config.max_iterations == 20
+
+
+@pytest.mark.parametrize('method', METHODS)
+def test_effective_step_and_iteration_limit(method):
+    config = SolverConfig(method=method)
+    assert config.iteration_limit == DEFAULT_MAX_ITERATIONS[method]
+    assert replace(config, max_iterations=7).iteration_limit == 7
+    expected = {'msd-reg': 'anderson', 'msd-acl': 'literal', 'maxcausalent': ''}[method]
+    assert config.step_rule == expected
+    assert config.uses_exact_mean == (method == 'msd-reg')
+
+
+def test_every_parameter_describes_itself():
+    for parameter in PARAMETERS:
+        text = parameter.help_text()
+        assert parameter.description in text and 'default' in text
+        if parameter.low is not None:
+            assert parameter.range_text() in ('> 0', '>= 0') or \
+                parameter.range_text().startswith('in ')
