@@ -16,34 +16,33 @@ The ``irl-msd`` command line.
 
 - ``irl-msd infer [BAG] --task FILE|default (--known | --simulate N --seed S) [options]``
   learns a reward from a bag of demonstrations or from the demonstrator of a task and
-  prints the critical steps; ``--json OUT`` writes the full result.
+  prints the goals at the critical steps; ``--json OUT`` writes the full result.
 - ``irl-msd simulate --task FILE|default --demos N --seed S --out BAG`` records expert
   demonstrations as a rosbag2-compatible bag.
 - ``irl-msd bag info BAG`` and ``irl-msd bag recover IN OUT``.
+- ``irl-msd evaluate [--quick] [--out DIR]`` runs the evaluation suite.
 - ``irl-msd demo [--out BAG]`` runs the five-node graph on the default task.
-- ``irl-msd reproduce [--out DIR] [--quick]`` re-runs the thesis' chapter 5 (tables,
-  figures, a README comparing each number; needs the ``report`` extra).
+- ``irl-msd reproduce [--out DIR] [--quick]`` re-runs the thesis' chapter 5.
 
-User errors (bad arguments, files, bags) exit with status 2 and one line on stderr.
+The solver options are derived from :data:`irl_msd_ros.core.options.PARAMETERS` (the
+same ones the inference node declares).  Results go to stdout; progress, warnings and,
+with ``--json -``, the human-readable table go to stderr.  User errors exit with status
+2 and one line on stderr; a closed pipe (``| head``) ends the output silently.
 """
 
 import argparse
 import json
+import math
+import os
 import sys
 import time
 
-import numpy as np
-
 from irl_msd_ros.core.expert import make_expert, sample_demonstrations
-from irl_msd_ros.core.extraction import extract_goals
-from irl_msd_ros.core.irl_msd import irl_msd, MsdOptions
-from irl_msd_ros.core.maxent_irl import maxent_irl, MaxEntOptions
-from irl_msd_ros.core.targets import estimate_targets
+from irl_msd_ros.core.inference import solve, summarize, targets_from_states
+from irl_msd_ros.core.options import PARAMETERS, SolverConfig
+from irl_msd_ros.core.results import relative_gap
 from irl_msd_ros.core.task import resolve_task
-
-METHOD_CHOICES = ('msd-reg', 'msd-acl', 'maxcausalent')
-DEFAULT_SIGMA0_SQ = {'msd-reg': 1e4, 'msd-acl': 1e3}
-DEFAULT_ITERATIONS = {'msd-reg': 1000, 'msd-acl': 1000, 'maxcausalent': 10000}
+import numpy as np
 
 
 class UserError(Exception):
@@ -55,28 +54,72 @@ class _Parser(argparse.ArgumentParser):
         raise UserError(message)
 
 
-def _positive_float(text: str) -> float:
-    try:
-        value = float(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f'expected a number, got {text!r}') from None
-    if not np.isfinite(value) or value <= 0:
-        raise argparse.ArgumentTypeError(f'expected a positive number, got {text!r}')
-    return value
+def _number(kind):
+    def parse(text: str):
+        try:
+            value = kind(text)
+        except ValueError:
+            raise argparse.ArgumentTypeError(
+                f'expected {"an integer" if kind is int else "a number"}, got {text!r}'
+            ) from None
+        return value
+    parse.__name__ = kind.__name__
+    return parse
+
+
+def _boolean(text: str) -> bool:
+    lowered = text.lower()
+    if lowered in ('true', '1', 'yes'):
+        return True
+    if lowered in ('false', '0', 'no'):
+        return False
+    raise argparse.ArgumentTypeError(f'expected true or false, got {text!r}')
 
 
 def _count(text: str) -> int:
-    try:
-        value = int(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f'expected an integer, got {text!r}') from None
+    value = _number(int)(text)
     if value < 0:
         raise argparse.ArgumentTypeError(f'expected a non-negative integer, got {text!r}')
     return value
 
 
+def add_solver_arguments(parser: argparse.ArgumentParser) -> None:
+    """
+    One flag per solver option (``--sigma0-sq`` for ``sigma0_sq``), from the option table.
+
+    Values are checked by :class:`SolverConfig` itself, so the CLI accepts exactly what the
+    inference node accepts.
+    """
+    group = parser.add_argument_group('solver options (defaults shared with the node)')
+    for parameter in PARAMETERS:
+        kind = parameter.kind
+        convert = _boolean if kind is bool else (str if kind is str else _number(kind))
+        group.add_argument(parameter.flag, dest=parameter.name, type=convert,
+                           default=None, metavar=kind.__name__.upper(),
+                           help=parameter.help_text())
+    group.add_argument('--ignore-velocities', action='store_const', const='positions',
+                       dest='matching_flag',
+                       help='the same as --matching positions (thesis eq. 4.8)')
+    group.add_argument('--iterations', type=_count, default=None, dest='iterations_flag',
+                       help='the same as --max-iterations')
+
+
+def solver_config(args) -> SolverConfig:
+    """Return the :class:`SolverConfig` of the parsed flags (defaults for the absent ones)."""
+    values = {p.name: getattr(args, p.name) for p in PARAMETERS
+              if getattr(args, p.name) is not None}
+    if getattr(args, 'matching_flag', None) and 'matching' not in values:
+        values['matching'] = args.matching_flag
+    if getattr(args, 'iterations_flag', None) is not None and 'max_iterations' not in values:
+        values['max_iterations'] = args.iterations_flag
+    try:
+        return SolverConfig.from_mapping(values)
+    except ValueError as error:
+        raise UserError(str(error)) from None
+
+
 def build_parser() -> argparse.ArgumentParser:
-    """The argument parser of ``irl-msd``."""
+    """Return the argument parser of ``irl-msd``."""
     parser = _Parser(prog='irl-msd', description='Online intention inference by IRL-MSD.')
     commands = parser.add_subparsers(dest='command', metavar='COMMAND', parser_class=_Parser)
     commands.required = True
@@ -85,7 +128,8 @@ def build_parser() -> argparse.ArgumentParser:
                        help='a bag (directory or .mcap) of demonstrations')
     infer.add_argument('--topic', default='/demonstrations',
                        help='topic of the demonstrations in BAG (default /demonstrations)')
-    add_solver_arguments(infer)
+    infer.add_argument('--task', default='default',
+                       help="task file (YAML/JSON) or 'default' (the thesis task)")
     source = infer.add_mutually_exclusive_group()
     source.add_argument('--known', action='store_true',
                         help="use the expert's exact state statistics")
@@ -93,6 +137,11 @@ def build_parser() -> argparse.ArgumentParser:
                         help='draw N expert demonstrations (with --seed)')
     infer.add_argument('--seed', type=int, default=None,
                        help='seed of the simulated demonstrations (required with --simulate)')
+    infer.add_argument('--json', metavar='OUT', default=None,
+                       help="write the result as JSON ('-': stdout, and the table to stderr)")
+    infer.add_argument('--quiet', action='store_true',
+                       help='no progress lines and no table (errors and warnings still)')
+    add_solver_arguments(infer)
     simulate = commands.add_parser('simulate', help='record expert demonstrations to a bag')
     simulate.add_argument('--task', default='default',
                           help="task file (YAML/JSON) or 'default'")
@@ -103,12 +152,22 @@ def build_parser() -> argparse.ArgumentParser:
                           help='bag directory to create')
     simulate.add_argument('--topic', default='/demonstrations',
                           help='topic (default /demonstrations)')
+    evaluate = commands.add_parser('evaluate', help='run the evaluation suite')
+    evaluate.add_argument('--out', default='docs/evaluation',
+                          help='directory for README.md, results.json and the figure '
+                          '(default docs/evaluation)')
+    evaluate.add_argument('--quick', action='store_true',
+                          help='the small subset make test checks (seconds)')
+    evaluate.add_argument('--seeds', type=_count, default=None,
+                          help='seeded demonstration sets per cell (default 10; 2 quick)')
+    evaluate.add_argument('--jobs', type=_count, default=0,
+                          help='worker processes (default: one per core)')
     demo = commands.add_parser('demo', help='run the five-node graph on the default task')
     demo.add_argument('--out', default=None, help='bag directory to record (default: a '
                       'temporary directory)')
     demo.add_argument('--demos', type=_count, default=7, help='demonstrations (default 7)')
     demo.add_argument('--seed', type=int, default=0, help='seed (default 0)')
-    demo.add_argument('--period', type=_positive_float, default=0.05,
+    demo.add_argument('--period', type=_number(float), default=0.05,
                       help='seconds between demonstrations (default 0.05)')
     reproduce = commands.add_parser(
         'reproduce', help="re-run the thesis' chapter 5 evaluation: tables, figures, README")
@@ -116,8 +175,8 @@ def build_parser() -> argparse.ArgumentParser:
                            help='directory for README.md, results.json and the PNG figures '
                            '(default docs/results)')
     reproduce.add_argument('--quick', action='store_true',
-                           help='3 sample sets and a few iterations (a smoke run, minutes '
-                           'become seconds; the numbers are not the report\'s)')
+                           help='3 sample sets and a few iterations (a smoke run; the '
+                           "numbers are not the report's)")
     bag = commands.add_parser('bag', help='inspect or repair bags')
     bag_commands = bag.add_subparsers(dest='bag_command', metavar='ACTION',
                                       parser_class=_Parser)
@@ -130,49 +189,6 @@ def build_parser() -> argparse.ArgumentParser:
     recover.add_argument('source', metavar='IN')
     recover.add_argument('target', metavar='OUT')
     return parser
-
-
-def add_solver_arguments(parser: argparse.ArgumentParser) -> None:
-    """Options shared by every inference source."""
-    parser.add_argument('--task', default='default',
-                        help="task file (YAML/JSON) or 'default' (the thesis task)")
-    parser.add_argument('--method', default='msd-reg',
-                        help=f'one of {", ".join(METHOD_CHOICES)} (default msd-reg)')
-    parser.add_argument('--sigma0-sq', type=_positive_float, default=None,
-                        help='variance of the reference policy q0 (default 1e4 for '
-                        'msd-reg, 1e3 for msd-acl)')
-    parser.add_argument('--alpha', type=_positive_float, default=1.0,
-                        help='weight of the policy KL (default 1)')
-    parser.add_argument('--ignore-velocities', action='store_true',
-                        help='match position marginals only (eq. 4.8)')
-    parser.add_argument('--iterations', type=_count, default=None,
-                        help='maximum iterations (default 1000 for MSD, 10000 for '
-                        'maxcausalent)')
-    parser.add_argument('--step', default=None, choices=('adaptive', 'fixed', 'literal'),
-                        help='MSD step rule (default: adaptive for msd-reg, literal for '
-                        'msd-acl)')
-    parser.add_argument('--damping', type=_positive_float, default=0.05,
-                        help="MSD step for --step fixed (default 0.05)")
-    parser.add_argument('--tolerance', type=_positive_float, default=None,
-                        help='convergence tolerance (solver default when omitted)')
-    parser.add_argument('--shrinkage', default='oas',
-                        help="covariance shrinkage of sampled targets: 'oas', 'none' or a "
-                        'number in [0, 1] (default oas)')
-    parser.add_argument('--json', metavar='OUT', default=None,
-                        help="write the result as JSON ('-' for stdout)")
-    parser.add_argument('--quiet', action='store_true', help='no progress lines')
-
-
-def _shrinkage(text: str):
-    if text in ('oas', 'none'):
-        return text
-    try:
-        value = float(text)
-    except ValueError:
-        raise UserError(f"--shrinkage: expected 'oas', 'none' or a number, got {text!r}")
-    if not 0.0 <= value <= 1.0:
-        raise UserError(f'--shrinkage: must be in [0, 1], got {text}')
-    return value
 
 
 class Progress:
@@ -195,102 +211,109 @@ class Progress:
               f'{extra} ({now - self.start:.1f} s)', file=sys.stderr, flush=True)
 
 
-def run_inference(task, targets, args, *, source: dict, expert=None) -> dict:
+def _finite_list(array) -> list:
+    """Return a nested list with NaN/Inf as ``None`` (JSON ``null``: an undetermined goal)."""
+    array = np.asarray(array, dtype=np.float64)
+    return np.where(np.isfinite(array), array, None).tolist()
+
+
+def run_inference(task, targets, config: SolverConfig, *, source: dict, expert=None,
+                  quiet: bool = True) -> dict:
     """
-    Run the chosen method on ``targets`` and build the JSON result.
+    Run the configured method on ``targets`` and build the JSON result.
 
     :param task: the :class:`~irl_msd_ros.core.task.Task` (dynamics, projection).
     :param targets: ``q_t``.
-    :param args: parsed solver options.
-    :param source: description of where the targets came from (goes into the JSON).
+    :param config: the solver configuration.
+    :param source: where the targets came from (goes into the JSON).
     :param expert: the task's expert when its true reward is known.
     :return: the JSON-ready result.
     """
-    method = args.method
-    if method not in METHOD_CHOICES:
-        raise UserError(f'unknown method {method!r}; expected one of '
-                        f'{", ".join(METHOD_CHOICES)}')
-    iterations = DEFAULT_ITERATIONS[method] if args.iterations is None else args.iterations
     true_reward = task.true_reward() if expert is not None else None
-    dynamics = task.dynamics()
-    progress = Progress(iterations, not args.quiet, method)
+    progress = Progress(config.iteration_limit, not quiet, config.method)
     started = time.perf_counter()
-    if method == 'maxcausalent':
-        kwargs = {} if args.tolerance is None else {'tolerance': args.tolerance}
-        options = MaxEntOptions(ignore_velocities=args.ignore_velocities,
-                                max_iterations=iterations, **kwargs)
-        result = maxent_irl(dynamics, task.initial_mean, task.initial_cov, targets,
-                            np.diag(task.action_cost), options, true_reward=true_reward,
-                            callback=progress)
-        sigma0_sq = None
-        objective = result.history['dual']
-    else:
-        sigma0_sq = args.sigma0_sq or DEFAULT_SIGMA0_SQ[method]
-        kwargs = {} if args.tolerance is None else {'tolerance': args.tolerance}
-        options = MsdOptions(method=method, sigma0_sq=sigma0_sq, alpha=args.alpha,
-                             ignore_velocities=args.ignore_velocities, step=args.step,
-                             damping=min(args.damping, 1.0), max_iterations=iterations,
-                             **kwargs)
-        result = irl_msd(dynamics, task.initial_mean, task.initial_cov, targets, options,
-                         true_reward=true_reward, callback=progress)
-        objective = result.history['objective']
+    try:
+        result = solve(task, targets, config, true_reward=true_reward, callback=progress)
+    except ValueError as error:
+        raise UserError(str(error)) from None
     elapsed = time.perf_counter() - started
-    goals = extract_goals(result.state_cost, result.state_linear, task.projection)
+    if result.reward is None:
+        raise UserError(f'{config.method} diverged after {result.iterations} iterations')
+    goals = summarize(task, targets, result, config)
+    history = result.history
     output = {
-        'method': method, 'iterations': result.iterations, 'converged': result.converged,
-        'status': result.status, 'horizon': task.horizon, 'joints': task.joints,
-        'task_dims': task.task_dims, 'sigma0_sq': sigma0_sq, 'alpha': args.alpha,
-        'ignore_velocities': bool(args.ignore_velocities),
-        'goals_task': goals.goals_task.tolist(),
+        'method': config.method, 'iterations': result.iterations,
+        'converged': result.converged, 'status': result.status,
+        'horizon': task.horizon, 'joints': task.joints, 'task_dims': task.task_dims,
+        'options': config.to_mapping(),
+        'goals_task': _finite_list(goals.goals_task),
         'weights_task': goals.weights_task.tolist(),
         'weight_trace': goals.weight_trace.tolist(),
         'critical_steps': list(goals.critical_steps),
-        'history': {'objective': list(objective)},
+        # NaN where a quantity is undefined (MSD-ACL's residual at iteration 0): null
+        'history': {'objective': _finite_list(history.get('objective',
+                                                          history.get('dual', []))),
+                    'residual': _finite_list(history.get('residual', []))},
         'source': source, 'wall_time_s': elapsed,
     }
     if expert is not None:
-        learned = result.history['expected_true_reward']
+        learned = history['expected_true_reward']
         output['expected_reward'] = {'learned_controller': learned[-1],
                                      'expert': expert.expected_reward}
-        output['history']['expected_reward'] = list(learned)
+        output['history']['expected_reward'] = _finite_list(learned)
         output['true_via_points'] = [
             {'step': via.step, 'goal': via.goal.tolist(), 'weight': via.weight.tolist()}
             for via in task.via_points]
     return output
 
 
+def _cells(values, width: int) -> str:
+    """Right-aligned numbers; columns widen for large magnitudes but never touch."""
+    cells = []
+    for value in values:
+        if value is None or not math.isfinite(value):
+            text = 'n/a'
+        elif abs(value) >= 1e6 or (value != 0 and abs(value) < 1e-3):
+            text = f'{value:.4e}'
+        else:
+            text = f'{value:.5f}'
+        cells.append(' ' + text.rjust(width - 1))
+    return ''.join(cells)
+
+
 def format_table(result: dict, task) -> str:
-    """The human-readable summary of a result."""
+    """Return the human-readable summary of a result."""
     true_goals = {via.step: via.goal for via in task.via_points}
     steps = sorted(set(result['critical_steps']) | set(true_goals))
     d = result['task_dims']
+    width = 13
     lines = [f"{result['method']}: {result['iterations']} iterations, status "
              f"{result['status']}, {result['wall_time_s']:.2f} s",
              f"critical steps (learned): {result['critical_steps'] or 'none'}"]
-    header = f"{'step':>5} {'learned task-space goal':>{12 * d}} {'weight tr':>11}"
+    header = f"{'step':>5}{'learned task-space goal':>{width * d}}{'weight tr':>13}"
     if true_goals:
-        header += f" {'true goal':>{12 * d}}"
+        header += f"{'true goal':>{width * d}}"
     lines.append(header)
     for step in steps:
         goal = result['goals_task'][step - 1]
-        row = f'{step:>5} ' + ''.join(f'{x:>12.5f}' for x in goal) + \
-            f" {result['weight_trace'][step - 1]:>11.4g}"
+        row = f'{step:>5}' + _cells(goal, width) + _cells([result['weight_trace'][step - 1]],
+                                                          13)
         if step in true_goals:
-            row += ' ' + ''.join(f'{x:>12.5f}' for x in true_goals[step])
+            row += _cells(true_goals[step], width)
         if step not in result['critical_steps']:
             row += '  (not detected as critical)'
         lines.append(row)
     if 'expected_reward' in result:
         learned = result['expected_reward']['learned_controller']
         expert = result['expected_reward']['expert']
-        gap = (expert - learned) / abs(expert)
         lines.append(f'expected true reward: learned controller {learned:.2f}, expert '
-                     f'{expert:.2f} (gap {100 * gap:.3f}%)')
+                     f'{expert:.2f} (gap {100 * relative_gap(learned, expert):.3f}%)')
     return '\n'.join(lines)
 
 
 def command_infer(args) -> int:
     """``irl-msd infer``."""
+    config = solver_config(args)
     try:
         task = resolve_task(args.task)
     except ValueError as error:
@@ -300,9 +323,9 @@ def command_infer(args) -> int:
         if args.known or args.simulate is not None:
             raise UserError('give either a BAG or --known/--simulate, not both')
         states = read_demonstrations(args.bag, args.topic, task)
-        targets = estimate_targets(states, shrinkage=_shrinkage(args.shrinkage))
+        targets = targets_from_states(states, config)
         source = {'kind': 'bag', 'bag': str(args.bag), 'topic': args.topic,
-                  'demonstrations': int(states.shape[0]), 'shrinkage': args.shrinkage}
+                  'demonstrations': int(states.shape[0])}
     else:
         if not args.known and args.simulate is None:
             raise UserError('give a BAG, --known or --simulate N')
@@ -314,14 +337,14 @@ def command_infer(args) -> int:
             source = {'kind': 'known'}
         else:
             states = simulated_states(expert, args.simulate, args.seed)
-            targets = estimate_targets(states, shrinkage=_shrinkage(args.shrinkage))
+            targets = targets_from_states(states, config)
             source = {'kind': 'simulate', 'demonstrations': args.simulate,
-                      'seed': args.seed, 'shrinkage': args.shrinkage}
-    try:
-        result = run_inference(task, targets, args, source=source, expert=expert)
-    except ValueError as error:
-        raise UserError(str(error)) from None
-    print(format_table(result, task))
+                      'seed': args.seed}
+    result = run_inference(task, targets, config, source=source, expert=expert,
+                           quiet=args.quiet)
+    table_stream = sys.stderr if args.json == '-' else sys.stdout
+    if not args.quiet:
+        print(format_table(result, task), file=table_stream, flush=True)
     write_json(result, args.json)
     return 0
 
@@ -337,7 +360,7 @@ def simulated_states(expert, count, seed):
 
 def read_demonstrations(path, topic: str, task) -> np.ndarray:
     """
-    The demonstrations on ``topic`` of a bag, shape ``(N, T, n)``.
+    Return the demonstrations on ``topic`` of a bag, shape ``(N, T, n)``.
 
     Malformed messages are reported on stderr and skipped; earlier ones are kept.
     """
@@ -439,7 +462,18 @@ def format_bag_info(info: dict) -> str:
     return '\n'.join(lines)
 
 
+def command_evaluate(args) -> int:
+    """``irl-msd evaluate``: the evaluation suite (``make quality``)."""
+    from irl_msd_ros.evaluation import report
+    log = (lambda message: print(message, file=sys.stderr, flush=True))
+    summary = report.evaluate(args.out, quick=args.quick, seeds=args.seeds,
+                              jobs=args.jobs or None, log=log)
+    print(summary)
+    return 0
+
+
 def command_reproduce(args) -> int:
+    """``irl-msd reproduce``: the thesis' chapter 5 (``make report``)."""
     try:
         import matplotlib  # noqa: F401 - checked before minutes of computing
     except ImportError:
@@ -457,9 +491,9 @@ def write_json(result: dict, path: str | None) -> None:
     """Write ``result`` to ``path`` ('-' = stdout); nothing when ``path`` is None."""
     if path is None:
         return
-    text = json.dumps(result, indent=1, allow_nan=True)
+    text = json.dumps(result, indent=1, allow_nan=False, default=_json_default)
     if path == '-':
-        print(text)
+        print(text, flush=True)
         return
     try:
         with open(path, 'w', encoding='utf-8') as stream:
@@ -468,31 +502,39 @@ def write_json(result: dict, path: str | None) -> None:
         raise UserError(f'--json {path}: {error.strerror or error}') from None
 
 
+def _json_default(value):
+    if isinstance(value, (np.floating, np.integer)):
+        return value.item()
+    raise TypeError(f'{type(value).__name__} is not JSON serialisable')
+
+
+COMMANDS = {'infer': command_infer, 'simulate': command_simulate, 'bag': command_bag,
+            'evaluate': command_evaluate, 'reproduce': command_reproduce}
+
+
 def main(argv=None) -> int:
     """Entry point of the ``irl-msd`` console script."""
     parser = build_parser()
     try:
         args = parser.parse_args(argv)
-        if args.command == 'infer':
-            return command_infer(args)
-        if args.command == 'simulate':
-            return command_simulate(args)
-        if args.command == 'bag':
-            return command_bag(args)
-        if args.command == 'reproduce':
-            return command_reproduce(args)
         if args.command == 'demo':
             if args.demos < 2:
                 raise UserError('--demos must be at least 2')
             from irl_msd_ros.demo_graph import run_demo
             return run_demo(args.out, args.demos, args.seed, args.period)
-        raise UserError(f'unknown command {args.command!r}')
+        return COMMANDS[args.command](args)
     except UserError as error:
         print(f'irl-msd: error: {error}', file=sys.stderr)
         return 2
     except KeyboardInterrupt:
         print('irl-msd: interrupted', file=sys.stderr)
         return 130
+    except BrokenPipeError:
+        # the reader went away (``| head``): stop quietly, and keep Python from reporting
+        # the failed flush of stdout at exit
+        devnull = os.open(os.devnull, os.O_WRONLY)
+        os.dup2(devnull, sys.stdout.fileno())
+        return 0
 
 
 if __name__ == '__main__':

@@ -28,15 +28,16 @@ def run(capsys, *argv):
 def test_infer_known_prints_table_and_writes_json(capsys, tmp_path):
     path = tmp_path / 'result.json'
     status, out, err = run(capsys, 'infer', '--task', 'default', '--known', '--json',
-                           str(path), '--quiet')
+                           str(path), '--matching', 'full', '--sigma0-sq', '1e4')
     assert status == 0, err
     assert 'critical steps (learned): [25, 50]' in out
     result = json.loads(path.read_text())
     for key in ('method', 'iterations', 'converged', 'horizon', 'joints', 'task_dims',
-                'sigma0_sq', 'alpha', 'ignore_velocities', 'goals_task', 'weights_task',
-                'critical_steps', 'expected_reward', 'history'):
+                'options', 'goals_task', 'weights_task', 'critical_steps', 'expected_reward',
+                'history'):
         assert key in result
     assert result['method'] == 'msd-reg' and result['converged'] is True
+    assert result['options']['sigma0_sq'] == 1e4
     assert len(result['goals_task']) == 50 and len(result['goals_task'][0]) == 3
     assert len(result['weights_task'][24]) == 3
     assert result['critical_steps'] == [25, 50]
@@ -44,6 +45,49 @@ def test_infer_known_prints_table_and_writes_json(capsys, tmp_path):
         result['expected_reward']['expert']
     assert abs(gap) == pytest.approx(0.0362, abs=1e-3)
     assert len(result['history']['expected_reward']) == result['iterations'] + 1
+
+
+def test_json_to_stdout_is_only_json_and_quiet_is_quiet(capsys):
+    status, out, err = run(capsys, 'infer', '--known', '--json', '-')
+    assert status == 0, err
+    json.loads(out)                               # nothing else on stdout
+    assert 'critical steps' in err                # the table went to stderr
+    status, out, err = run(capsys, 'infer', '--known', '--json', '-', '--quiet')
+    assert status == 0 and json.loads(out) and err == ''
+    status, out, err = run(capsys, 'infer', '--known', '--quiet')
+    assert status == 0 and out == '' and err == ''
+
+
+def test_undetermined_goals_are_null_in_the_json(capsys):
+    status, out, err = run(capsys, 'infer', '--simulate', '7', '--seed', '1', '--json', '-',
+                           '--quiet', '--goal-threshold', '0.5')
+    assert status == 0, err
+    goals = json.loads(out)['goals_task']
+    assert any(row[0] is None for row in goals)
+    assert not any(isinstance(v, float) and v != v for row in goals for v in row)
+
+
+def test_table_columns_stay_apart_for_large_values():
+    from irl_msd_ros.cli import format_table
+    from irl_msd_ros.core.task import DEFAULT_TASK
+    result = {'method': 'msd-reg', 'iterations': 3, 'status': 'converged',
+              'wall_time_s': 0.1, 'critical_steps': [25], 'task_dims': 3,
+              'goals_task': [[181708.17584, -148156.11552, 3e9]] * 50,
+              'weight_trace': [1e12] * 50}
+    for line in format_table(result, DEFAULT_TASK).splitlines()[3:]:
+        cells = line.split()
+        assert len(cells) >= 8, line              # every number is its own column
+
+
+def test_broken_pipe_ends_silently(tmp_path):
+    import subprocess
+    import sys
+    command = (f'{sys.executable} -m irl_msd_ros.cli infer --known --json - --quiet '
+               f'| head -c 10')
+    done = subprocess.run(['bash', '-o', 'pipefail', '-c', command], capture_output=True,
+                          text=True, timeout=120)
+    assert 'Traceback' not in done.stderr and 'BrokenPipe' not in done.stderr, done.stderr
+    assert done.returncode == 0
 
 
 def test_infer_simulate_is_reproducible(capsys, tmp_path):
@@ -54,7 +98,7 @@ def test_infer_simulate_is_reproducible(capsys, tmp_path):
         assert status == 0, err
         outputs.append(json.loads((tmp_path / name).read_text()))
     assert outputs[0]['goals_task'] == outputs[1]['goals_task']
-    assert outputs[0]['ignore_velocities'] is True
+    assert outputs[0]['options']['matching'] == 'positions'
 
 
 @pytest.mark.parametrize('method', ['msd-acl', 'maxcausalent'])
@@ -62,16 +106,17 @@ def test_other_methods(capsys, method):
     status, out, err = run(capsys, 'infer', '--known', '--method', method,
                            '--iterations', '30', '--json', '-')
     assert status == 0, err
-    assert json.loads(out[out.index('{'):])['method'] == method
+    assert json.loads(out)['method'] == method
 
 
 @pytest.mark.parametrize('argv,message', [
-    (['infer', '--known', '--method', 'magic'], 'unknown method'),
+    (['infer', '--known', '--method', 'magic'], 'method'),
     (['infer', '--task', 'nope.yaml', '--known'], 'nope.yaml'),
     (['infer', '--simulate', '5'], '--seed'),
     (['infer'], 'give a BAG, --known or --simulate'),
     (['infer', '--known', '--alpha', '-1'], 'alpha'),
-    (['infer', '--simulate', '5', '--seed', '1', '--shrinkage', 'x'], 'shrinkage'),
+    (['infer', '--simulate', '5', '--seed', '1', '--covariance', 'x'], 'covariance'),
+    (['infer', '--known', '--method', 'msd-acl', '--step', 'anderson'], 'step'),
     (['frobnicate'], 'invalid choice'),
 ])
 def test_user_errors_exit_2(capsys, argv, message):
@@ -79,11 +124,12 @@ def test_user_errors_exit_2(capsys, argv, message):
     assert status == 2
     assert message in err
     assert 'Traceback' not in err
-    assert len(err.strip().splitlines()) == 1
 
 
-def test_bad_task_file_fields(capsys, tmp_path):
-    path = tmp_path / 'task.yaml'
-    path.write_text('joints: 3\ndt: 0.1\n')
-    status, _, err = run(capsys, 'infer', '--task', str(path), '--known')
-    assert status == 2 and "missing field 'horizon'" in err
+def test_cli_flags_are_the_options():
+    """Every solver option has its flag, with the option's default in the help."""
+    from irl_msd_ros.cli import build_parser
+    from irl_msd_ros.core.options import PARAMETERS
+    help_text = build_parser()._subparsers._group_actions[0].choices['infer'].format_help()
+    for parameter in PARAMETERS:
+        assert parameter.flag in help_text

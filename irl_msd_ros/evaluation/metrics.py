@@ -1,0 +1,126 @@
+# Copyright 2026 The irl_msd_ros authors
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+"""
+Scores of one inference on a task with a known true reward.
+
+- ``gap``: ``(J_expert - J) / |J_expert|`` with ``J`` the expected true return of the hard
+  controller of the learned reward (0 = as good as the expert, 0.1 = 10% worse).
+- ``oracle_gap``: the same for the controller of the *true* weights with the goals put at
+  the demonstrated means: an estimate of what the sampling error of the demonstrated
+  means alone costs, which no method that locates goals from the demonstrations avoids.
+- ``goal_error``: the largest ``|g_learned - g| / |g|`` over the via points whose goal the
+  expert's own mean reaches within 5%; the others are *weight-scored*: they count only
+  in the critical-step recall.  ``mean_error`` is the same for the demonstrated mean
+  itself: the sampling error no goal read from the demonstrations escapes.
+- critical steps: true positives, detections and via points, for precision and recall.
+- ``sparsity``: the share of the total task-space weight trace at the via-point steps.
+- ``goal_ratio``: the largest finite goal norm over all steps divided by the largest true
+  goal norm (the "no goal larger than 100x" check).
+"""
+
+import dataclasses
+from dataclasses import asdict, dataclass
+
+from irl_msd_ros.core.expert import Expert
+from irl_msd_ros.core.extraction import Goals
+from irl_msd_ros.core.lqg import hard_backward_pass
+from irl_msd_ros.core.results import hard_controller_scores, relative_gap, SolverResult
+from irl_msd_ros.core.task import Task
+import numpy as np
+
+REACHED = 0.05
+"""A via point is goal-scored when the expert's mean misses its goal by less than this."""
+
+
+@dataclass(frozen=True)
+class Score:
+    """The scores of one solve (module docstring)."""
+
+    gap: float
+    oracle_gap: float
+    goal_error: float
+    """NaN when no via point is goal-scored."""
+    mean_error: float
+    true_positives: int
+    detections: int
+    via_points: int
+    sparsity: float
+    goal_ratio: float
+    iterations: int
+    wall_time: float
+    status: str
+    finite: bool
+    """Whether the learned reward and its controller are finite."""
+
+    def as_dict(self) -> dict:
+        """JSON-ready."""
+        return asdict(self)
+
+
+def goal_scored_steps(task: Task, expert: Expert) -> list[int]:
+    """1-based via-point steps whose goal the expert's mean reaches within 5%."""
+    steps = []
+    for via in task.via_points:
+        mean = task.task_positions(expert.marginals.mean[via.step - 1])
+        if np.linalg.norm(mean - via.goal) <= REACHED * np.linalg.norm(via.goal):
+            steps.append(via.step)
+    return steps
+
+
+def oracle_gap(task: Task, expert: Expert, demonstrated_mean: np.ndarray) -> float:
+    """Gap of the true-weight controller aiming at the demonstrated means (module doc)."""
+    vias = tuple(dataclasses.replace(via, goal=task.task_positions(
+        demonstrated_mean[via.step - 1])) for via in task.via_points)
+    aimed = dataclasses.replace(task, via_points=vias)
+    dynamics = task.dynamics()
+    policy = hard_backward_pass(dynamics, aimed.true_reward()).policy
+    value = hard_controller_scores(dynamics, policy, [task.true_reward()], task.initial_mean,
+                                   task.initial_cov)[0]
+    return relative_gap(value, expert.expected_reward)
+
+
+def score(task: Task, expert: Expert, result: SolverResult, goals: Goals | None,
+          demonstrated_mean: np.ndarray, wall_time: float, oracle: float) -> Score:
+    """Score one solve (module docstring); a failed solve scores ``inf``/NaN."""
+    vias = [via.step for via in task.via_points]
+    if result.reward is None or goals is None:
+        return Score(np.inf, oracle, np.nan, np.nan, 0, 0, len(vias), np.nan, np.nan,
+                     result.iterations, wall_time, result.status, False)
+    try:
+        value = hard_controller_scores(task.dynamics(), result.policy, [task.true_reward()],
+                                       task.initial_mean, task.initial_cov)[0]
+    except ValueError:
+        value = -np.inf
+    gap = relative_gap(value, expert.expected_reward) if np.isfinite(value) else np.inf
+    by_step = {via.step: via.goal for via in task.via_points}
+    scored = goal_scored_steps(task, expert)
+    errors = [np.linalg.norm(goals.goals_task[step - 1] - by_step[step]) /
+              np.linalg.norm(by_step[step]) for step in scored]
+    errors = [np.inf if not np.isfinite(e) else e for e in errors]
+    mean_errors = [np.linalg.norm(task.task_positions(demonstrated_mean[step - 1]) -
+                                  by_step[step]) / np.linalg.norm(by_step[step])
+                   for step in scored]
+    detected = set(goals.critical_steps)
+    weights = np.abs(goals.weight_trace)
+    total = float(weights.sum())
+    sparsity = float(weights[[s - 1 for s in vias]].sum() / total) if total > 0 else 0.0
+    norms = np.linalg.norm(goals.goals_task, axis=1)
+    largest_true = max(np.linalg.norm(via.goal) for via in task.via_points)
+    finite_norms = norms[np.isfinite(norms)]
+    ratio = float(finite_norms.max() / largest_true) if finite_norms.size else 0.0
+    finite = bool(np.all(np.isfinite(result.reward.M)) and np.isfinite(value))
+    return Score(float(gap), float(oracle), float(max(errors)) if errors else np.nan,
+                 float(max(mean_errors)) if mean_errors else np.nan,
+                 len(detected & set(vias)), len(detected), len(vias), sparsity, ratio,
+                 int(result.iterations), float(wall_time), result.status, finite)

@@ -1,0 +1,197 @@
+# Copyright 2026 The irl_msd_ros authors
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+"""
+``irl-msd evaluate``: run the suite and write ``results.json``, ``README.md`` and a figure.
+
+``README.md`` holds the targets, a summary per demonstration count, method and matching,
+and one row per task for the default method; ``suite.png`` plots the gap and the goal
+error against the number of demonstrations, one line per method.
+"""
+
+import json
+from pathlib import Path
+import platform
+import time
+
+from irl_msd_ros.evaluation.suite import aggregate, check_targets, run, SuiteSpec
+from irl_msd_ros.evaluation.tasks import arm7_task, builtin_task, generated_task
+import numpy as np
+
+QUICK_SPEC = SuiteSpec(
+    tasks=(builtin_task(), arm7_task(), generated_task(2), generated_task(7)),
+    counts=(20,), extra_cells=(('arm7', 30),),
+    methods=('msd-reg', 'maxcausalent'), matchings=('task', 'positions'), seeds=2,
+    maxent_iterations=300)
+"""The subset ``make test`` runs (``test/test_evaluation.py`` asserts its targets)."""
+
+
+def _percent(value, digits: int = 1) -> str:
+    if value is None or not np.isfinite(value):
+        return '-' if value is None else ('inf' if value > 0 else 'n/a')
+    return f'{100 * value:.{digits}f}%'
+
+
+def _ratio(value) -> str:
+    return '-' if value is None else f'{value:.2f}'
+
+
+def summary_table(by_count: list[dict]) -> str:
+    """Markdown: one row per (count, method, matching)."""
+    lines = ['| N | method | matching | gap mean | gap worst | oracle worst | goal error '
+             'worst | demo-mean error worst | precision | recall | sparsity | iterations '
+             'mean/max | time mean/max | converged |',
+             '|---|---|---|---|---|---|---|---|---|---|---|---|---|---|']
+    for row in by_count:
+        count = 'known' if row['count'] == 0 else row['count']
+        lines.append(
+            f"| {count} | {row['method']} | {row['matching']} | {_percent(row['gap_mean'])} "
+            f"| {_percent(row['gap_worst'])} | {_percent(row['oracle_gap_worst'])} "
+            f"| {_percent(row['goal_error_worst'])} | {_percent(row['mean_error_worst'])} "
+            f"| {_ratio(row['precision'])} | {_ratio(row['recall'])} "
+            f"| {row['sparsity_mean']:.2f} | {row['iterations_mean']:.0f}/"
+            f"{row['iterations_max']} | {1e3 * row['wall_time_mean']:.0f}/"
+            f"{1e3 * row['wall_time_max']:.0f} ms | {row['converged']}/{row['solves']} |")
+    return '\n'.join(lines)
+
+
+def task_table(cells: list[dict], descriptions: dict, method: str, matching: str,
+               count: int) -> str:
+    """Markdown: one row per task for one method, matching and count."""
+    known = {c['task']: c for c in cells if c['method'] == method and
+             c['matching'] == matching and c['count'] == 0}
+    lines = ['| task | description | gap mean | gap worst | oracle worst | gap with '
+             'known statistics | goal error worst | demo-mean error worst | precision '
+             '| recall |', '|---|---|---|---|---|---|---|---|---|---|']
+    for cell in cells:
+        if (cell['method'], cell['matching'], cell['count']) != (method, matching, count):
+            continue
+        bias = known.get(cell['task'], {}).get('gap_mean')
+        lines.append(
+            f"| {cell['task']} | {descriptions[cell['task']]} | {_percent(cell['gap_mean'])} "
+            f"| {_percent(cell['gap_worst'])} | {_percent(cell['oracle_gap_worst'])} "
+            f"| {_percent(bias)} | {_percent(cell['goal_error_worst'])} "
+            f"| {_percent(cell['mean_error_worst'])} | {_ratio(cell['precision'])} "
+            f"| {_ratio(cell['recall'])} |")
+    return '\n'.join(lines)
+
+
+def targets_table(targets: list[dict]) -> str:
+    """Markdown: the targets, what was measured, met or not."""
+    lines = ['| target | want | measured | met | note |', '|---|---|---|---|---|']
+    for row in targets:
+        measured = row['measured']
+        if isinstance(measured, bool):
+            shown = str(measured)
+        elif measured is None:
+            shown = '-'
+        elif 'ratio' in row['target'] or 'largest goal' in row['target']:
+            shown = f'{measured:.2f}'
+        else:
+            shown = _percent(measured)
+        lines.append(f"| {row['target']} | {row['want']} | {shown} | "
+                     f"{'yes' if row['met'] else '**no**'} | {row['note']} |")
+    return '\n'.join(lines)
+
+
+def plot(by_count: list[dict], path: Path) -> bool:
+    """Gap and goal error against N, one line per method (mean solid, worst dashed)."""
+    try:
+        import matplotlib
+        matplotlib.use('Agg')
+        import matplotlib.pyplot as plt
+    except ImportError:
+        return False
+    matchings = sorted({r['matching'] for r in by_count},
+                       key=['task', 'positions', 'full'].index)
+    methods = sorted({r['method'] for r in by_count})
+    fig, axes = plt.subplots(2, len(matchings), figsize=(4.2 * len(matchings), 6.5),
+                             squeeze=False, sharex=True)
+    colours = {'msd-reg': 'tab:blue', 'msd-acl': 'tab:green', 'maxcausalent': 'tab:red'}
+    for column, matching in enumerate(matchings):
+        for method in methods:
+            rows = sorted((r for r in by_count if r['matching'] == matching and
+                           r['method'] == method and r['count'] > 0),
+                          key=lambda r: r['count'])
+            counts = [r['count'] for r in rows]
+            for row_index, key in enumerate(('gap', 'goal_error')):
+                ax = axes[row_index, column]
+                mean = [r[f'{key}_mean'] if r[f'{key}_mean'] is not None else np.nan
+                        for r in rows]
+                worst = [r[f'{key}_worst'] if r[f'{key}_worst'] is not None else np.nan
+                         for r in rows]
+                ax.plot(counts, np.maximum(mean, 1e-4), '-o', color=colours.get(method),
+                        label=f'{method} mean')
+                ax.plot(counts, np.maximum(worst, 1e-4), '--', color=colours.get(method),
+                        label=f'{method} worst')
+        rows = sorted((r for r in by_count if r['matching'] == matching and
+                       r['method'] == methods[0] and r['count'] > 0), key=lambda r: r['count'])
+        axes[0, column].plot([r['count'] for r in rows],
+                             [max(r['oracle_gap_mean'], 1e-4) for r in rows], ':', color='grey',
+                             label='oracle mean')
+        axes[0, column].set_title(f'matching: {matching}')
+        for row_index, label in enumerate(('gap to the expert', 'via-point goal error')):
+            ax = axes[row_index, column]
+            ax.set_yscale('log')
+            ax.set_xscale('log')
+            ax.grid(True, which='both', alpha=0.3)
+            ax.set_ylabel(label)
+        axes[1, column].set_xlabel('demonstrations N')
+    axes[0, 0].legend(fontsize=7)
+    fig.tight_layout()
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+    return True
+
+
+def evaluate(out, *, quick: bool = False, seeds: int | None = None, jobs: int | None = None,
+             log=None) -> str:
+    """
+    Run the suite (or its quick subset) and write the three files into ``out``.
+
+    :return: the targets table (markdown).
+    """
+    spec = QUICK_SPEC if quick else SuiteSpec()
+    if seeds:
+        spec = SuiteSpec(**{**spec.__dict__, 'seeds': seeds})
+    out = Path(out)
+    out.mkdir(parents=True, exist_ok=True)
+    started = time.monotonic()
+    records = run(spec, jobs=jobs, log=log)
+    elapsed = time.monotonic() - started
+    summary = aggregate(records)
+    targets = check_targets(records, spec.tasks)
+    descriptions = {t.name: t.description for t in spec.tasks}
+    data = {'spec': {'tasks': descriptions, 'counts': list(spec.counts),
+                     'extra_cells': [list(c) for c in spec.extra_cells],
+                     'methods': list(spec.methods), 'matchings': list(spec.matchings),
+                     'seeds': spec.seeds, 'maxent_iterations': spec.maxent_iterations},
+            'wall_time_s': elapsed, 'python': platform.python_version(),
+            'targets': targets, **summary, 'records': records}
+    (out / 'results.json').write_text(json.dumps(data, indent=1, default=float) + '\n')
+    figure = plot(summary['by_count'], out / 'suite.png')
+    command = 'irl-msd evaluate' + (' --quick' if quick else '') + f' --out {out}'
+    text = [f'# Evaluation suite\n\nWritten by `{command}` in {elapsed / 60:.1f} min '
+            f'({len(records)} solves, {spec.seeds} seeds per cell, Python '
+            f'{platform.python_version()}).  Every solve uses the default options except '
+            f'the method and the matching; MaxCausalEnt-IRL runs {spec.maxent_iterations} '
+            'iterations.  N = known: the exact expert statistics.\n',
+            '## Targets\n', targets_table(targets), '',
+            '## By number of demonstrations\n', summary_table(summary['by_count']), '']
+    for count in sorted({c['count'] for c in summary['cells'] if c['count'] > 0}):
+        text += [f'## Per task: msd-reg, task matching, N = {count}\n',
+                 task_table(summary['cells'], descriptions, 'msd-reg', 'task', count), '']
+    if figure:
+        text.append('![gap and goal error against N](suite.png)\n')
+    (out / 'README.md').write_text('\n'.join(text) + '\n')
+    return targets_table(targets)

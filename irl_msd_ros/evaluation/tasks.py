@@ -1,0 +1,120 @@
+# Copyright 2026 The irl_msd_ros authors
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+"""
+The tasks of the evaluation suite: the built-in task, a 7-joint arm, generated tasks.
+
+A generated task comes from a seed and varies everything the issue that introduced the
+suite lists: 1-7 joints, horizon 20-200, 1-4 via points at any step from 2 to ``T``
+(adjacent steps included), a task space of dimension 1 to ``N_a`` with orthonormal,
+non-orthogonal or rank-deficient projections, via-point weights that differ by up to
+100x within a task, and dynamics noise anywhere in a 10x range.  Goals are reachable
+(``g = P x`` for some joint position ``x``) and lie 5-25 units from the start in task
+space, like the thesis task's.
+"""
+
+from dataclasses import dataclass
+
+from irl_msd_ros.core.task import default_projection, DEFAULT_TASK, Task, task_from_dict
+import numpy as np
+
+GENERATED_SEEDS = tuple(range(12))
+"""Seeds of the generated tasks in the full suite."""
+WEIGHT_RANGE = (5e2, 5e4)
+"""Via-point weights (per task-space unit) are drawn log-uniformly from this range."""
+NOISE_RANGE = (10 ** -0.5, 10 ** 0.5)
+"""The thesis task's noise is scaled by a factor drawn log-uniformly from this range."""
+
+
+@dataclass(frozen=True)
+class SuiteTask:
+    """A named task of the suite."""
+
+    name: str
+    task: Task
+    description: str
+
+
+def _projection(rng: np.random.Generator, dims: int, joints: int) -> tuple[np.ndarray, str]:
+    if dims == 1:
+        return rng.standard_normal((1, joints)), 'one row'
+    kind = rng.choice(['orthonormal', 'non-orthogonal', 'rank-deficient'])
+    if kind == 'orthonormal':
+        q, _ = np.linalg.qr(rng.standard_normal((joints, dims)))
+        return q.T, kind
+    P = rng.standard_normal((dims, joints))
+    if kind == 'non-orthogonal':
+        # rows close to each other: strongly correlated task coordinates
+        P[1:] = P[0] + 0.5 * P[1:]
+        return P, kind
+    rank = int(rng.integers(1, dims))
+    return rng.standard_normal((dims, rank)) @ rng.standard_normal((rank, joints)), kind
+
+
+def _via_steps(rng: np.random.Generator, horizon: int, count: int) -> list[int]:
+    steps = set()
+    while len(steps) < count:
+        step = int(rng.integers(2, horizon + 1))
+        steps.add(step)
+        if len(steps) < count and rng.random() < 0.3 and step < horizon:
+            steps.add(step + 1)   # adjacent via points
+    return sorted(steps)
+
+
+def generated_task(seed: int) -> SuiteTask:
+    """Return the generated task of ``seed`` (module docstring)."""
+    rng = np.random.default_rng([20261215, seed])
+    joints = int(rng.integers(1, 8))
+    horizon = int(rng.integers(20, 201))
+    dims = int(rng.integers(1, joints + 1))
+    P, kind = _projection(rng, dims, joints)
+    steps = _via_steps(rng, horizon, int(rng.integers(1, 5)))
+    weights = np.exp(rng.uniform(*np.log(WEIGHT_RANGE), size=len(steps)))
+    if len(steps) > 1:
+        weights[rng.permutation(len(steps))[:2]] = WEIGHT_RANGE   # 100x apart
+    noise = float(np.exp(rng.uniform(*np.log(NOISE_RANGE))))
+    via_points = []
+    for step, weight in zip(steps, weights):
+        x = rng.standard_normal(joints)
+        y = P @ x
+        scale = rng.uniform(5.0, 25.0) / max(np.linalg.norm(y), 1e-9)
+        via_points.append({'step': step, 'goal': (scale * y).tolist(),
+                           'weight': float(weight)})
+    task = task_from_dict({
+        'joints': joints, 'dt': 0.1, 'horizon': horizon, 'action_cost': 0.01,
+        'position_variance': 0.05 * noise, 'velocity_variance': 1.0 * noise,
+        'initial_variance': 0.01, 'projection': P.tolist(), 'via_points': via_points})
+    description = (f'{joints} joints, T={horizon}, d={dims} ({kind}), via points at '
+                   f'{steps}, noise x{noise:.2f}')
+    return SuiteTask(f'gen-{seed:02d}', task, description)
+
+
+def arm7_task() -> SuiteTask:
+    """7 joints, T = 100, two via points in a 3-d task space (the issue's 7-joint case)."""
+    task = task_from_dict({
+        'joints': 7, 'dt': 0.1, 'horizon': 100, 'action_cost': 0.01,
+        'position_variance': 0.05, 'velocity_variance': 1.0, 'initial_variance': 0.01,
+        'projection': default_projection(7).round(7).tolist(),
+        'via_points': [{'step': 40, 'goal': [10.0, -5.0, 3.0], 'weight': 50000.0},
+                       {'step': 100, 'goal': [20.0, 5.0, -4.0], 'weight': 50000.0}]})
+    return SuiteTask('arm7', task, '7 joints, T=100, d=3, via points at [40, 100]')
+
+
+def builtin_task() -> SuiteTask:
+    """Return the thesis task (``--task default``)."""
+    return SuiteTask('builtin', DEFAULT_TASK, '3 joints, T=50, d=3, via points at [25, 50]')
+
+
+def suite_tasks(generated=GENERATED_SEEDS) -> list[SuiteTask]:
+    """Return the built-in task, the 7-joint arm and the generated tasks of ``generated``."""
+    return [builtin_task(), arm7_task()] + [generated_task(seed) for seed in generated]

@@ -1,0 +1,86 @@
+# Copyright 2026 The irl_msd_ros authors
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+"""
+The evaluation suite's quick subset (``irl-msd evaluate --quick``) under the defaults.
+
+Four tasks (the built-in one, the 7-joint arm, a 4-joint task with adjacent via points in a
+2-d task space, a 5-joint one) with 2 seeds each.  What is asserted is what the full suite
+shows everywhere (README, "Evaluation suite"): MSD-REG converges; from 20 demonstrations
+on its gap is the oracle's (the sampling error of the demonstrated means) plus its bias
+with known statistics plus at most 2 points; its goals are as close to the truth as the
+demonstrated means; the critical steps are exact with known statistics; and it beats
+MaxCausalEnt-IRL on every solve.
+"""
+
+from irl_msd_ros.evaluation.report import QUICK_SPEC
+from irl_msd_ros.evaluation.suite import aggregate, check_targets, run
+import numpy as np
+import pytest
+
+
+@pytest.fixture(scope='module')
+def records():
+    return run(QUICK_SPEC, jobs=2)
+
+
+def select(records, **conditions):
+    return [r for r in records if all(r[k] == v for k, v in conditions.items())]
+
+
+def test_every_msd_reg_solve_converges_to_a_finite_reward(records):
+    reg = select(records, method='msd-reg')
+    assert reg and all(r['status'] == 'converged' and r['finite'] for r in reg)
+
+
+def test_gap_is_the_sampling_floor_plus_the_bias(records):
+    known = {(r['task'], r['matching']): r['gap']
+             for r in select(records, method='msd-reg', count=0)}
+    many = [r for r in select(records, method='msd-reg') if r['count'] >= 20]
+    assert len(many) == 20
+    for r in many:
+        bias = known[(r['task'], r['matching'])]
+        assert r['gap'] <= r['oracle_gap'] + bias + 0.02, r
+
+
+def test_goals_are_as_close_as_the_demonstrated_means(records):
+    for r in select(records, method='msd-reg'):
+        if r['count'] >= 20 and np.isfinite(r['goal_error']):
+            assert r['goal_error'] <= r['mean_error'] + 0.005, r
+
+
+def test_known_statistics_bias_and_critical_steps(records):
+    for r in select(records, method='msd-reg', count=0):
+        assert r['gap'] < 0.10, r
+        assert r['true_positives'] == r['detections'] == r['via_points'], r
+
+
+def test_critical_steps_from_20_demonstrations(records):
+    summary = [row for row in aggregate(records)['by_count']
+               if row['count'] == 20 and row['method'] == 'msd-reg']
+    for row in summary:
+        assert row['recall'] >= 0.9 and row['precision'] >= 0.85, row
+
+
+def test_msd_reg_beats_maxcausalent_on_every_solve(records):
+    maxent = {(r['task'], r['count'], r['seed'], r['matching']): r['gap']
+              for r in select(records, method='maxcausalent')}
+    for r in select(records, method='msd-reg'):
+        assert r['gap'] < maxent[(r['task'], r['count'], r['seed'], r['matching'])], r
+
+
+def test_targets_table_is_computed_from_the_records(records):
+    rows = {row['target']: row for row in check_targets(records, QUICK_SPEC.tasks)}
+    largest = rows['largest goal / largest true goal, every cell']
+    assert largest['met'] and largest['measured'] == max(r.get('goal_ratio', 0)
+                                                         for r in records)
