@@ -15,10 +15,13 @@
 rosbag2-compatible MCAP bags (the only module that touches ``mcap``).
 
 A bag is a directory ``NAME/`` holding ``NAME_0.mcap`` and ``metadata.yaml`` (rosbag2
-metadata version 9).  The MCAP file uses profile ``ros2``; each schema is named
+metadata version 9, exactly as :mod:`irl_msd_ros.bag_metadata` describes).  The MCAP file
+uses profile ``ros2`` and starts with the ``rosbag2`` Metadata record; each schema is named
 ``pkg/msg/Type`` with encoding ``ros2msg`` and the full dependency text (the top-level
 ``.msg``, then per nested type a line of 80 ``=``, ``MSG: pkg/Type`` and its text); messages
-are ``cdr``; channels carry ``offered_qos_profiles`` and ``topic_type_hash`` metadata.
+are ``cdr``; channels carry ``offered_qos_profiles`` (one profile per recorded publisher)
+and ``topic_type_hash`` metadata, so a bare ``.mcap`` has everything ``metadata.yaml``
+has.
 
 Crash safety: every message is written as its own chunk and the file is flushed after
 it, so a writer killed at any point loses no message that :meth:`BagWriter.write`
@@ -49,25 +52,23 @@ import struct
 import sys
 import time
 
+from irl_msd_ros.bag_metadata import (
+    bag_metadata, dump_metadata, dump_profiles, load_profiles, MCAP_METADATA_NAME,
+    mcap_metadata_record, QosProfile)
 from mcap.exceptions import McapError
 from mcap.records import Channel, Chunk, Footer, Message, Schema
 from mcap.stream_reader import breakup_chunk, StreamReader
 from mcap.writer import CompressionType, Writer
 import yaml
 
-ROS_DISTRO = 'jazzy'
 SEPARATOR = '=' * 80
 _PRIMITIVE_SIZES = {
     'bool': 1, 'boolean': 1, 'byte': 1, 'char': 1, 'octet': 1, 'int8': 1, 'uint8': 1,
     'int16': 2, 'uint16': 2, 'int32': 4, 'uint32': 4, 'float': 4,
     'int64': 8, 'uint64': 8, 'double': 8,
 }
-RELIABLE_TRANSIENT_LOCAL_QOS = (
-    '- history: 1\n  depth: 1000\n  reliability: 1\n  durability: 1\n'
-    '  deadline:\n    sec: 9223372036\n    nsec: 854775807\n'
-    '  lifespan:\n    sec: 9223372036\n    nsec: 854775807\n'
-    '  liveliness: 1\n  liveliness_lease_duration:\n    sec: 9223372036\n'
-    '    nsec: 854775807\n  avoid_ros_namespace_conventions: false\n')
+DEFAULT_OFFER = (QosProfile(depth=1000, durability='transient_local'),)
+"""The offer recorded for a topic added without profiles: what the demonstrator offers."""
 
 
 _PACKAGE_NAME = re.compile(r'[a-z][a-z0-9_]*')
@@ -75,7 +76,7 @@ _TYPE_NAME = re.compile(r'[A-Z][A-Za-z0-9]*')
 
 
 def _interface_index(package: str) -> str | None:
-    """The ament ``rosidl_interfaces`` entry of ``package`` (its interface files), or None."""
+    """Return the ament ``rosidl_interfaces`` index entry of ``package``, or None."""
     prefixes = [p for p in os.environ.get('AMENT_PREFIX_PATH', '').split(os.pathsep) if p]
     for prefix in prefixes + [sys.prefix]:
         entry = Path(prefix) / 'share' / 'ament_index' / 'resource_index' / \
@@ -87,7 +88,7 @@ def _interface_index(package: str) -> str | None:
 
 def message_class(type_name: str):
     """
-    The Python class of ``pkg/msg/Type`` (or ``pkg/Type``).
+    Return the Python class of ``pkg/msg/Type`` (or ``pkg/Type``).
 
     Type names come from bag files, so nothing is imported unless the ament index lists
     ``pkg`` as an interface package with ``msg/Type.msg``: a bag cannot make this
@@ -125,7 +126,7 @@ def _share_directory(package: str) -> Path:
 
 
 def schema_text(type_name: str) -> str:
-    """The ``ros2msg`` schema of a type: its ``.msg`` and every nested type's, in order."""
+    """Return the ``ros2msg`` schema of a type: its ``.msg`` and every nested type's, in order."""
     package, _, name = type_name.partition('/msg/')
     seen, order = set(), []
 
@@ -158,7 +159,7 @@ def schema_text(type_name: str) -> str:
 
 
 def type_hash(type_name: str) -> str:
-    """The ``RIHS01_...`` type description hash from ``share/<pkg>/msg/<Type>.json``."""
+    """Return the ``RIHS01_...`` type description hash from ``share/<pkg>/msg/<Type>.json``."""
     package, _, name = type_name.partition('/msg/')
     path = _share_directory(package) / 'msg' / f'{name}.json'
     data = json.loads(path.read_text(encoding='utf-8'))
@@ -265,6 +266,8 @@ class BagWriter:
         self._writer = Writer(self._stream, chunk_size=1,
                               compression=CompressionType.NONE)
         self._writer.start(profile='ros2', library='irl_msd_ros')
+        # at the start, not at close: the bare .mcap of a killed recorder has it too
+        self._writer.add_metadata(MCAP_METADATA_NAME, mcap_metadata_record())
         self._stream.flush()
         self.bytes_written = self._stream.tell()
         self._topics: dict[str, dict] = {}
@@ -273,21 +276,24 @@ class BagWriter:
         self.message_count = 0
         self._closed = False
 
-    def add_topic(self, topic: str, type_name: str,
-                  offered_qos_profiles: str = RELIABLE_TRANSIENT_LOCAL_QOS, *,
+    def add_topic(self, topic: str, type_name: str, profiles=DEFAULT_OFFER, *,
                   schema: bytes | None = None, hash_string: str | None = None) -> None:
         """
         Register a topic of ``pkg/msg/Type`` (idempotent for the same type).
 
+        :param profiles: the offers of its publishers (a sequence of
+            :class:`~irl_msd_ros.bag_metadata.QosProfile`, or rosbag2's YAML text of them).
         :param schema: ``ros2msg`` schema text; built from the installed ``.msg`` files
             when omitted.
         :param hash_string: ``RIHS01_...`` type hash; read from the installed ``.json``
             when omitted.
+        :raises ValueError: on unreadable profiles or another type for a known topic.
         """
         if topic in self._topics:
             if self._topics[topic]['type'] != type_name:
                 raise ValueError(f'topic {topic} already has type {self._topics[topic]["type"]}')
             return
+        profiles = load_profiles(profiles) if isinstance(profiles, str) else list(profiles)
         if schema is None:
             schema = schema_text(type_name).encode()
         if hash_string is None:
@@ -296,10 +302,10 @@ class BagWriter:
                                                  data=schema)
         channel_id = self._writer.register_channel(
             topic=topic, message_encoding='cdr', schema_id=schema_id,
-            metadata={'offered_qos_profiles': offered_qos_profiles,
+            metadata={'offered_qos_profiles': dump_profiles(profiles),
                       'topic_type_hash': hash_string})
         self._topics[topic] = {'type': type_name, 'channel': channel_id, 'count': 0,
-                               'qos': offered_qos_profiles, 'hash': hash_string}
+                               'profiles': profiles, 'hash': hash_string}
 
     def write(self, topic: str, message, log_time_ns: int | None = None,
               publish_time_ns: int | None = None) -> None:
@@ -351,30 +357,16 @@ class BagWriter:
     def _write_metadata(self) -> None:
         start = self._first_ns or 0
         duration = (self._last_ns - self._first_ns) if self._first_ns is not None else 0
-        lines = ['rosbag2_bagfile_information:', '  version: 9',
-                 '  storage_identifier: mcap', '  duration:',
-                 f'    nanoseconds: {duration}', '  starting_time:',
-                 f'    nanoseconds_since_epoch: {start}',
-                 f'  message_count: {self.message_count}', '  topics_with_message_count:']
-        for topic, entry in self._topics.items():
-            qos = entry['qos'].replace('\n', '\n          ').rstrip()
-            lines += ['    - topic_metadata:', f'        name: {topic}',
-                      f'        type: {entry["type"]}', '        serialization_format: cdr',
-                      '        offered_qos_profiles:', f'          {qos}',
-                      f'        type_description_hash: {entry["hash"]}',
-                      f'      message_count: {entry["count"]}']
-        if not self._topics:
-            lines[-1] += ' []'
-        lines += ['  compression_format: ""', '  compression_mode: ""',
-                  '  relative_file_paths:', f'    - {self.file_name}', '  files:',
-                  f'    - path: {self.file_name}', '      starting_time:',
-                  f'        nanoseconds_since_epoch: {start}', '      duration:',
-                  f'        nanoseconds: {duration}',
-                  f'      message_count: {self.message_count}', '  custom_data: ~',
-                  f'  ros_distro: {ROS_DISTRO}']
+        topics = [{'name': topic, 'type': entry['type'], 'profiles': entry['profiles'],
+                   'type_hash': entry['hash'], 'count': entry['count']}
+                  for topic, entry in self._topics.items()]
+        files = [{'path': self.file_name, 'starting_ns': start, 'duration_ns': duration,
+                  'count': self.message_count}]
+        text = dump_metadata(bag_metadata(topics, files, message_count=self.message_count,
+                                          starting_ns=start, duration_ns=duration))
         temporary = self.path / 'metadata.yaml.tmp'
         with open(temporary, 'w', encoding='utf-8') as stream:
-            stream.write('\n'.join(lines) + '\n')
+            stream.write(text)
             stream.flush()
             os.fsync(stream.fileno())
         os.replace(temporary, self.path / 'metadata.yaml')
@@ -398,6 +390,14 @@ class TopicInfo:
     message_encoding: str = ''
     first_ns: int | None = None
     last_ns: int | None = None
+
+    @property
+    def profiles(self) -> list[QosProfile]:
+        """Return the recorded offers (empty when absent or unreadable: the bag is untrusted)."""
+        try:
+            return load_profiles(self.offered_qos_profiles)
+        except ValueError:
+            return []
 
 
 @dataclass(frozen=True)
@@ -435,8 +435,10 @@ class _BoundedFile:
 
 def bag_files(path: str | Path) -> list[Path]:
     """
-    The MCAP files of a bag: a bare ``.mcap``, or a directory (its ``metadata.yaml``
-    ``relative_file_paths`` when present and valid, else its ``*.mcap`` files).
+    Return the MCAP files of a bag.
+
+    A bag is a bare ``.mcap`` or a directory: its ``metadata.yaml``'s
+    ``relative_file_paths`` when present and valid, else its ``*.mcap`` files.
 
     :raises BagError: when there is no such bag.
     """
@@ -623,7 +625,7 @@ def check_topic(reader: BagReader, topic: str, type_name: str, *,
 
 
 def deserialize(message: BagMessage):
-    """The ROS message object of a stored message (raises ``BagError`` if malformed)."""
+    """Return the ROS message object of a stored message (raises ``BagError`` if malformed)."""
     from rclpy.serialization import deserialize_message
     cls = message_class(message.type_name)
     try:
@@ -669,7 +671,7 @@ def recover_bag(source: str | Path, target: str | Path) -> dict:
                 if not info.type_name:
                     raise BagError(f'topic {message.topic} has no schema')
                 writer.add_topic(message.topic, info.type_name,
-                                 info.offered_qos_profiles or RELIABLE_TRANSIENT_LOCAL_QOS,
+                                 info.profiles or DEFAULT_OFFER,
                                  schema=info.schema, hash_string=info.type_hash or None)
             writer.write(message.topic, message.data, message.log_time_ns,
                          message.publish_time_ns)

@@ -24,9 +24,8 @@ recording time.
 import math
 import struct
 
+from irl_msd_ros.core.containers import FloatArray
 import numpy as np
-
-from irl_msd_ros.core.types import FloatArray
 
 DEMONSTRATION_TYPE = 'trajectory_msgs/msg/JointTrajectory'
 
@@ -115,7 +114,7 @@ def _point_fields(base: int, T: int, joints: int) -> tuple[np.ndarray, int]:
 def demonstration_cdr(states: FloatArray, actions: FloatArray, dt: float, stamp_ns: int,
                       frame_id: str = '') -> bytes:
     """
-    The exact CDR bytes of :func:`demonstration_to_msg`, encoded straight from the arrays.
+    Return the exact CDR bytes of :func:`demonstration_to_msg`, encoded straight from the arrays.
 
     Byte for byte what ``rclpy`` serialises (trailing bytes trimmed), about 10x faster
     than building the message and serialising it; the simulator and benchmarks use it.
@@ -320,32 +319,60 @@ def _decode_canonical(data: bytes, joints: int, horizon: int, dt):
     return states, actions[:-1].copy()
 
 
-def array_to_multiarray(array: FloatArray, labels: list[str]):
-    """A ``std_msgs/msg/Float64MultiArray`` with one labelled dimension per axis."""
+UPDATE_PREFIX = 'update '
+"""Label prefix of the leading size-1 dimension that carries an output's update number."""
+
+
+def array_to_multiarray(array: FloatArray, labels: list[str], update: int | None = None):
+    """
+    Return a ``std_msgs/msg/Float64MultiArray`` with one labelled dimension per axis.
+
+    :param update: when given, a leading dimension of size 1 labelled ``'update <n>'``
+        ties the message to the inference update ``n`` (its diagnostics carry the same
+        number).
+    """
     from std_msgs.msg import Float64MultiArray, MultiArrayDimension
     array = np.ascontiguousarray(array, dtype=np.float64)
     if array.ndim != len(labels):
         raise ValueError(f'{array.ndim} axes, {len(labels)} labels')
+    if update is not None:
+        array = array[None]
+        labels = [f'{UPDATE_PREFIX}{int(update)}'] + list(labels)
     message = Float64MultiArray()
-    strides = np.cumprod(array.shape[::-1])[::-1]
+    strides = np.cumprod(array.shape[::-1])[::-1] if array.ndim else []
     message.layout.dim = [MultiArrayDimension(label=label, size=int(size), stride=int(stride))
                           for label, size, stride in zip(labels, array.shape, strides)]
     message.data = array.ravel().tolist()
     return message
 
 
-def multiarray_to_array(message, labels: list[str], shape: tuple) -> FloatArray:
+def update_number(message) -> int | None:
+    """Return the update number of an array output (``None`` when it carries none)."""
+    dims = list(message.layout.dim)
+    if dims and dims[0].label.startswith(UPDATE_PREFIX) and int(dims[0].size) == 1:
+        try:
+            return int(dims[0].label[len(UPDATE_PREFIX):])
+        except ValueError:
+            return None
+    return None
+
+
+def multiarray_to_array(message, labels: list[str], shape: tuple, *,
+                        allow_nan: bool = False) -> FloatArray:
     """
     Validate a ``Float64MultiArray`` against the expected labels and shape.
+
+    A leading ``'update <n>'`` dimension of size 1 is accepted and dropped.
 
     :param shape: expected sizes; ``None`` accepts any size on that axis.
     :raises ValueError: naming the problem (wrong layout, size, offset, NaN or Inf).
     """
     dims = list(message.layout.dim)
-    if [d.label for d in dims] != list(labels):
+    lead = 1 if update_number(message) is not None else 0
+    if [d.label for d in dims[lead:]] != list(labels):
         raise ValueError(f'layout labels {[d.label for d in dims]}, expected {list(labels)}')
     sizes = tuple(int(d.size) for d in dims)
-    for axis, (got, want) in enumerate(zip(sizes, shape)):
+    for axis, (got, want) in enumerate(zip(sizes[lead:], shape)):
         if want is not None and got != want:
             raise ValueError(f'dimension {labels[axis]!r} has size {got}, expected {want}')
     if message.layout.data_offset != 0:
@@ -356,25 +383,39 @@ def multiarray_to_array(message, labels: list[str], shape: tuple) -> FloatArray:
     count = int(np.prod(sizes)) if sizes else 0
     if len(message.data) != count:
         raise ValueError(f'{len(message.data)} values for a layout of {count}')
-    array = np.asarray(message.data, dtype=np.float64).reshape(sizes)
-    if not np.all(np.isfinite(array)):
+    array = np.asarray(message.data, dtype=np.float64).reshape(sizes[lead:])
+    if not allow_nan and not np.all(np.isfinite(array)):
         raise ValueError('contains NaN or Inf')
     return array
 
 
 REWARD_LABELS = ['step', 'row', 'col']
 GOAL_LABELS = ['step', 'coord']
+WEIGHT_LABELS = ['step', 'row', 'col']
 
 
-def reward_to_msg(M: FloatArray):
+def reward_to_msg(M: FloatArray, update: int | None = None):
     """``learned_reward``: the ``(T, k, k)`` matrices with ``r_t = -z'M_t z``."""
-    return array_to_multiarray(M, REWARD_LABELS)
+    return array_to_multiarray(M, REWARD_LABELS, update)
+
+
+def invalidated_reward(update: int, size: int):
+    """Return an empty ``learned_reward`` (no steps): "no current reward" (after ``~/reset``)."""
+    return array_to_multiarray(np.zeros((0, size, size)), REWARD_LABELS, update)
+
+
+def is_invalidated(message) -> bool:
+    """Whether an array output is the empty "no current result" message."""
+    dims = list(message.layout.dim)
+    lead = 1 if update_number(message) is not None else 0
+    return len(dims) > lead and int(dims[lead].size) == 0 and len(message.data) == 0
 
 
 def msg_to_reward_matrices(message, *, horizon: int, size: int) -> FloatArray:
     """
-    ``learned_reward`` back to ``(T, k, k)``, validated (shape, finiteness, symmetry, no
-    action terms at the last step).
+    Convert ``learned_reward`` back to ``(T, k, k)`` matrices.
+
+    Validated: shape, finiteness, symmetry, no action terms at the last step.
     """
     M = multiarray_to_array(message, REWARD_LABELS, (horizon, size, size))
     scale = max(1.0, float(np.abs(M).max()))
@@ -383,13 +424,36 @@ def msg_to_reward_matrices(message, *, horizon: int, size: int) -> FloatArray:
     return M
 
 
+def inference_diagnostics(name: str, stamp_ns: int, level: bytes, message: str,
+                          values: dict):
+    """
+    Return a ``diagnostic_msgs/msg/DiagnosticArray`` with one status of the inference node.
+
+    :param level: ``DiagnosticStatus.OK``, ``WARN`` or ``ERROR`` (in rclpy these ``byte``
+        constants are one-byte ``bytes``, not ints).
+    :param values: key -> value (written with ``str``).
+    """
+    from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
+    array = DiagnosticArray()
+    array.header.stamp.sec = int(stamp_ns // 1_000_000_000)
+    array.header.stamp.nanosec = int(stamp_ns % 1_000_000_000)
+    status = DiagnosticStatus(level=level, name=f'irl_msd_ros: {name}',
+                              hardware_id=name, message=message)
+    status.values = [KeyValue(key=str(k), value=str(v)) for k, v in values.items()]
+    array.status = [status]
+    return array
+
+
 def goal_markers(goals: FloatArray, weights: FloatArray, steps, frame_id: str,
-                 stamp_ns: int):
+                 stamp_ns: int, update: int | None = None):
     """
     One sphere per critical step at its task-space goal (first three coordinates).
 
-    The diameter is ``1 / sqrt(mean eigenvalue of the weight)`` (a 1-sigma radius of the
-    reward's Gaussian), clipped to [0.05, 2] so that a marker stays visible.
+    The array starts with a DELETEALL marker (so markers of an earlier update vanish); a
+    step whose goal is undetermined (NaN) gets no sphere.  The diameter is
+    ``1 / sqrt(mean eigenvalue of the weight)`` (a 1-sigma radius of the reward's
+    Gaussian), clipped to [0.05, 2] so that a marker stays visible.  The text says the
+    step and, when given, the update number.
     """
     from visualization_msgs.msg import Marker, MarkerArray
     array = MarkerArray()
@@ -397,6 +461,8 @@ def goal_markers(goals: FloatArray, weights: FloatArray, steps, frame_id: str,
     clear.header.frame_id = frame_id
     array.markers.append(clear)
     for step in steps:
+        if not np.all(np.isfinite(goals[step - 1])):
+            continue
         marker = Marker()
         marker.header.frame_id = frame_id
         marker.header.stamp.sec = int(stamp_ns // 1_000_000_000)
@@ -416,13 +482,13 @@ def goal_markers(goals: FloatArray, weights: FloatArray, steps, frame_id: str,
         marker.scale.x = marker.scale.y = marker.scale.z = diameter
         marker.color.r, marker.color.g, marker.color.b, marker.color.a = \
             0.1, 0.6, 1.0, 0.8
-        marker.text = f'step {step}'
+        marker.text = f'step {step}' + (f' (update {update})' if update is not None else '')
         array.markers.append(marker)
     return array
 
 
 def joint_state(positions: FloatArray, velocities: FloatArray, stamp_ns: int):
-    """A ``sensor_msgs/msg/JointState`` for joints ``joint_1..joint_N``."""
+    """Return a ``sensor_msgs/msg/JointState`` for joints ``joint_1..joint_N``."""
     from sensor_msgs.msg import JointState
     message = JointState()
     message.header.stamp.sec = int(stamp_ns // 1_000_000_000)
@@ -434,6 +500,6 @@ def joint_state(positions: FloatArray, velocities: FloatArray, stamp_ns: int):
 
 
 def float64(value: float):
-    """A ``std_msgs/msg/Float64``."""
+    """Return a ``std_msgs/msg/Float64``."""
     from std_msgs.msg import Float64
     return Float64(data=float(value))

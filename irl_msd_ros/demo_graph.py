@@ -17,118 +17,68 @@
 demonstrator -> inference -> controller run live while the recorder writes a bag; then
 the player replays the bag's demonstrations into a fresh inference node.  Prints the
 learned against the true goals, the controller's expected reward beside the expert's,
-and how far the replayed reward is from the live one.  Each graph has a private
-context in its own DDS domain; discovery stays on loopback.
+and how far the replayed reward is from the live one.  Each graph is an
+:class:`~irl_msd_ros.graph.InProcessGraph` (a private context in its own DDS domain;
+discovery stays on loopback), shut down in the order that waits for in-flight callbacks.
 """
 
 import os
 import tempfile
-import threading
-import time
 
 import numpy as np
-
-
-def _graph(domain_id: int):
-    import rclpy
-    from rclpy.context import Context
-    from rclpy.executors import MultiThreadedExecutor
-    context = Context()
-    rclpy.init(context=context, domain_id=domain_id)
-    executor = MultiThreadedExecutor(num_threads=4, context=context)
-    thread = threading.Thread(target=executor.spin, daemon=True)
-    return context, executor, thread
-
-
-def _add(executor, context, nodes, cls, **parameters):
-    from rclpy.parameter import Parameter
-    node = cls(context=context, parameter_overrides=[Parameter(k, value=v)
-                                                     for k, v in parameters.items()])
-    nodes.append(node)
-    executor.add_node(node)
-    return node
-
-
-def _close(context, executor, thread, nodes):
-    for node in nodes:
-        executor.remove_node(node)
-    executor.shutdown(timeout_sec=10)
-    thread.join(timeout=10)
-    for node in nodes:
-        node.destroy_node()
-    context.try_shutdown()
-
-
-def _wait(condition, timeout: float, what: str) -> None:
-    deadline = time.monotonic() + timeout
-    while not condition():
-        if time.monotonic() > deadline:
-            raise RuntimeError(f'timed out waiting for {what}')
-        time.sleep(0.02)
 
 
 def run_demo(out: str | None, demos: int, seed: int, period: float) -> int:
     """Run the demo; return 0 on success."""
     # the demo graph is self-contained: its DDS traffic never leaves loopback
     os.environ['ROS_AUTOMATIC_DISCOVERY_RANGE'] = 'LOCALHOST'
+    os.environ.setdefault('ROS_DOMAIN_ID', '42')
     from irl_msd_ros.core.expert import make_expert
-    from irl_msd_ros.core.extraction import extract_goals
+    from irl_msd_ros.core.lqg import expected_rewards
     from irl_msd_ros.core.task import DEFAULT_TASK
+    from irl_msd_ros.graph import InProcessGraph
     from irl_msd_ros.nodes.controller import ControllerNode
     from irl_msd_ros.nodes.demonstrator import DemonstratorNode
     from irl_msd_ros.nodes.inference import InferenceNode
     from irl_msd_ros.nodes.player import PlayerNode
     from irl_msd_ros.nodes.recorder import RecorderNode
     bag = out or os.path.join(tempfile.mkdtemp(prefix='irl_msd_demo_'), 'bag')
-    domain = int(os.environ.get('ROS_DOMAIN_ID', '42'))
-    context, executor, thread = _graph(domain)
-    nodes = []
-    try:
-        recorder = _add(executor, context, nodes, RecorderNode, output=bag)
-        inference = _add(executor, context, nodes, InferenceNode, ignore_velocities=True)
-        controller = _add(executor, context, nodes, ControllerNode, rate=0.0)
-        _add(executor, context, nodes, DemonstratorNode, num_demos=demos, period=period,
-             seed=seed)
-        thread.start()
-        _wait(lambda: inference.last_solved_count == demos and not inference._dirty, 120,
-              'the live inference')
-        live = inference.last_reward_matrices
-        _wait(lambda: controller.last_reward_matrices is not None and
-              np.array_equal(controller.last_reward_matrices, live), 30, 'the controller')
-        _wait(lambda: controller.episodes >= 1, 30, 'an executed episode')
-        _wait(lambda: recorder.writer.topic_count('/demonstrations') == demos, 30,
-              'the recorder')
-        result = inference.last_result
-        marginals = controller.planned_marginals
-        policy = controller.policy
-    finally:
-        _close(context, executor, thread, nodes)
-    replay_context, replay_executor, replay_thread = _graph(domain + 1)
-    replay_nodes = []
-    try:
-        fresh = _add(replay_executor, replay_context, replay_nodes, InferenceNode,
-                     ignore_velocities=True)
-        player = _add(replay_executor, replay_context, replay_nodes, PlayerNode, bag=bag,
-                      rate=0.0, topics=['/demonstrations'])
-        replay_thread.start()
-        _wait(lambda: player.done and fresh.last_solved_count == demos and
-              not fresh._dirty, 120, 'the replay')
-        replayed = fresh.last_reward_matrices
-    finally:
-        _close(replay_context, replay_executor, replay_thread, replay_nodes)
-    from irl_msd_ros.core.lqg import expected_rewards
+    domain = int(os.environ['ROS_DOMAIN_ID'])
+    with InProcessGraph(domain) as graph:
+        recorder = graph.add(RecorderNode, output=bag)
+        # the demonstrator keeps its history (transient_local): ask for it, so that a
+        # demonstration published before discovery completes is not lost
+        inference = graph.add(InferenceNode, demonstrations_durability='transient_local')
+        controller = graph.add(ControllerNode, rate=0.0)
+        graph.add(DemonstratorNode, num_demos=demos, period=period, seed=seed)
+        update = inference.wait_for_update(received=demos, timeout=120)
+        live = update.result.reward.M
+        graph.wait(lambda: controller.last_reward_matrices is not None and
+                   np.array_equal(controller.last_reward_matrices, live), 30,
+                   'the controller to plan on the last reward')
+        graph.wait(lambda: controller.episodes >= 1, 30, 'an executed episode')
+        graph.wait(lambda: recorder.writer.topic_count('/demonstrations') == demos, 30,
+                   'the recorder')
+        marginals, policy = controller.planned_marginals, controller.policy
+    with InProcessGraph(domain + 1) as graph:
+        fresh = graph.add(InferenceNode, demonstrations_durability='transient_local')
+        player = graph.add(PlayerNode, bag=bag, rate=0.0, topics=['/demonstrations'])
+        replayed = fresh.wait_for_update(received=demos, timeout=120).result.reward.M
+        graph.wait(lambda: player.done, 30, 'the player')
     task = DEFAULT_TASK
-    goals = extract_goals(result.state_cost, result.state_linear, task.projection)
+    goals = update.goals
     expert = make_expert(task)
     true_value = float(expected_rewards(task.true_reward(), marginals, policy).sum())
-    print(f'live graph: {demos} demonstrations (seed {seed}) -> inference '
-          f'({result.iterations} iterations in the last update) -> controller')
+    print(f'live graph: {demos} demonstrations (seed {seed}) -> inference (update '
+          f'{update.number}: {update.result.iterations} iterations, '
+          f'{1e3 * update.solve_seconds:.0f} ms) -> controller')
     print(f'{"step":>5} {"learned task-space goal":>36} {"true goal":>36}')
     for via in task.via_points:
         learned = goals.goals_task[via.step - 1]
         print(f'{via.step:>5} ' + ''.join(f'{x:>12.5f}' for x in learned) + ' ' +
               ''.join(f'{x:>12.5f}' for x in via.goal))
-    print(f'critical steps (learned): {list(goals.critical_steps) or "none"}')
+    print(f'critical steps (learned): {list(goals.critical_steps) or "none"}  (true: '
+          f'{[via.step for via in task.via_points]})')
     gap = (expert.expected_reward - true_value) / abs(expert.expected_reward)
     print(f'controller expected true reward {true_value:.2f}, expert '
           f'{expert.expected_reward:.2f} (gap {100 * gap:.3f}%)')

@@ -42,7 +42,7 @@ def assert_loopback_only() -> None:
 
 def private_context(domain_id: int):
     """
-    A fresh rclpy Context in DDS domain ``domain_id``, on loopback only.
+    Return a fresh rclpy Context in DDS domain ``domain_id``, on loopback only.
 
     Every test that starts ROS 2 in-process goes through here (``test_lint`` checks), so
     the network rule is asserted before each context, not just set once.

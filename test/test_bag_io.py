@@ -95,7 +95,7 @@ def test_layout_and_metadata(bag):
     meta = topic['topic_metadata']
     assert meta['type'] == 'trajectory_msgs/msg/JointTrajectory'
     assert meta['serialization_format'] == 'cdr'
-    assert meta['offered_qos_profiles'][0]['durability'] == 1
+    assert meta['offered_qos_profiles'][0]['durability'] == 'transient_local'
     assert meta['type_description_hash'].startswith('RIHS01_')
     for key in ('compression_format', 'compression_mode', 'relative_file_paths', 'files',
                 'custom_data', 'ros_distro'):

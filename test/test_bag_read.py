@@ -27,8 +27,8 @@ import numpy as np
 import pytest
 
 pytest.importorskip('rclpy.serialization')
-from irl_msd_ros.conversions import (  # noqa: E402 - needs the ROS messages
-    DEMONSTRATION_TYPE, demonstration_to_msg, msg_to_demonstration)
+from irl_msd_ros.conversions import (  # noqa: E402,I100 - needs the ROS messages
+    demonstration_to_msg, DEMONSTRATION_TYPE, msg_to_demonstration)
 
 ROOT = Path(__file__).resolve().parents[1]
 CLI = [sys.executable, '-m', 'irl_msd_ros.cli']
@@ -99,7 +99,7 @@ def test_truncation_recovers_every_complete_message(tmp_path):
         assert info['complete'] and info['message_count'] == len(out)
 
 
-WRITER_SCRIPT = '''
+WRITER_SCRIPT = """
 import sys, numpy as np
 from irl_msd_ros.bag_io import BagWriter
 from irl_msd_ros.conversions import demonstration_to_msg, DEMONSTRATION_TYPE
@@ -110,7 +110,7 @@ for i in range(100000):
     s = np.full((50, 6), float(i))
     writer.write('/demonstrations', demonstration_to_msg(s, np.zeros((49, 3)), 0.1, i))
     print(i, flush=True)
-'''
+"""
 
 
 def test_sigkilled_writer_loses_no_acknowledged_message(tmp_path):
@@ -211,7 +211,7 @@ def test_wrong_topic_type_schema_and_empty_bags(tmp_path):
 
 
 def test_reads_bags_of_independent_writers(tmp_path):
-    """rosbags' rosbag2 writer (MCAP storage) and mcap-ros2-support (zstd chunks)."""
+    """Read bags of rosbags' rosbag2 writer (MCAP) and of mcap-ros2-support (zstd)."""
     from irl_msd_ros.bag_io import schema_text, serialize, type_hash
     from mcap.records import Schema
     from mcap_ros2.writer import Writer as Ros2Writer
@@ -362,8 +362,12 @@ LYING_METADATA = {
 
 @pytest.mark.parametrize('lie', sorted(LYING_METADATA))
 def test_a_lying_metadata_yaml_changes_nothing_read(tmp_path, lie):
-    """The reader reads the bag's own .mcap files: never a path metadata.yaml points at
-    outside the bag, never its counts, and never anything it would execute."""
+    """
+    Read the bag's own .mcap files whatever its metadata.yaml says.
+
+    Never a path metadata.yaml points at outside the bag, never its counts, and never
+    anything it would execute.
+    """
     states, actions = demo_arrays(7, count=3)
     bag = write_bag(tmp_path / 'bag', states, actions)
     other_states, other_actions = demo_arrays(8, count=5)

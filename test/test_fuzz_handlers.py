@@ -25,12 +25,11 @@ import numpy as np
 import pytest
 
 rclpy = pytest.importorskip('rclpy')
-from conftest import private_context  # noqa: E402
-from irl_msd_ros.bag_io import RELIABLE_TRANSIENT_LOCAL_QOS  # noqa: E402
+from conftest import private_context  # noqa: E402,I100
+from irl_msd_ros.bag_metadata import dump_profiles, QosProfile  # noqa: E402
 from irl_msd_ros.conversions import demonstration_to_msg, reward_to_msg  # noqa: E402
 from irl_msd_ros.core.expert import make_expert, sample_demonstrations  # noqa: E402
-from irl_msd_ros.core.irl_msd import irl_msd, MsdOptions  # noqa: E402
-from irl_msd_ros.core.targets import estimate_targets  # noqa: E402
+from irl_msd_ros.core.inference import solve, targets_from_states  # noqa: E402
 from irl_msd_ros.core.task import DEFAULT_TASK  # noqa: E402
 from std_msgs.msg import Float64MultiArray, MultiArrayDimension  # noqa: E402
 from std_srvs.srv import Trigger  # noqa: E402
@@ -108,12 +107,13 @@ def test_inference_handler_survives_fuzz(context):
         demos = sample_demonstrations(make_expert(DEFAULT_TASK), 5, seed=2)
         for s, a in zip(demos.states, demos.actions):
             node._on_demonstration(demonstration_to_msg(s, a, 0.1, 0))
-        node._solve_if_needed()
-        assert np.all(np.isfinite(node.last_reward_matrices))
-        task = DEFAULT_TASK
-        offline = irl_msd(task.dynamics(), task.initial_mean, task.initial_cov,
-                          estimate_targets(demos.states), MsdOptions(step='anderson'))
-        np.testing.assert_allclose(node.last_result.state_linear, offline.state_linear,
+        node._solve()
+        latest = node.latest
+        assert latest is not None and latest.demonstrations == 5
+        assert np.all(np.isfinite(latest.result.reward.M))
+        offline = solve(DEFAULT_TASK, targets_from_states(demos.states, node.config),
+                        node.config)
+        np.testing.assert_allclose(latest.result.state_linear, offline.state_linear,
                                    rtol=1e-5, atol=1e-6 * np.abs(offline.state_linear).max())
     finally:
         node.destroy_node()
@@ -145,7 +145,8 @@ _TOPICS = ['/demonstrations', 'demonstrations', '/learned_reward', '/bad name', 
 _TYPES = ['trajectory_msgs/msg/JointTrajectory', 'std_msgs/msg/Float64MultiArray',
           'trajectory_msgs/JointTrajectory', 'antigravity/msg/Fly', 'std_msgs/msg/Nope',
           'os/msg/System', '', 'a/b/c/d', 'std_msgs/msg/__class__']
-_QOS = [RELIABLE_TRANSIENT_LOCAL_QOS, '', '[', '- reliability: 2\n  depth: -5\n',
+_QOS = [dump_profiles([QosProfile(durability='transient_local')]), '', '[',
+        '- reliability: 2\n  depth: -5\n',
         '- depth: 99999999999999999999\n', '!!python/object/apply:os.system ["true"]',
         '- {reliability: best_effort, durability: transient_local, depth: 1}\n', 'null']
 
@@ -160,27 +161,27 @@ def _valid_payload(type_name):
 
 @st.composite
 def bags(draw):
-    """A description of an MCAP file: channels, schemas, QoS text and payloads."""
+    """Return a description of an MCAP file: channels, schemas, QoS text and payloads."""
     channels = []
     for _ in range(draw(st.integers(0, 3))):
-        channels.append(dict(topic=draw(st.sampled_from(_TOPICS)),
-                             type=draw(st.sampled_from(_TYPES)),
-                             schema_encoding=draw(st.sampled_from(['ros2msg', 'ros2msg',
-                                                                   'ros2idl', ''])),
-                             message_encoding=draw(st.sampled_from(['cdr', 'cdr', 'json'])),
-                             qos=draw(st.sampled_from(_QOS))))
+        channels.append({'topic': draw(st.sampled_from(_TOPICS)),
+                         'type': draw(st.sampled_from(_TYPES)),
+                         'schema_encoding': draw(st.sampled_from(['ros2msg', 'ros2msg',
+                                                                  'ros2idl', ''])),
+                         'message_encoding': draw(st.sampled_from(['cdr', 'cdr', 'json'])),
+                         'qos': draw(st.sampled_from(_QOS))})
     messages = []
     if channels:
         for _ in range(draw(st.integers(0, 6))):
             channel = draw(st.integers(0, len(channels) - 1))
             kind = draw(st.sampled_from(['valid', 'truncated', 'random', 'flipped',
                                          'empty', 'padded']))
-            messages.append(dict(channel=channel, kind=kind,
-                                 cut=draw(st.integers(0, 4000)),
-                                 noise=draw(st.binary(max_size=64)),
-                                 time=draw(st.sampled_from([0, 1, 10**9, 2**63 - 1]))))
+            messages.append({'channel': channel, 'kind': kind,
+                             'cut': draw(st.integers(0, 4000)),
+                             'noise': draw(st.binary(max_size=64)),
+                             'time': draw(st.sampled_from([0, 1, 10**9, 2**63 - 1]))})
     truncate = draw(st.one_of(st.none(), st.integers(0, 2000)))
-    return dict(channels=channels, messages=messages, truncate=truncate)
+    return {'channels': channels, 'messages': messages, 'truncate': truncate}
 
 
 def _write_bag(path, spec, payloads):
@@ -225,7 +226,7 @@ def test_player_survives_hostile_bags(context, tmp_path):
         path = tmp_path / f'fuzz_{next(counter)}.mcap'
         _write_bag(path, spec, payloads)
         try:
-            node = PlayerNode(context=context, parameter_overrides=[
+            node = PlayerNode(start=False, context=context, parameter_overrides=[
                 Parameter('bag', value=str(path)), Parameter('rate', value=0.0)])
         except (BagError, ValueError) as error:
             assert str(error)   # a refusal says why
@@ -235,11 +236,8 @@ def test_player_survives_hostile_bags(context, tmp_path):
         try:
             for topic, publisher in node._topic_publishers.items():
                 publisher.publish = lambda data, topic=topic: sent.append((topic, data))
-            for _ in range(100):
-                node._tick()
-                if node.done:
-                    break
-            assert node.done
+            node.start()
+            assert node.wait_done(timeout=30)
             assert node.published + node.skipped == len(node.messages) == len(sent) + \
                 node.skipped
             declared = {c['topic']: c['type'] for c in spec['channels']}
@@ -266,13 +264,13 @@ def test_player_survives_hostile_bags(context, tmp_path):
             data = _serialize(demonstration_to_msg(s, a, 0.1, k))
             expected.append(data)
             writer.write('/demonstrations', data, log_time_ns=k)
-    node = PlayerNode(context=context, parameter_overrides=[
+    node = PlayerNode(start=False, context=context, parameter_overrides=[
         Parameter('bag', value=str(tmp_path / 'valid')), Parameter('rate', value=0.0)])
     sent = []
     node._topic_publishers['/demonstrations'].publish = sent.append
     try:
-        node._tick()
-        assert node.done and node.skipped == 0 and sent == expected
+        node.start()
+        assert node.wait_done(timeout=30) and node.skipped == 0 and sent == expected
     finally:
         node.destroy_node()
 

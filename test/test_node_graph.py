@@ -20,134 +20,87 @@ a MultiThreadedExecutor spinning in a thread, and bounded waits.
 
 import itertools
 import os
-import threading
 import time
 
 import numpy as np
 import pytest
 
 rclpy = pytest.importorskip('rclpy')
-from conftest import private_context  # noqa: E402
-from irl_msd_ros.conversions import demonstration_to_msg  # noqa: E402
+from irl_msd_ros.conversions import demonstration_to_msg  # noqa: E402,I100
 from irl_msd_ros.core.expert import make_expert, sample_demonstrations  # noqa: E402
-from irl_msd_ros.core.extraction import extract_goals  # noqa: E402
-from irl_msd_ros.core.irl_msd import irl_msd, MsdOptions  # noqa: E402
-from irl_msd_ros.core.targets import estimate_targets  # noqa: E402
+from irl_msd_ros.core.inference import solve, targets_from_states  # noqa: E402
+from irl_msd_ros.core.options import SolverConfig  # noqa: E402
 from irl_msd_ros.core.task import DEFAULT_TASK  # noqa: E402
-from rclpy.executors import MultiThreadedExecutor  # noqa: E402
+from irl_msd_ros.graph import InProcessGraph  # noqa: E402
+from irl_msd_ros.qos import latched  # noqa: E402
 from rclpy.parameter import Parameter  # noqa: E402
 
 TRUE_GOALS = {25: np.array([10.0, -5.0, 3.0]), 50: np.array([20.0, 5.0, -4.0])}
 # DDS domains 20-99 belong to this file (test_ros2_run.py uses 150-170)
 _domains = itertools.count(int(os.environ.get('ROS_DOMAIN_ID', '44')))
+# the demonstrator starts publishing at once: a transient_local subscription gets the
+# demonstrations published before it matched (the node's default is volatile)
+LATE_JOINER = {'demonstrations_durability': 'transient_local'}
 
 
-class Graph:
-    """Nodes in a private context, spun by a background executor."""
-
-    def __init__(self):
-        self.context = private_context(20 + next(_domains) % 80)
-        self.executor = MultiThreadedExecutor(num_threads=4, context=self.context)
-        self.nodes = []
-        self._thread = threading.Thread(target=self._spin, daemon=True)
-        self._thread.start()
-
-    def _spin(self):
-        try:
-            self.executor.spin()
-        except Exception:  # noqa: B902 - shutdown races end the spin
-            pass
-
-    def add(self, cls, **parameters):
-        overrides = [Parameter(k, value=v) for k, v in parameters.items()]
-        node = cls(context=self.context, parameter_overrides=overrides)
-        self.nodes.append(node)
-        self.executor.add_node(node)
-        return node
-
-    def probe(self, name):
-        node = rclpy.create_node(name, context=self.context)
-        self.nodes.append(node)
-        self.executor.add_node(node)
-        return node
-
-    def close(self):
-        # detach and stop spinning first, so that no callback runs on a destroyed entity
-        for node in self.nodes:
-            self.executor.remove_node(node)
-        self.executor.shutdown(timeout_sec=10)
-        self._thread.join(timeout=10)
-        for node in self.nodes:
-            node.destroy_node()
-        self.context.try_shutdown()
+def new_graph() -> InProcessGraph:
+    return InProcessGraph(20 + next(_domains) % 80)
 
 
 @pytest.fixture()
 def graph():
-    g = Graph()
+    g = new_graph()
     yield g
     g.close()
 
 
-def wait_for(condition, timeout=60.0):
-    deadline = time.monotonic() + timeout
-    while time.monotonic() < deadline:
-        if condition():
-            return True
-        time.sleep(0.02)
-    return False
+def offline(states, **options):
+    config = SolverConfig.from_mapping(options)
+    return solve(DEFAULT_TASK, targets_from_states(states, config), config)
 
 
-def offline_reward(states, **options):
-    task = DEFAULT_TASK
-    result = irl_msd(task.dynamics(), task.initial_mean, task.initial_cov,
-                     estimate_targets(states), MsdOptions(**options))
-    return result
+def assert_same_reward(got, want):
+    scale = np.abs(want.state_linear).max()
+    np.testing.assert_allclose(got.state_linear, want.state_linear, rtol=1e-5,
+                               atol=1e-6 * scale)
+    np.testing.assert_allclose(got.reward.M, want.reward.M, rtol=1e-5,
+                               atol=1e-6 * np.abs(want.reward.M).max())
 
 
 def test_demonstrator_inference_controller(graph):
     from irl_msd_ros.nodes.controller import ControllerNode
     from irl_msd_ros.nodes.demonstrator import DemonstratorNode
     from irl_msd_ros.nodes.inference import InferenceNode
-    inference = graph.add(InferenceNode, ignore_velocities=True)
+    inference = graph.add(InferenceNode, matching='positions', **LATE_JOINER)
     controller = graph.add(ControllerNode, rate=0.0, seed=1)
     demonstrator = graph.add(DemonstratorNode, num_demos=20, period=0.02, seed=3)
-    assert wait_for(lambda: inference.last_solved_count == 20 and not inference._dirty and
-                    controller.policy is not None)
+    update = inference.wait_for_update(received=20)
+    assert update.demonstrations == 20 and update.result.converged
     # the online result is the offline result on the same demonstrations
     states = sample_demonstrations(make_expert(DEFAULT_TASK), 20, seed=3).states
-    offline = offline_reward(states, ignore_velocities=True)
-    assert wait_for(lambda: np.allclose(inference.last_result.state_linear,
-                                        offline.state_linear, rtol=1e-5,
-                                        atol=1e-6 * np.abs(offline.state_linear).max()), 20)
-    goals = extract_goals(inference.last_result.state_cost, inference.last_result.state_linear,
-                          DEFAULT_TASK.projection)
+    assert_same_reward(update.result, offline(states, matching='positions'))
     for step, true in TRUE_GOALS.items():
-        assert np.linalg.norm(goals.goals_task[step - 1] - true) / np.linalg.norm(true) < 0.05
-    # the controller's executed mean reaches the goals
-    assert wait_for(lambda: np.allclose(controller.policy.k,
-                                        _policy_of(inference.last_result.reward).k), 20)
+        assert np.linalg.norm(update.goals.goals_task[step - 1] - true) / \
+            np.linalg.norm(true) < 0.05
+    assert set(TRUE_GOALS) <= set(update.goals.critical_steps)
+    # the controller runs the policy of that reward, and its planned mean reaches the goals
+    graph.wait(lambda: controller.last_reward_matrices is not None and np.array_equal(
+        controller.last_reward_matrices, update.result.reward.M), 20, 'the controller')
     mean = DEFAULT_TASK.task_positions(controller.planned_marginals.mean)
     for step, true in TRUE_GOALS.items():
         assert np.linalg.norm(mean[step - 1] - true) / np.linalg.norm(true) < 0.05
-    assert wait_for(lambda: controller.episodes >= 3)
+    graph.wait(lambda: controller.episodes >= 3, 30, 'three controller episodes')
     assert demonstrator.published == 20
-
-
-def _policy_of(reward):
-    from irl_msd_ros.core.lqg import hard_backward_pass
-    return hard_backward_pass(DEFAULT_TASK.dynamics(), reward).policy
 
 
 def test_bad_messages_do_not_change_the_result(graph):
     from irl_msd_ros.nodes.inference import InferenceNode
-    from irl_msd_ros.nodes.inference import latched
     from trajectory_msgs.msg import JointTrajectory
     inference = graph.add(InferenceNode)
     probe = graph.probe('probe')
     publisher = probe.create_publisher(JointTrajectory, 'demonstrations', latched(1000))
     demos = sample_demonstrations(make_expert(DEFAULT_TASK), 6, seed=8)
-    assert wait_for(lambda: publisher.get_subscription_count() > 0, 10)
+    graph.wait(lambda: publisher.get_subscription_count() > 0, 10, 'matching')
     bad = 0
     for i, (s, a) in enumerate(zip(demos.states, demos.actions)):
         publisher.publish(demonstration_to_msg(s, a, 0.1, i))
@@ -163,25 +116,22 @@ def test_bad_messages_do_not_change_the_result(graph):
                 message.points[7].time_from_start = message.points[2].time_from_start
             publisher.publish(message)
             bad += 1
-    assert wait_for(lambda: inference.last_solved_count == 6 and inference.rejected == bad)
-    offline = offline_reward(demos.states)
-    assert wait_for(lambda: np.allclose(inference.last_result.state_linear,
-                                        offline.state_linear, rtol=1e-5,
-                                        atol=1e-6 * np.abs(offline.state_linear).max()), 20)
+    update = inference.wait_for_update(received=6)
+    graph.wait(lambda: inference.rejected == bad, 20, 'every bad message rejected')
+    assert update.demonstrations == 6 and inference.received == 6
+    assert_same_reward(inference.latest.result, offline(demos.states))
 
 
 def test_keeps_up_with_100_hz(graph):
     from irl_msd_ros.nodes.demonstrator import DemonstratorNode
     from irl_msd_ros.nodes.inference import InferenceNode
-    inference = graph.add(InferenceNode, ignore_velocities=True)
+    inference = graph.add(InferenceNode, matching='positions', **LATE_JOINER)
     graph.add(DemonstratorNode, num_demos=60, period=0.01, seed=4)
-    assert wait_for(lambda: inference.received == 60, 60)
-    assert wait_for(lambda: inference.last_solved_count == 60, 30)
+    update = inference.wait_for_update(received=60, timeout=90)
+    # updates coalesce: fewer solves than demonstrations, the last one on all 60
+    assert update.demonstrations == 60 and update.number <= 60
     states = sample_demonstrations(make_expert(DEFAULT_TASK), 60, seed=4).states
-    offline = offline_reward(states, ignore_velocities=True)
-    assert wait_for(lambda: np.allclose(inference.last_result.state_linear,
-                                        offline.state_linear, rtol=1e-5,
-                                        atol=1e-6 * np.abs(offline.state_linear).max()), 20)
+    assert_same_reward(update.result, offline(states, matching='positions'))
 
 
 def test_record_then_replay_gives_the_same_reward(tmp_path):
@@ -190,28 +140,20 @@ def test_record_then_replay_gives_the_same_reward(tmp_path):
     from irl_msd_ros.nodes.player import PlayerNode
     from irl_msd_ros.nodes.recorder import RecorderNode
     bag = tmp_path / 'live'
-    live = Graph()
-    try:
+    with new_graph() as live:
         recorder = live.add(RecorderNode, output=str(bag),
                             topics=['demonstrations', 'learned_reward'])
-        inference = live.add(InferenceNode, ignore_velocities=True)
+        inference = live.add(InferenceNode, matching='positions', **LATE_JOINER)
         live.add(DemonstratorNode, num_demos=10, period=0.02, seed=5)
-        assert wait_for(lambda: inference.last_solved_count == 10 and not inference._dirty)
-        assert wait_for(lambda: recorder.writer.message_count >= 11, 20)
-        live_reward = inference.last_reward_matrices
-    finally:
-        live.close()
-    replay = Graph()
-    try:
-        fresh = replay.add(InferenceNode, ignore_velocities=True)
+        live_update = inference.wait_for_update(received=10)
+        live.wait(lambda: recorder.writer.topic_count('/demonstrations') == 10 and
+                  recorder.writer.topic_count('/learned_reward') >= 1, 20, 'the recording')
+    with new_graph() as replay:
+        fresh = replay.add(InferenceNode, matching='positions', **LATE_JOINER)
         player = replay.add(PlayerNode, bag=str(bag), rate=0.0, topics=['/demonstrations'])
-        assert wait_for(lambda: player.done)
-        assert wait_for(lambda: fresh.last_solved_count == 10 and not fresh._dirty)
-        assert wait_for(lambda: np.allclose(fresh.last_reward_matrices, live_reward,
-                                            rtol=1e-5, atol=1e-6 * np.abs(live_reward).max()),
-                        20)
-    finally:
-        replay.close()
+        assert player.wait_done(30)
+        update = fresh.wait_for_update(received=10)
+        assert_same_reward(update.result, live_update.result)
 
 
 def test_reset_service_and_parameter_validation(graph):
@@ -223,27 +165,38 @@ def test_reset_service_and_parameter_validation(graph):
     result = inference.set_parameters([Parameter('min_demos', value=1)])[0]
     assert not result.successful
     assert inference.set_parameters([Parameter('sigma0_sq', value=1e3)])[0].successful
-    assert inference._options.sigma0_sq == 1e3
+    assert inference.config.sigma0_sq == 1e3
     probe = graph.probe('probe_reset')
     client = probe.create_client(Trigger, '/inference/reset')
     assert client.wait_for_service(timeout_sec=10)
     future = client.call_async(Trigger.Request())
-    assert wait_for(future.done, 10)
+    graph.wait(future.done, 10, 'the reset service')
     assert future.result().success and inference._estimator.count == 0
+
+
+def test_parameter_changes_are_atomic(graph):
+    """One invalid value in a batch rejects the whole batch: nothing changes."""
+    from irl_msd_ros.nodes.inference import InferenceNode
+    inference = graph.add(InferenceNode)
+    before = inference.config
+    results = inference.set_parameters_atomically([Parameter('sigma0_sq', value=5.0),
+                                                   Parameter('tolerance', value=-1.0)])
+    assert not results.successful and 'tolerance' in results.reason
+    assert inference.config == before
+    assert inference.get_parameter('sigma0_sq').value == before.sigma0_sq
 
 
 def test_controller_rejects_wrong_sizes_and_keeps_its_policy(graph):
     from irl_msd_ros.conversions import array_to_multiarray, reward_to_msg
     from irl_msd_ros.nodes.controller import ControllerNode
-    from irl_msd_ros.nodes.inference import latched
     from std_msgs.msg import Float64MultiArray
     controller = graph.add(ControllerNode, rate=0.0)
     probe = graph.probe('probe_controller')
     publisher = probe.create_publisher(Float64MultiArray, 'learned_reward', latched())
-    assert wait_for(lambda: publisher.get_subscription_count() > 0, 10)
+    graph.wait(lambda: publisher.get_subscription_count() > 0, 10, 'matching')
     good = DEFAULT_TASK.true_reward().M
     publisher.publish(reward_to_msg(good))
-    assert wait_for(lambda: controller.policy is not None)
+    graph.wait(lambda: controller.policy is not None, 20, 'a policy')
     kept = controller.policy
     nan = good.copy()
     nan[3, 0, 0] = np.nan
@@ -254,7 +207,7 @@ def test_controller_rejects_wrong_sizes_and_keeps_its_policy(graph):
     # learned_reward keeps the latest message only: send one at a time
     for count, message in enumerate(bad, start=1):
         publisher.publish(message)
-        assert wait_for(lambda: controller.rejected == count, 10)
+        graph.wait(lambda: controller.rejected == count, 10, f'rejection {count}')
     assert controller.policy is kept
 
 
@@ -264,36 +217,23 @@ def test_two_namespaces_do_not_interfere(graph):
     counts = {'robot1': 4, 'robot2': 7}
     inference = {}
     for namespace, count in counts.items():
-        node = InferenceNode(context=graph.context, namespace=namespace)
-        graph.nodes.append(node)
-        graph.executor.add_node(node)
-        inference[namespace] = node
-        demonstrator = DemonstratorNode(
-            context=graph.context, namespace=namespace,
-            parameter_overrides=[Parameter('num_demos', value=count),
-                                 Parameter('period', value=0.02),
-                                 Parameter('seed', value=count)])
-        graph.nodes.append(demonstrator)
-        graph.executor.add_node(demonstrator)
+        inference[namespace] = graph.add(InferenceNode, namespace=namespace, **LATE_JOINER)
+        graph.add(DemonstratorNode, namespace=namespace, num_demos=count, period=0.02,
+                  seed=count)
     for namespace, count in counts.items():
-        assert wait_for(lambda: inference[namespace].last_solved_count == count)
+        assert inference[namespace].wait_for_update(received=count).demonstrations == count
     time.sleep(0.5)
     for namespace, count in counts.items():
         assert inference[namespace].received == count
 
 
 def test_restarted_inference_rebuilds_the_same_result(graph):
-    """Demonstrations are transient_local: a restarted node gets them all again."""
+    """The demonstrator's history is transient_local: a restarted node gets it all again."""
     from irl_msd_ros.nodes.demonstrator import DemonstratorNode
     from irl_msd_ros.nodes.inference import InferenceNode
-    first = graph.add(InferenceNode, ignore_velocities=True)
+    first = graph.add(InferenceNode, matching='positions', **LATE_JOINER)
     graph.add(DemonstratorNode, num_demos=8, period=0.02, seed=6)
-    assert wait_for(lambda: first.last_solved_count == 8 and not first._dirty)
-    reward = first.last_reward_matrices
-    graph.executor.remove_node(first)
-    graph.nodes.remove(first)
-    first.destroy_node()
-    second = graph.add(InferenceNode, ignore_velocities=True)
-    assert wait_for(lambda: second.last_solved_count == 8 and not second._dirty)
-    assert wait_for(lambda: np.allclose(second.last_reward_matrices, reward, rtol=1e-5,
-                                        atol=1e-6 * np.abs(reward).max()), 20)
+    reward = first.wait_for_update(received=8).result
+    graph.remove(first)
+    second = graph.add(InferenceNode, matching='positions', **LATE_JOINER)
+    assert_same_reward(second.wait_for_update(received=8).result, reward)

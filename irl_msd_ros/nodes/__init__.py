@@ -11,16 +11,74 @@
 # WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
 # See the License for the specific language governing permissions and
 # limitations under the License.
-"""The ROS 2 nodes of irl_msd_ros: thin adapters between topics and the core."""
+"""
+The ROS 2 nodes of irl_msd_ros: thin adapters between topics and the core.
 
-from rcl_interfaces.msg import ParameterDescriptor
+What every node shares lives here: declaring parameters from
+:class:`~irl_msd_ros.core.options.Parameter` tables (description, range and allowed values
+in the descriptor, so ``ros2 param describe`` shows them), validating a whole set of
+values with the same code at start-up and on ``ros2 param set``, and the ``main()``
+skeleton (configuration errors: one line on stderr and exit status 2).
+"""
+
+import sys
+
+from irl_msd_ros.core.options import Parameter
+from rcl_interfaces.msg import (
+    FloatingPointRange, IntegerRange, ParameterDescriptor, SetParametersResult)
+
+CONFIGURATION_ERROR = 2
+"""Exit status of a node whose configuration is invalid."""
 
 
-def declare(node, name: str, default, description: str, *, read_only: bool = True):
-    """Declare a parameter with its description and return its value."""
-    return node.declare_parameter(
-        name, default, ParameterDescriptor(description=description,
-                                           read_only=read_only)).value
+class ConfigurationError(ValueError):
+    """A node's parameters or files are invalid (printed on one line, exit status 2)."""
+
+
+def descriptor(parameter: Parameter, *, read_only: bool = False) -> ParameterDescriptor:
+    """Return the ROS parameter descriptor of an option: description, range, choices."""
+    description = ParameterDescriptor(description=parameter.help_text(), read_only=read_only)
+    if parameter.choices:
+        description.additional_constraints = 'one of: ' + ', '.join(
+            repr(c) for c in parameter.choices)
+    if parameter.kind is float and parameter.low is not None and parameter.high is not None:
+        description.floating_point_range = [FloatingPointRange(
+            from_value=float(parameter.low), to_value=float(parameter.high), step=0.0)]
+        if parameter.low_open:
+            description.additional_constraints = f'must be {parameter.range_text()}'
+    elif parameter.kind is int and parameter.low is not None and parameter.high is not None:
+        description.integer_range = [IntegerRange(
+            from_value=int(parameter.low), to_value=int(parameter.high), step=1)]
+    return description
+
+
+def declare_all(node, parameters, *, read_only=()) -> dict:
+    """Declare ``parameters`` on ``node``; return their values by name."""
+    values = {}
+    for parameter in parameters:
+        values[parameter.name] = node.declare_parameter(
+            parameter.name, parameter.default,
+            descriptor(parameter, read_only=parameter.name in read_only)).value
+    return values
+
+
+def checked(parameters, values: dict) -> dict:
+    """
+    ``values`` checked against their :class:`Parameter` entries.
+
+    :raises ConfigurationError: naming the first invalid parameter.
+    """
+    table = {p.name: p for p in parameters}
+    try:
+        return {name: table[name].coerce(value) if name in table else value
+                for name, value in values.items()}
+    except ValueError as error:
+        raise ConfigurationError(str(error)) from None
+
+
+def rejection(error: Exception) -> SetParametersResult:
+    """Return the answer to a ``set_parameters`` request that changes nothing."""
+    return SetParametersResult(successful=False, reason=str(error))
 
 
 def spin(node, executor=None) -> None:
@@ -47,32 +105,50 @@ def spin(node, executor=None) -> None:
             raise
 
 
-def run(name: str, make_node, args=None, *, executor=None, errors=(), spin_node=None) -> None:
+def run(name: str, make_node, args=None, *, executor=None, spin_node=None) -> int:
     """
-    The ``main()`` of every node: init, construct, spin until shutdown, destroy, shut down.
+    Return the ``main()`` of every node: init, construct, spin until shutdown, destroy, shut down.
 
     :param name: printed before a configuration error.
-    :param make_node: builds the node (after ``rclpy.init``).
+    :param make_node: builds the node (after ``rclpy.init``); raises
+        :class:`ConfigurationError` (or ``ValueError``) when its configuration is invalid.
     :param executor: a factory for the executor (called after ``rclpy.init``); default
         the global single-threaded one.
-    :param errors: exception types that mean "bad configuration": printed on one line.
     :param spin_node: replaces :func:`spin` (the player stops when it is done).
+    :return: the process exit status: 0, or :data:`CONFIGURATION_ERROR`.
     """
     import rclpy
     from rclpy.executors import ExternalShutdownException
     rclpy.init(args=args)
     node = None
+    status = 0
+    spinner = None
     try:
-        node = make_node()
+        try:
+            node = make_node()
+        except ValueError as error:
+            # a configuration error: one line, no traceback (the node never started)
+            print(f'{name}: error: {error}', file=sys.stderr, flush=True)
+            return CONFIGURATION_ERROR
+        spinner = executor() if executor is not None else None
         if spin_node is not None:
             spin_node(node)
         else:
-            spin(node, executor() if executor is not None else None)
+            spin(node, spinner)
     except (KeyboardInterrupt, ExternalShutdownException):
         pass
-    except errors as error:
-        print(f'{name}: error: {error}')
     finally:
+        if spinner is not None:
+            if node is not None:
+                spinner.remove_node(node)
+            spinner.shutdown(timeout_sec=5)
         if node is not None:
             node.destroy_node()
         rclpy.try_shutdown()
+    return status
+
+
+def exit_with(status: int) -> None:
+    """End a console script with ``status`` (0 returns normally)."""
+    if status:
+        sys.exit(status)

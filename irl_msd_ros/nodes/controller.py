@@ -17,24 +17,36 @@ Controller node: executes the optimal LQG policy of the learned reward.
 Subscribes ``learned_reward`` (``std_msgs/msg/Float64MultiArray``, ``r_t = -z'M_t z``);
 computes the deterministic optimal controller and runs it on the simulated plant of its
 ``task_file`` (dynamics, noise, ``seed``).  Publishes ``joint_states`` every step (at
-``rate`` Hz; 0 = as fast as possible), ``executed_trajectory`` (``JointTrajectory``) per
-episode and ``expected_reward`` (``std_msgs/msg/Float64``, closed form under the learned
-reward).  A reward of another horizon or size is rejected and the last good policy kept.
+``rate`` Hz; 0 = as fast as the executor runs, one step per wake-up of a guard
+condition, no polling timer), ``executed_trajectory`` (``JointTrajectory``) per episode
+and ``expected_reward`` (``std_msgs/msg/Float64``, closed form under the learned reward).
+A reward of another horizon or size is rejected and the last good policy kept; an empty
+(invalidated) reward, published after the inference node's ``~/reset``, stops the
+controller until the next reward.
 """
 
 from irl_msd_ros.conversions import (
-    demonstration_to_msg, float64, joint_state, msg_to_reward_matrices)
+    demonstration_to_msg, float64, is_invalidated, joint_state, msg_to_reward_matrices)
+from irl_msd_ros.core.containers import QuadraticReward
 from irl_msd_ros.core.expert import make_expert, psd_factor
 from irl_msd_ros.core.lqg import expected_rewards, hard_backward_pass, state_marginals
+from irl_msd_ros.core.options import Parameter
 from irl_msd_ros.core.task import resolve_task
-from irl_msd_ros.core.types import QuadraticReward
-from irl_msd_ros.nodes import declare, run
-from irl_msd_ros.nodes.inference import latched
+from irl_msd_ros.nodes import checked, ConfigurationError, declare_all, exit_with, run
+from irl_msd_ros.qos import latched, stream
 import numpy as np
 from rclpy.node import Node
 from sensor_msgs.msg import JointState
 from std_msgs.msg import Float64, Float64MultiArray
 from trajectory_msgs.msg import JointTrajectory
+
+PARAMETERS = (
+    Parameter('task_file', '', "Task file (dynamics and noise of the plant); '' = the "
+              'built-in default task'),
+    Parameter('seed', 0, 'Seed of the plant noise', low=0, high=2**63 - 1),
+    Parameter('rate', 10.0, 'Control steps per second; 0 = as fast as possible', low=0.0,
+              high=1e6),
+)
 
 
 class ControllerNode(Node):
@@ -42,17 +54,15 @@ class ControllerNode(Node):
 
     def __init__(self, **kwargs):
         super().__init__('controller', **kwargs)
-
-        task_file = declare(self, 'task_file', '', "Task file (dynamics and noise of the plant); "
-                            "'' = the built-in default task")
-        seed = int(declare(self, 'seed', 0, 'Seed of the plant noise'))
-        rate = float(declare(self, 'rate', 10.0,
-                             'Control steps per second; 0 = as fast as possible'))
-        if rate < 0:
-            raise ValueError('rate must be >= 0')
-        self.task = resolve_task(task_file)
+        values = checked(PARAMETERS, declare_all(
+            self, PARAMETERS, read_only=tuple(p.name for p in PARAMETERS)))
+        try:
+            self.task = resolve_task(values['task_file'])
+        except ValueError as error:
+            raise ConfigurationError(f'task_file: {error}') from None
+        rate = values['rate']
         self._dynamics = self.task.dynamics()
-        self._rng = np.random.default_rng(seed)
+        self._rng = np.random.default_rng(values['seed'])
         self._noise = psd_factor(self._dynamics.noise)
         self.policy = None
         self.planned_marginals = None
@@ -62,18 +72,26 @@ class ControllerNode(Node):
         self.rejected = 0
         self._expert_value = make_expert(self.task).expected_reward \
             if self.task.via_points else None
-        self._joint_pub = self.create_publisher(JointState, 'joint_states', 10)
+        self._joint_pub = self.create_publisher(JointState, 'joint_states', stream())
         self._trajectory_pub = self.create_publisher(JointTrajectory, 'executed_trajectory',
                                                      latched(10))
         self._reward_pub = self.create_publisher(Float64, 'expected_reward', latched())
         self.create_subscription(Float64MultiArray, 'learned_reward', self._on_reward,
                                  latched())
         self._start_episode()
-        self.create_timer(1.0 / rate if rate > 0 else 1e-4, self._step)
+        if rate > 0:
+            self.create_timer(1.0 / rate, self._step)
+            self._next = None
+        else:
+            self._next = self.create_guard_condition(self._step_and_continue)
         self.get_logger().info(f'controller ready: T={self.task.horizon}, '
-                               f'{self.task.joints} joints, rate {rate} Hz')
+                               f'{self.task.joints} joints, rate {rate or "max"} Hz')
 
     def _on_reward(self, message: Float64MultiArray) -> None:
+        if is_invalidated(message):
+            self.policy = None
+            self.get_logger().info('learned_reward invalidated (inference reset): stopped')
+            return
         T, n, m = self.task.horizon, self.task.n_state, self.task.joints
         try:
             M = msg_to_reward_matrices(message, horizon=T, size=n + m + 1)
@@ -86,6 +104,7 @@ class ControllerNode(Node):
             return
         marginals = state_marginals(self._dynamics, policy, self.task.initial_mean,
                                     self.task.initial_cov)
+        starting = self.policy is None
         self.policy, self.planned_marginals = policy, marginals
         self.last_reward_matrices = M
         self.expected_learned = float(expected_rewards(reward, marginals, policy).sum())
@@ -96,6 +115,8 @@ class ControllerNode(Node):
                                                 policy).sum())
             line += f', expected true reward {true_value:.2f} (expert {self._expert_value:.2f})'
         self.get_logger().info(line)
+        if starting and self._next is not None:
+            self._next.trigger()
 
     def _start_episode(self) -> None:
         task = self.task
@@ -104,12 +125,18 @@ class ControllerNode(Node):
         self._states = [task.initial_mean + std * self._rng.standard_normal(task.n_state)]
         self._actions = []
 
+    def _step_and_continue(self) -> None:
+        self._step()
+        if self.policy is not None:
+            self._next.trigger()
+
     def _step(self) -> None:
-        if self.policy is None:
+        policy = self.policy
+        if policy is None:
             return
         task, t = self.task, self._t
         s = self._states[-1]
-        a = self.policy.K[t] @ s + self.policy.k[t]
+        a = policy.K[t] @ s + policy.k[t]
         noise = self._noise @ self._rng.standard_normal(task.n_state)
         s = self._dynamics.A @ s + self._dynamics.B @ a + self._dynamics.b + noise
         self._actions.append(a)
@@ -125,7 +152,7 @@ class ControllerNode(Node):
 
 
 def main(args=None):
-    run('controller', ControllerNode, args)
+    exit_with(run('controller', ControllerNode, args))
 
 
 if __name__ == '__main__':

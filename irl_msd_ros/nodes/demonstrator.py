@@ -15,23 +15,36 @@
 Demonstrator node: an expert acting optimally on a hidden via-point reward.
 
 Publishes ``demonstrations`` (``trajectory_msgs/msg/JointTrajectory``, one message per
-demonstration, reliable + transient_local with a depth of at least ``num_demos``) every
+demonstration, reliable + transient_local with a history of at least ``num_demos``) every
 ``period`` seconds; with ``stream_joint_states`` it also plays each demonstration on
-``joint_states`` (``sensor_msgs/msg/JointState``) at 1/dt.  Demonstration ``i`` is the
-same as demonstration ``i`` of ``irl-msd simulate --seed`` with the same seed.
+``demonstrated_joint_states`` (``sensor_msgs/msg/JointState``) at 1/dt (the controller
+owns ``joint_states``).  Demonstration ``i`` is the same as demonstration ``i`` of
+``irl-msd simulate --seed`` with the same seed.
 """
 
 from collections import deque
 
 from irl_msd_ros.conversions import demonstration_to_msg, joint_state
 from irl_msd_ros.core.expert import make_expert, simulate
+from irl_msd_ros.core.options import Parameter
 from irl_msd_ros.core.task import resolve_task
-from irl_msd_ros.nodes import declare, run
-from irl_msd_ros.nodes.inference import latched
+from irl_msd_ros.nodes import checked, ConfigurationError, declare_all, exit_with, run
+from irl_msd_ros.qos import demonstrations_publisher, stream
 import numpy as np
 from rclpy.node import Node
 from sensor_msgs.msg import JointState
 from trajectory_msgs.msg import JointTrajectory
+
+PARAMETERS = (
+    Parameter('task_file', '', "Task file with via points; '' = the built-in default task"),
+    Parameter('num_demos', 7, 'Demonstrations to publish (per loop)', low=1, high=1_000_000),
+    Parameter('period', 0.2, 'Seconds between demonstrations', low=0.0, low_open=True,
+              high=3600.0),
+    Parameter('seed', 0, 'Random seed of the demonstrations', low=0, high=2**63 - 1),
+    Parameter('loop', False, 'Keep publishing new demonstrations'),
+    Parameter('stream_joint_states', False,
+              'Also play each demonstration on demonstrated_joint_states at 1/dt'),
+)
 
 
 class DemonstratorNode(Node):
@@ -39,29 +52,29 @@ class DemonstratorNode(Node):
 
     def __init__(self, **kwargs):
         super().__init__('demonstrator', **kwargs)
-
-        task_file = declare(self, 'task_file', '', "Task file; '' = the built-in default task")
-        self.num_demos = int(declare(self, 'num_demos', 7, 'Demonstrations to publish (per loop)'))
-        period = float(declare(self, 'period', 0.2, 'Seconds between demonstrations'))
-        seed = int(declare(self, 'seed', 0, 'Random seed of the demonstrations'))
-        self.loop = bool(declare(self, 'loop', False, 'Keep publishing new demonstrations'))
-        self.stream = bool(declare(self, 'stream_joint_states', False,
-                                   'Also play each demonstration on joint_states at 1/dt'))
-        if self.num_demos < 1 or period <= 0:
-            raise ValueError('num_demos must be >= 1 and period > 0')
-        self.task = resolve_task(task_file)
-        self.expert = make_expert(self.task)
-        self._rng = np.random.default_rng(seed)
+        values = checked(PARAMETERS, declare_all(
+            self, PARAMETERS, read_only=tuple(p.name for p in PARAMETERS)))
+        self.num_demos = values['num_demos']
+        self.loop = values['loop']
+        self.stream = values['stream_joint_states']
+        try:
+            self.task = resolve_task(values['task_file'])
+            self.expert = make_expert(self.task)
+        except ValueError as error:
+            raise ConfigurationError(f'task_file: {error}') from None
+        self._rng = np.random.default_rng(values['seed'])
         self.published = 0
         self._pub = self.create_publisher(JointTrajectory, 'demonstrations',
-                                          latched(max(self.num_demos, 1000)))
-        self._timer = self.create_timer(period, self._publish_next)
+                                          demonstrations_publisher(self.num_demos))
+        self._timer = self.create_timer(values['period'], self._publish_next)
         self._stream_queue = deque()
         if self.stream:
-            self._joint_pub = self.create_publisher(JointState, 'joint_states', 10)
+            self._joint_pub = self.create_publisher(JointState, 'demonstrated_joint_states',
+                                                    stream())
             self.create_timer(self.task.dt, self._stream_step)
         self.get_logger().info(f'demonstrator: {self.num_demos} demonstrations every '
-                               f'{period} s (seed {seed}, loop {self.loop})')
+                               f'{values["period"]} s (seed {values["seed"]}, loop '
+                               f'{self.loop})')
 
     def _publish_next(self) -> None:
         if self.published >= self.num_demos and not self.loop:
@@ -86,7 +99,7 @@ class DemonstratorNode(Node):
 
 
 def main(args=None):
-    run('demonstrator', DemonstratorNode, args)
+    exit_with(run('demonstrator', DemonstratorNode, args))
 
 
 if __name__ == '__main__':

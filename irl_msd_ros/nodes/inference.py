@@ -14,45 +14,86 @@
 """
 Inference node: buffers demonstrations and runs IRL-MSD online.
 
-Subscribes ``demonstrations`` (``trajectory_msgs/msg/JointTrajectory``); publishes
-``learned_reward``, ``learned_goals``, ``goal_weights`` (``std_msgs/msg/Float64MultiArray``)
-and ``goal_markers`` (``visualization_msgs/msg/MarkerArray``), all reliable and
-transient_local.  Each demonstration updates the per-step Gaussians incrementally (a ring
-buffer of ``max_demos``); once ``min_demos`` are in, the solver runs warm-started to
-convergence in its own callback group, so demonstrations keep arriving while it works.
-Service ``~/reset`` (``std_srvs/srv/Trigger``) clears the buffer.
+Subscribes ``demonstrations`` (``trajectory_msgs/msg/JointTrajectory``; reliable, volatile
+by default so that any publisher matches: ``demonstrations_durability``).  Publishes, all
+reliable + transient_local and each tied to its update by a leading ``'update <n>'``
+dimension or text: ``learned_reward``, ``learned_goals``, ``goal_weights``
+(``std_msgs/msg/Float64MultiArray``), ``goal_markers`` (``visualization_msgs/msg/
+MarkerArray``) and its state on ``/diagnostics`` (``diagnostic_msgs/msg/DiagnosticArray``).
+
+Each demonstration updates the per-step Gaussians incrementally (a ring buffer of
+``max_demos``) and triggers a guard condition; the solver, in its own callback group on a
+multi-threaded executor, runs warm-started to convergence, so demonstrations keep
+arriving while it works and those that arrive during a solve are merged into the next
+update.  Service ``~/reset`` (``std_srvs/srv/Trigger``) clears the buffer and publishes
+empty results ("no current reward").  The solver options are the ones of
+:mod:`irl_msd_ros.core.options`, declared with their descriptions and ranges; a change is
+validated as a whole (a rejected set changes nothing) and triggers a new solve.
 """
 
 from collections import deque
+from dataclasses import dataclass
 import threading
 import time
 
+from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus
 from irl_msd_ros.conversions import (
-    array_to_multiarray, GOAL_LABELS, goal_markers, msg_to_demonstration, reward_to_msg)
-from irl_msd_ros.core.extraction import extract_goals
-from irl_msd_ros.core.irl_msd import irl_msd, METHODS, MsdOptions, STEP_RULES
+    array_to_multiarray, GOAL_LABELS, goal_markers, inference_diagnostics, invalidated_reward,
+    msg_to_demonstration, reward_to_msg, WEIGHT_LABELS)
+from irl_msd_ros.core.extraction import Goals
+from irl_msd_ros.core.inference import solve, summarize
+from irl_msd_ros.core.options import Parameter, PARAMETERS, SolverConfig
+from irl_msd_ros.core.results import SolverResult
 from irl_msd_ros.core.targets import TargetEstimator
 from irl_msd_ros.core.task import resolve_task
-from irl_msd_ros.nodes import declare as declare_parameter, run
+from irl_msd_ros.nodes import checked, ConfigurationError, declare_all, exit_with, rejection, run
+from irl_msd_ros.qos import demonstrations_subscription, DURABILITIES, latched
+import numpy as np
+from rcl_interfaces.msg import SetParametersResult
 from rclpy.callback_groups import MutuallyExclusiveCallbackGroup
 from rclpy.executors import MultiThreadedExecutor
 from rclpy.node import Node
-from rcl_interfaces.msg import SetParametersResult
-from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
 from std_msgs.msg import Float64MultiArray
 from std_srvs.srv import Trigger
 from trajectory_msgs.msg import JointTrajectory
 from visualization_msgs.msg import MarkerArray
 
-SOLVER_PARAMETERS = ('method', 'sigma0_sq', 'alpha', 'ignore_velocities', 'step', 'damping',
-                     'min_step', 'clip_floor', 'max_iterations', 'tolerance', 'shrinkage')
+NODE_PARAMETERS = (
+    Parameter('task_file', '', 'Task file (dynamics, noise, initial state, projection; its '
+              "via points are ignored); '' = the built-in default task"),
+    Parameter('min_demos', 2, 'Demonstrations needed before the first solve', low=2,
+              high=1_000_000),
+    Parameter('max_demos', 1000, 'Ring buffer size: older demonstrations are dropped',
+              low=2, high=1_000_000),
+    Parameter('demonstrations_durability', 'volatile', 'Durability requested on '
+              'demonstrations: volatile matches every publisher; transient_local also '
+              'receives the history of transient_local publishers that started earlier, '
+              'but refuses volatile ones', choices=tuple(DURABILITIES)),
+    Parameter('frame_id', 'world', 'Frame of goal_markers'),
+    Parameter('diagnostics_period', 1.0, 'Seconds between diagnostics when nothing '
+              'changes', low=0.0, low_open=True, high=3600.0),
+)
+"""The node's own parameters (the solver options come from ``PARAMETERS``)."""
+READ_ONLY = ('task_file', 'demonstrations_durability', 'diagnostics_period')
+LEVELS = {'ok': DiagnosticStatus.OK, 'warn': DiagnosticStatus.WARN,
+          'error': DiagnosticStatus.ERROR}
 
 
-def latched(depth: int = 1) -> QoSProfile:
-    """Reliable, transient_local: a node started later still gets the latest state."""
-    return QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=depth,
-                      reliability=ReliabilityPolicy.RELIABLE,
-                      durability=DurabilityPolicy.TRANSIENT_LOCAL)
+@dataclass(frozen=True)
+class Update:
+    """One published update of the node (what its outputs of this number are)."""
+
+    number: int
+    """The update number in the outputs' layout and in the diagnostics."""
+    demonstrations: int
+    """Demonstrations in the buffer behind it."""
+    received: int
+    """Demonstrations received in all (valid ones) when its statistics were taken."""
+    result: SolverResult
+    goals: Goals
+    solve_seconds: float
+    published_at: float
+    """``time.perf_counter()`` right after the outputs were published."""
 
 
 class InferenceNode(Node):
@@ -60,118 +101,124 @@ class InferenceNode(Node):
 
     def __init__(self, **kwargs):
         super().__init__('inference', **kwargs)
-
-        def declare(name, default, description, read_only=False):
-            return declare_parameter(self, name, default, description, read_only=read_only)
-
-        task_file = declare('task_file', '', 'Task file (dynamics, noise, initial state, '
-                            "projection; its via points are ignored); '' = the default task",
-                            read_only=True)
-        declare('method', 'msd-reg', 'msd-reg or msd-acl')
-        declare('sigma0_sq', 1e4, 'Variance of the reference policy q0 = N(0, sigma0^2 I)')
-        declare('alpha', 1.0, 'Weight of the policy KL')
-        declare('ignore_velocities', False, 'Match position marginals only (eq. 4.8)')
-        declare('step', '', "Step rule: anderson, adaptive, fixed or literal ('' = anderson "
-                'for msd-reg, literal for msd-acl)')
-        declare('damping', 0.05, 'Step of the fixed rule, in (0, 1]')
-        declare('min_step', 0.01, 'Adaptive rule: below this step take a damped fallback step')
-        declare('clip_floor', 1e-9, 'Eigenvalue floor of the state cost, relative to the '
-                'largest target precision')
-        declare('max_iterations', 1000, 'Iteration limit of one solve')
-        declare('tolerance', 1e-8, 'Convergence tolerance of the solver')
-        declare('shrinkage', 'oas', "Covariance shrinkage: 'oas', 'none' or a number in [0, 1]")
-        declare('min_demos', 2, 'Demonstrations needed before the first solve (>= 2)')
-        declare('max_demos', 1000, 'Ring buffer size: older demonstrations are dropped')
-        declare('frame_id', 'world', 'Frame of goal_markers')
+        own = checked(NODE_PARAMETERS, declare_all(self, NODE_PARAMETERS,
+                                                   read_only=READ_ONLY))
+        solver = declare_all(self, PARAMETERS)
         try:
-            self.task = resolve_task(task_file)
+            self.config = SolverConfig.from_mapping(solver)
+            self.task = resolve_task(own['task_file'])
         except ValueError as error:
-            raise ValueError(f'task_file: {error}') from None
-        self._options = self._solver_options({})
+            raise ConfigurationError(str(error)) from None
+        self._check_buffer_limits(own['min_demos'], own['max_demos'])
+        self._settings = own
         self._lock = threading.Lock()
+        self._updated = threading.Condition(self._lock)
         self._estimator = TargetEstimator(self.task.horizon, self.task.n_state)
         self._buffer = deque()
-        self._dirty = False
+        self._pending = False
         self._warm_start = None
-        self.received = 0
-        self.rejected = 0
-        self.solves = 0
-        self.last_result = None
-        self.last_reward_matrices = None
-        self.last_solved_count = 0
-        """Demonstrations (in the buffer) behind the last published reward."""
-        self.last_solved_received = 0
-        """Value of ``received`` when the last published reward's statistics were taken."""
-        self.last_solve_seconds = 0.0
-        self.publish_log = deque(maxlen=1000)
-        """``(time.perf_counter(), received, solve seconds)`` after each published update."""
-        self.last_iterations = 0
+        self._received = 0
+        self._rejected = 0
+        self._number = 0
+        self._latest: Update | None = None
+        self._status = ('warn', 'waiting for demonstrations')
         receive_group = MutuallyExclusiveCallbackGroup()
         solver_group = MutuallyExclusiveCallbackGroup()
-        depth = max(int(self.get_parameter('max_demos').value), 1000)
-        self.create_subscription(JointTrajectory, 'demonstrations', self._on_demonstration,
-                                 latched(depth), callback_group=receive_group)
+        self.create_subscription(
+            JointTrajectory, 'demonstrations', self._on_demonstration,
+            demonstrations_subscription(own['demonstrations_durability'], own['max_demos']),
+            callback_group=receive_group)
         self._reward_pub = self.create_publisher(Float64MultiArray, 'learned_reward', latched())
         self._goals_pub = self.create_publisher(Float64MultiArray, 'learned_goals', latched())
         self._weights_pub = self.create_publisher(Float64MultiArray, 'goal_weights', latched())
         self._markers_pub = self.create_publisher(MarkerArray, 'goal_markers', latched())
+        self._diagnostics_pub = self.create_publisher(DiagnosticArray, '/diagnostics', 10)
         self.create_service(Trigger, '~/reset', self._on_reset, callback_group=receive_group)
-        self.create_timer(0.002, self._solve_if_needed, callback_group=solver_group)
-        self.add_on_set_parameters_callback(self._on_set_parameters)
+        self._solve_request = self.create_guard_condition(self._solve,
+                                                          callback_group=solver_group)
+        self.create_timer(own['diagnostics_period'], self._publish_diagnostics,
+                          callback_group=receive_group)
+        self.add_on_set_parameters_callback(self._validate_parameters)
+        self.add_post_set_parameters_callback(self._apply_parameters)
         self.get_logger().info(
             f'inference ready: T={self.task.horizon}, {self.task.joints} joints, method '
-            f'{self._options.method}, sigma0^2={self._options.sigma0_sq}, min_demos='
-            f'{self.get_parameter("min_demos").value}')
+            f'{self.config.method} ({self.config.matching} matching, step '
+            f'{self.config.step_rule}), min_demos={own["min_demos"]}, demonstrations '
+            f'{own["demonstrations_durability"]}')
 
-    def _solver_options(self, overrides: dict) -> MsdOptions:
-        value = {name: overrides.get(name, self.get_parameter(name).value)
-                 for name in SOLVER_PARAMETERS}
-        if value['method'] not in METHODS:
-            raise ValueError(f"method must be one of {', '.join(METHODS)}")
-        if value['step'] not in ('',) + STEP_RULES:
-            raise ValueError(f"step must be '' or one of {', '.join(STEP_RULES)}")
-        shrinkage = value['shrinkage']
-        if shrinkage not in ('oas', 'none'):
-            try:
-                number = float(shrinkage)
-            except ValueError:
-                raise ValueError("shrinkage must be 'oas', 'none' or a number") from None
-            if not 0.0 <= number <= 1.0:
-                raise ValueError('shrinkage must be in [0, 1]')
-        self._shrinkage = shrinkage if shrinkage in ('oas', 'none') else float(shrinkage)
-        return MsdOptions(method=value['method'], sigma0_sq=float(value['sigma0_sq']),
-                          alpha=float(value['alpha']),
-                          ignore_velocities=bool(value['ignore_velocities']),
-                          step=value['step'] or ('anderson' if value['method'] == 'msd-reg'
-                                                 else None),
-                          damping=float(value['damping']),
-                          min_step=float(value['min_step']),
-                          clip_floor=float(value['clip_floor']),
-                          max_iterations=int(value['max_iterations']),
-                          tolerance=float(value['tolerance']))
+    # --- public state (tests, benchmarks, the demo) -------------------------------------
 
-    def _on_set_parameters(self, parameters) -> SetParametersResult:
-        overrides = {p.name: p.value for p in parameters}
+    @property
+    def received(self) -> int:
+        """Return the valid demonstrations received since the start (or the last reset)."""
+        return self._received
+
+    @property
+    def rejected(self) -> int:
+        """Demonstrations dropped as malformed."""
+        return self._rejected
+
+    @property
+    def latest(self) -> Update | None:
+        """Return the last published update (``None`` before the first or after a reset)."""
+        return self._latest
+
+    def wait_for_update(self, *, received: int | None = None, after: int = 0,
+                        timeout: float = 60.0) -> Update:
+        """
+        Block until an update numbered above ``after`` is published.
+
+        With ``received``, the update must include the first ``received`` demonstrations.
+
+        :raises TimeoutError: when it does not come within ``timeout`` seconds.
+        """
+        def ready():
+            latest = self._latest
+            return latest is not None and latest.number > after and (
+                received is None or latest.received >= received) and not self._pending
+        with self._updated:
+            if not self._updated.wait_for(ready, timeout):
+                raise TimeoutError(f'no update with {received} demonstrations within '
+                                   f'{timeout} s (latest: {self._latest and self._latest.number})')
+            return self._latest
+
+    # --- parameters ----------------------------------------------------------------------
+
+    @staticmethod
+    def _check_buffer_limits(min_demos: int, max_demos: int) -> None:
+        if min_demos > max_demos:
+            raise ConfigurationError(f'min_demos ({min_demos}) must not exceed max_demos '
+                                     f'({max_demos})')
+
+    def _proposed(self, parameters) -> tuple[SolverConfig, dict]:
+        """Return the configuration a parameter change would give (raises, changes nothing)."""
+        changes = {p.name: p.value for p in parameters}
+        solver = {k: v for k, v in changes.items() if k in self.config.to_mapping()}
+        own = dict(self._settings, **checked(
+            NODE_PARAMETERS, {k: v for k, v in changes.items() if k in self._settings}))
+        self._check_buffer_limits(own['min_demos'], own['max_demos'])
+        return SolverConfig.from_mapping(solver, base=self.config), own
+
+    def _validate_parameters(self, parameters) -> SetParametersResult:
         try:
-            if any(name in SOLVER_PARAMETERS for name in overrides):
-                options = self._solver_options(overrides)
-            else:
-                options = None
-            if 'min_demos' in overrides and int(overrides['min_demos']) < 2:
-                raise ValueError('min_demos must be at least 2')
-            if 'max_demos' in overrides and int(overrides['max_demos']) < 1:
-                raise ValueError('max_demos must be at least 1')
-        except (ValueError, TypeError) as error:
-            return SetParametersResult(successful=False, reason=str(error))
-        with self._lock:
-            if options is not None:
-                if options.ignore_velocities != self._options.ignore_velocities:
-                    self._warm_start = None
-                self._options = options
-            if 'max_demos' in overrides:
-                self._trim(int(overrides['max_demos']))
-            self._dirty = True
+            self._proposed(parameters)
+        except ValueError as error:
+            return rejection(error)
         return SetParametersResult(successful=True)
+
+    def _apply_parameters(self, parameters) -> None:
+        config, own = self._proposed(parameters)
+        with self._lock:
+            if config.matching != self.config.matching or \
+                    config.uses_exact_mean != self.config.uses_exact_mean:
+                self._warm_start = None
+            self.config, self._settings = config, own
+            self._trim(own['max_demos'])
+            self._pending = True
+        self.get_logger().info(f'parameters changed: {", ".join(p.name for p in parameters)}')
+        self._solve_request.trigger()
+
+    # --- demonstrations and reset --------------------------------------------------------
 
     def _trim(self, limit: int) -> None:
         while len(self._buffer) > limit:
@@ -182,77 +229,116 @@ class InferenceNode(Node):
             states, _ = msg_to_demonstration(message, joints=self.task.joints,
                                              horizon=self.task.horizon, dt=self.task.dt)
         except ValueError as error:
-            self.rejected += 1
+            self._rejected += 1
             self.get_logger().warning(f'demonstration dropped: {error}')
             return
         with self._lock:
             self._estimator.add(states)
             self._buffer.append(states)
-            self._trim(int(self.get_parameter('max_demos').value))
-            self.received += 1
-            self._dirty = True
+            self._trim(self._settings['max_demos'])
+            self._received += 1
+            self._pending = True
+        self._solve_request.trigger()
 
     def _on_reset(self, request, response):
-        with self._lock:
+        with self._updated:
             self._estimator.reset()
             self._buffer.clear()
             self._warm_start = None
-            self._dirty = False
+            self._pending = False
+            self._received = 0
+            self._number += 1
+            number = self._number
+            self._latest = None
+            self._status = ('warn', 'reset: waiting for demonstrations')
+        # the latched outputs must not pass for current results
+        size = self.task.n_state + self.task.joints + 1
+        self._reward_pub.publish(invalidated_reward(number, size))
+        self._goals_pub.publish(array_to_multiarray(
+            np.zeros((0, self.task.task_dims)), GOAL_LABELS, number))
+        self._weights_pub.publish(array_to_multiarray(
+            np.zeros((0, self.task.task_dims, self.task.task_dims)), WEIGHT_LABELS, number))
+        self._markers_pub.publish(goal_markers(np.zeros((0, 3)), np.zeros((0, 3, 3)), (),
+                                               self._settings['frame_id'], self._now()))
+        self._publish_diagnostics()
         response.success = True
-        response.message = 'demonstration buffer cleared'
-        self.get_logger().info('reset: buffer cleared')
+        response.message = f'demonstration buffer cleared; outputs invalidated (update {number})'
+        self.get_logger().info('reset: buffer cleared, outputs invalidated')
         return response
 
-    def _solve_if_needed(self) -> None:
+    # --- solving -------------------------------------------------------------------------
+
+    def _now(self) -> int:
+        return self.get_clock().now().nanoseconds
+
+    def _solve(self) -> None:
         with self._lock:
-            if not self._dirty or self._estimator.count < int(
-                    self.get_parameter('min_demos').value):
+            if not self._pending or self._estimator.count < self._settings['min_demos']:
                 return
-            self._dirty = False
-            count, received = self._estimator.count, self.received
-            targets = self._estimator.targets(shrinkage=self._shrinkage)
-            options, warm = self._options, self._warm_start
+            self._pending = False
+            count, received = self._estimator.count, self._received
+            config, warm = self.config, self._warm_start
+            targets = self._estimator.targets(covariance=config.covariance)
         started = time.perf_counter()
         try:
-            result = irl_msd(self.task.dynamics(), self.task.initial_mean,
-                             self.task.initial_cov, targets, options, warm_start=warm)
+            result = solve(self.task, targets, config, warm_start=warm)
         except ValueError as error:
+            self._status = ('error', f'solve failed: {error}')
             self.get_logger().error(f'solve failed ({count} demonstrations): {error}')
             return
         elapsed = time.perf_counter() - started
-        if result.status == 'diverged':
+        if result.reward is None:
+            self._status = ('error', f'solve diverged after {result.iterations} iterations; '
+                            'keeping the previous reward')
             self.get_logger().error(f'solve diverged ({count} demonstrations); keeping the '
                                     'previous reward')
             return
         with self._lock:
-            if options is self._options:
-                self._warm_start = result.state
-        self._publish(result)
-        self.publish_log.append((time.perf_counter(), received, elapsed))
-        self.last_solved_count = count
-        self.last_solved_received = received
-        self.last_solve_seconds = elapsed
-        self.last_iterations = result.iterations
-        self.solves += 1
-        self.get_logger().info(
-            f'update: {count} demonstrations, {result.iterations} iterations, converged '
-            f'{result.converged}, {1e3 * elapsed:.1f} ms')
-
-    def _publish(self, result) -> None:
-        goals = extract_goals(result.state_cost, result.state_linear, self.task.projection)
-        M = result.reward.M
-        self.last_result, self.last_reward_matrices = result, M
-        self._reward_pub.publish(reward_to_msg(M))
-        self._goals_pub.publish(array_to_multiarray(goals.goals_task, GOAL_LABELS))
-        self._weights_pub.publish(array_to_multiarray(goals.weights_task,
-                                                      ['step', 'row', 'col']))
+            if config is self.config:
+                self._warm_start = result.warm_start
+            self._number += 1
+            number = self._number
+        self._reward_pub.publish(reward_to_msg(result.reward.M, number))
+        goals = summarize(self.task, targets, result, config)
+        published = time.perf_counter()
+        self._goals_pub.publish(array_to_multiarray(goals.goals_task, GOAL_LABELS, number))
+        self._weights_pub.publish(array_to_multiarray(goals.weights_task, WEIGHT_LABELS,
+                                                      number))
         self._markers_pub.publish(goal_markers(
             goals.goals_task, goals.weights_task, goals.critical_steps,
-            self.get_parameter('frame_id').value, self.get_clock().now().nanoseconds))
+            self._settings['frame_id'], self._now(), number))
+        level = 'ok' if result.converged else 'warn'
+        text = 'converged' if result.converged else f'not converged ({result.status})'
+        with self._updated:
+            self._latest = Update(number, count, received, result, goals, elapsed, published)
+            self._status = (level, text)
+            self._updated.notify_all()
+        self._publish_diagnostics()
+        self.get_logger().info(
+            f'update {number}: {count} demonstrations, {result.iterations} iterations, '
+            f'{text}, {1e3 * elapsed:.1f} ms, critical steps {list(goals.critical_steps)}')
+        if self._pending:
+            self._solve_request.trigger()
+
+    def _publish_diagnostics(self) -> None:
+        latest = self._latest
+        level, text = self._status
+        values = {'demonstrations held': self._estimator.count,
+                  'demonstrations received': self._received,
+                  'demonstrations rejected': self._rejected,
+                  'update': latest.number if latest else self._number,
+                  'method': self.config.method, 'matching': self.config.matching}
+        if latest is not None:
+            values.update({'iterations': latest.result.iterations,
+                           'converged': latest.result.converged,
+                           'solve time ms': f'{1e3 * latest.solve_seconds:.1f}',
+                           'critical steps': list(latest.goals.critical_steps)})
+        self._diagnostics_pub.publish(inference_diagnostics(
+            self.get_fully_qualified_name(), self._now(), LEVELS[level], text, values))
 
 
 def main(args=None):
-    run('inference', InferenceNode, args, executor=MultiThreadedExecutor, errors=ValueError)
+    exit_with(run('inference', InferenceNode, args, executor=MultiThreadedExecutor))
 
 
 if __name__ == '__main__':

@@ -17,60 +17,77 @@ Player node: republishes a bag's messages on their topics, types and recorded Qo
 ``rate`` scales the recorded timing (1.0 = real time, 0 = as fast as possible); with
 ``loop`` the bag starts over, otherwise the node reports ``done`` and ``main`` exits
 after ``linger`` seconds (so that late subscribers of transient_local topics are served).
+Messages are published from a thread of the node that sleeps until each one is due (no
+polling timer).
+
+QoS, against ``ros2 bag play`` (rosbag2's ``adapt_offer_to_recorded_offers``): each topic
+is offered what its recorded publishers offered when they agree on the policies that
+affect compatibility, rosbag2's default otherwise.  ``ros2 bag play`` then offers a
+history of 10; this player offers, for transient_local topics, a history that holds every
+recorded message of the topic (at least 10), so that a subscriber joining late (an
+inference node started after the player) receives all the demonstrations, not the last
+10.  A missing or unreadable bag, or a negative rate, is a configuration error (exit
+status 2).
 """
 
+import threading
 import time
 
 from irl_msd_ros.bag_io import BagError, BagReader, message_class
-from irl_msd_ros.nodes import declare, run
+from irl_msd_ros.bag_metadata import DEFAULT_DEPTH, offered_profile
+from irl_msd_ros.core.options import Parameter
+from irl_msd_ros.nodes import checked, ConfigurationError, declare_all, exit_with, run
+from irl_msd_ros.qos import from_bag
+from rcl_interfaces.msg import ParameterDescriptor
 import rclpy
 from rclpy.executors import ExternalShutdownException
 from rclpy.node import Node
-from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
 from rclpy.serialization import deserialize_message
-import yaml
+
+PARAMETERS = (
+    Parameter('bag', '', 'Bag directory or .mcap file to play (required)'),
+    Parameter('rate', 1.0, 'Speed factor; 0 = as fast as possible', low=0.0, high=1e6),
+    Parameter('loop', False, 'Start over at the end'),
+    Parameter('linger', 1.0, 'Seconds to stay up after the last message', low=0.0,
+              high=86400.0),
+)
 
 
-def qos_from_yaml(text: str) -> QoSProfile:
-    """Parse rosbag2's ``offered_qos_profiles`` (first entry); reliable volatile if absent."""
-    profile = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=1000,
-                         reliability=ReliabilityPolicy.RELIABLE,
-                         durability=DurabilityPolicy.VOLATILE)
-    try:
-        entries = yaml.safe_load(text) if text else None
-    except yaml.YAMLError:
-        entries = None
-    if isinstance(entries, list) and entries and isinstance(entries[0], dict):
-        entry = entries[0]
-        if entry.get('reliability') in (2, 'best_effort'):
-            profile.reliability = ReliabilityPolicy.BEST_EFFORT
-        if entry.get('durability') in (1, 'transient_local'):
-            profile.durability = DurabilityPolicy.TRANSIENT_LOCAL
-        depth = entry.get('depth')
-        if isinstance(depth, int) and 0 < depth <= 100000:
-            profile.depth = max(depth, 1000)
-    return profile
+def offer_for(info) -> 'rclpy.qos.QoSProfile':
+    """Return the QoS a recorded topic is played with (module docstring)."""
+    offer = offered_profile(info.profiles)
+    depth = DEFAULT_DEPTH
+    if offer.durability == 'transient_local':
+        depth = max(DEFAULT_DEPTH, info.count)
+    return from_bag(offer, depth=depth)
 
 
 class PlayerNode(Node):
     """Replays a bag."""
 
-    def __init__(self, **kwargs):
-        super().__init__('player', **kwargs)
+    def __init__(self, *, start: bool = True, **kwargs):
+        """
+        Open the bag and create one publisher per playable topic.
 
-        bag = declare(self, 'bag', '', 'Bag directory or .mcap file to play')
-        self.rate = float(declare(self, 'rate', 1.0, 'Speed factor; 0 = as fast as possible'))
-        self.loop = bool(declare(self, 'loop', False, 'Start over at the end'))
-        topics = declare(self, 'topics', [''], "Topics to play (empty = all)")
-        self.linger = float(declare(self, 'linger', 1.0, 'Seconds to stay up after the last '
-                                    'message'))
+        :param start: begin playback at once (tests pass ``False``, then :meth:`start`).
+        :param kwargs: passed to :class:`rclpy.node.Node`.
+        :raises ConfigurationError: when the bag is missing or unreadable.
+        """
+        super().__init__('player', **kwargs)
+        values = checked(PARAMETERS, declare_all(
+            self, PARAMETERS, read_only=tuple(p.name for p in PARAMETERS)))
+        topics = self.declare_parameter('topics', [''], ParameterDescriptor(
+            description='Topics to play (empty = all)', read_only=True)).value
+        bag = values['bag']
+        self.rate, self.loop, self.linger = values['rate'], values['loop'], values['linger']
         if not bag:
-            raise ValueError('parameter bag is required')
-        if self.rate < 0:
-            raise ValueError('rate must be >= 0')
-        reader = BagReader(bag)
+            raise ConfigurationError('parameter bag is required (-p bag:=PATH)')
         wanted = {t for t in topics if t} or None
-        self.messages = sorted(reader.messages(wanted), key=lambda m: m.log_time_ns)
+        try:
+            reader = BagReader(bag)
+            self.messages = sorted(reader.messages(wanted), key=lambda m: m.log_time_ns)
+        except BagError as error:
+            raise ConfigurationError(str(error)) from None
         if not reader.complete:
             self.get_logger().warning(reader.problem)
         self._topic_publishers = {}
@@ -83,8 +100,7 @@ class PlayerNode(Node):
                     raise ValueError(f'encodings {info.schema_encoding!r}/'
                                      f'{info.message_encoding!r}, expected ros2msg/cdr')
                 cls = message_class(info.type_name)
-                publisher = self.create_publisher(cls, topic,
-                                                  qos_from_yaml(info.offered_qos_profiles))
+                publisher = self.create_publisher(cls, topic, offer_for(info))
             except Exception as error:  # noqa: B902 - rclpy raises its own name errors
                 # one bad topic (unknown type, invalid name) must not stop the others
                 self.get_logger().warning(f'skipping topic {topic!r}: {error}')
@@ -93,16 +109,31 @@ class PlayerNode(Node):
             self._topic_classes[topic] = cls
         self.messages = [m for m in self.messages if m.topic in self._topic_publishers]
         self.skipped = 0
-        self.done = False
         self.published = 0
-        self._restart()
-        self.create_timer(0.001, self._tick)
-        self.get_logger().info(f'playing {len(self.messages)} messages from {bag} at rate '
-                               f'{self.rate}')
+        self._done = threading.Event()
+        self._done_at = None
+        self._stop = threading.Event()
+        self._thread = threading.Thread(target=self._play, daemon=True, name='player')
+        self._bag = bag
+        if start:
+            self.start()
 
-    def _restart(self) -> None:
-        self._index = 0
-        self._wall_start = time.monotonic()
+    def start(self) -> None:
+        """Begin playback (once) on the player's thread."""
+        if self._thread.is_alive() or self._thread.ident is not None:
+            return
+        self.get_logger().info(f'playing {len(self.messages)} messages from {self._bag} at '
+                               f'rate {self.rate}')
+        self._thread.start()
+
+    @property
+    def done(self) -> bool:
+        """Whether every message has been published (never with ``loop``)."""
+        return self._done.is_set()
+
+    def wait_done(self, timeout: float | None = None) -> bool:
+        """Block until the bag has played; ``False`` on timeout."""
+        return self._done.wait(timeout)
 
     def _well_formed(self, message) -> bool:
         """
@@ -122,27 +153,37 @@ class PlayerNode(Node):
                     f'{message.log_time_ns} ns ({type(error).__name__}: {error})')
             return False
 
-    def _tick(self) -> None:
-        if self.done:
-            return
-        first = self.messages[0].log_time_ns if self.messages else 0
-        elapsed = time.monotonic() - self._wall_start
-        while self._index < len(self.messages):
-            message = self.messages[self._index]
-            if self.rate > 0 and (message.log_time_ns - first) * 1e-9 / self.rate > elapsed:
+    def _play(self) -> None:
+        while not self._stop.is_set():
+            first = self.messages[0].log_time_ns if self.messages else 0
+            start = time.monotonic()
+            for message in self.messages:
+                if self.rate > 0:
+                    due = start + (message.log_time_ns - first) * 1e-9 / self.rate
+                    if self._stop.wait(max(due - time.monotonic(), 0.0)):
+                        return
+                elif self._stop.is_set():
+                    return
+                if self._well_formed(message):
+                    try:
+                        self._topic_publishers[message.topic].publish(message.data)
+                    except Exception:  # noqa: B902 - the node is being destroyed
+                        return
+                    self.published += 1
+            if not (self.loop and self.messages):
                 break
-            self._index += 1
-            if self._well_formed(message):
-                self._topic_publishers[message.topic].publish(message.data)
-                self.published += 1
-        if self._index >= len(self.messages):
-            if self.loop and self.messages:
-                self._restart()
-            else:
-                self.done = True
-                self._done_at = time.monotonic()
-                self.get_logger().info(f'done: {self.published} messages published, '
-                                       f'{self.skipped} malformed skipped')
+        self._done_at = time.monotonic()
+        self._done.set()
+        self.get_logger().info(f'done: {self.published} messages published, '
+                               f'{self.skipped} malformed skipped')
+
+    def destroy_node(self):
+        stop = getattr(self, '_stop', None)
+        if stop is not None:
+            stop.set()
+            if self._thread.ident is not None:
+                self._thread.join(timeout=5)
+        return super().destroy_node()
 
 
 def play_until_done(node: PlayerNode) -> None:
@@ -159,7 +200,7 @@ def play_until_done(node: PlayerNode) -> None:
 
 
 def main(args=None):
-    run('player', PlayerNode, args, errors=(BagError, ValueError), spin_node=play_until_done)
+    exit_with(run('player', PlayerNode, args, spin_node=play_until_done))
 
 
 if __name__ == '__main__':

@@ -14,35 +14,32 @@
 """
 Recorder node: records topics into a rosbag2-compatible MCAP bag (``bag_io``).
 
-Each topic is subscribed once a publisher is seen, with that publisher's reliability and
-durability (so transient_local history is recorded too), and its offered QoS goes into the
-bag.  Every message is flushed to disk as it arrives (crash-safe); the bag is finished on
-shutdown, SIGINT and SIGTERM.
+A topic is subscribed once a publisher is seen, with rosbag2's request for the offers
+discovery reports (``Rosbag2QoS::adapt_request_to_offers``: reliable only if every
+publisher is, transient_local only if every publisher is, so transient_local history is
+recorded too), and every publisher's offered profile, as discovery reports it, goes into
+the bag.  Every message is flushed to disk as it arrives (crash-safe); the bag is
+finished on shutdown, SIGINT and SIGTERM.  An existing output directory is a
+configuration error (exit status 2).
 """
 
 import time
 
-from irl_msd_ros.bag_io import BagError, BagWriter
-from irl_msd_ros.nodes import run
+from irl_msd_ros.bag_io import BagError, BagWriter, message_class
+from irl_msd_ros.bag_metadata import requested_profile
+from irl_msd_ros.core.options import Parameter
+from irl_msd_ros.nodes import checked, ConfigurationError, declare_all, exit_with, run
+from irl_msd_ros.qos import from_bag, to_bag
 from rcl_interfaces.msg import ParameterDescriptor
 from rclpy.node import Node
-from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
 
 DEFAULT_TOPICS = ['demonstrations', 'learned_reward', 'learned_goals', 'goal_weights',
                   'goal_markers', 'joint_states', 'executed_trajectory', 'expected_reward']
-
-
-def qos_yaml(profile) -> str:
-    """A publisher's QoS in rosbag2's ``offered_qos_profiles`` form (one-item list)."""
-    history = 2 if profile.history == HistoryPolicy.KEEP_ALL else 1
-    reliability = 2 if profile.reliability == ReliabilityPolicy.BEST_EFFORT else 1
-    durability = 1 if profile.durability == DurabilityPolicy.TRANSIENT_LOCAL else 2
-    infinite = '    sec: 9223372036\n    nsec: 854775807\n'
-    return (f'- history: {history}\n  depth: {max(int(profile.depth), 1)}\n'
-            f'  reliability: {reliability}\n  durability: {durability}\n'
-            f'  deadline:\n{infinite}  lifespan:\n{infinite}  liveliness: 1\n'
-            f'  liveliness_lease_duration:\n{infinite}'
-            '  avoid_ros_namespace_conventions: false\n')
+PARAMETERS = (
+    Parameter('output', '', "Bag directory to create ('' = irl_msd_<time> here)"),
+    Parameter('depth', 1000, 'History depth of the recording subscriptions', low=1,
+              high=1_000_000),
+)
 
 
 class RecorderNode(Node):
@@ -50,14 +47,17 @@ class RecorderNode(Node):
 
     def __init__(self, **kwargs):
         super().__init__('recorder', **kwargs)
-        output = self.declare_parameter('output', '', ParameterDescriptor(
-            description="Bag directory to create ('' = irl_msd_<time> here)",
-            read_only=True)).value
+        values = checked(PARAMETERS, declare_all(
+            self, PARAMETERS, read_only=tuple(p.name for p in PARAMETERS)))
         topics = self.declare_parameter('topics', DEFAULT_TOPICS, ParameterDescriptor(
             description='Topics to record (relative names resolve in the namespace)',
             read_only=True)).value
-        self.output = output or time.strftime('irl_msd_%Y%m%d_%H%M%S')
-        self.writer = BagWriter(self.output)
+        self.output = values['output'] or time.strftime('irl_msd_%Y%m%d_%H%M%S')
+        self._depth = values['depth']
+        try:
+            self.writer = BagWriter(self.output)
+        except BagError as error:
+            raise ConfigurationError(str(error)) from None
         self._pending = {self.resolve_topic_name(t) for t in topics}
         self._recorded_subscriptions = []
         self.create_timer(0.1, self._subscribe_pending)
@@ -65,7 +65,6 @@ class RecorderNode(Node):
         self.get_logger().info(f'recording {len(self._pending)} topics into {self.output}')
 
     def _subscribe_pending(self) -> None:
-        from irl_msd_ros.bag_io import message_class
         for topic in sorted(self._pending):
             try:
                 publishers = self.get_publishers_info_by_topic(topic)
@@ -75,25 +74,23 @@ class RecorderNode(Node):
                 raise
             if not publishers:
                 continue
-            info = publishers[0]
-            type_name = info.topic_type
+            type_name = publishers[0].topic_type
+            offers = [to_bag(info.qos_profile) for info in publishers
+                      if info.topic_type == type_name]
             try:
                 cls = message_class(type_name)
-                self.writer.add_topic(topic, type_name, qos_yaml(info.qos_profile))
+                self.writer.add_topic(topic, type_name, offers)
             except (ValueError, BagError) as error:
                 self.get_logger().warning(f'cannot record {topic}: {error}')
                 self._pending.discard(topic)
                 continue
-            durable = any(p.qos_profile.durability == DurabilityPolicy.TRANSIENT_LOCAL
-                          for p in publishers)
-            qos = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=1000,
-                             reliability=info.qos_profile.reliability,
-                             durability=DurabilityPolicy.TRANSIENT_LOCAL if durable
-                             else DurabilityPolicy.VOLATILE)
+            request = from_bag(requested_profile(offers, self._depth))
             self._recorded_subscriptions.append(self.create_subscription(
-                cls, topic, lambda message, topic=topic: self._record(topic, message), qos))
+                cls, topic, lambda message, topic=topic: self._record(topic, message),
+                request))
             self._pending.discard(topic)
-            self.get_logger().info(f'recording {topic} ({type_name})')
+            self.get_logger().info(f'recording {topic} ({type_name}, {len(offers)} '
+                                   f'publisher(s), {request.durability.name.lower()})')
 
     def _record(self, topic: str, message) -> None:
         try:
@@ -102,14 +99,16 @@ class RecorderNode(Node):
             self.get_logger().error(f'cannot write a message of {topic}: {error}')
 
     def destroy_node(self):
-        self.writer.close()
-        self.get_logger().info(f'bag finished: {self.output} ({self.writer.message_count} '
-                               'messages)')
+        writer = getattr(self, 'writer', None)
+        if writer is not None:
+            writer.close()
+            self.get_logger().info(f'bag finished: {self.output} ({writer.message_count} '
+                                   'messages)')
         return super().destroy_node()
 
 
 def main(args=None):
-    run('recorder', RecorderNode, args, errors=BagError)
+    exit_with(run('recorder', RecorderNode, args))
 
 
 if __name__ == '__main__':

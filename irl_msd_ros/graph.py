@@ -1,0 +1,146 @@
+# Copyright 2026 The irl_msd_ros authors
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+"""
+A graph of nodes in one process: a private context, one executor, a spinning thread.
+
+``irl-msd demo``, the in-process tests and the benchmarks all run their nodes through
+:class:`InProcessGraph`.  Its context lives in a DDS domain of its own with discovery
+confined to loopback (``ROS_AUTOMATIC_DISCOVERY_RANGE=LOCALHOST`` is asserted before the
+context starts).  An exception raised by a callback stops the spin and is re-raised by
+:meth:`InProcessGraph.check` (and by :meth:`close`) with its traceback, so a crashing
+callback fails fast instead of showing up as a timeout.
+
+Shutdown order (rclpy's executor does not wait for in-flight callbacks before it tears
+down its guard conditions): detach the nodes from the executor, shut the executor down
+and join the spinning thread, then destroy the nodes and shut the context down.
+"""
+
+import os
+import threading
+import time
+
+
+def assert_loopback_only() -> None:
+    """Raise unless DDS discovery is confined to loopback and a domain id is set."""
+    if os.environ.get('ROS_AUTOMATIC_DISCOVERY_RANGE') != 'LOCALHOST':
+        raise RuntimeError('ROS_AUTOMATIC_DISCOVERY_RANGE must be LOCALHOST before a ROS 2 '
+                           'context starts (network rule of this project)')
+    if not os.environ.get('ROS_DOMAIN_ID', '').isdigit():
+        raise RuntimeError('ROS_DOMAIN_ID must be set to a number')
+
+
+class GraphError(RuntimeError):
+    """A callback of a node in the graph raised; the original is the ``__cause__``."""
+
+
+class InProcessGraph:
+    """
+    Nodes in a private context, spun by a background multi-threaded executor.
+
+    :param domain_id: the DDS domain of the context.
+    :param threads: executor threads.
+    """
+
+    def __init__(self, domain_id: int, *, threads: int = 4):
+        assert_loopback_only()
+        import rclpy
+        from rclpy.context import Context
+        from rclpy.executors import MultiThreadedExecutor
+        self._rclpy = rclpy
+        self.context = Context()
+        rclpy.init(context=self.context, domain_id=domain_id)
+        self.executor = MultiThreadedExecutor(num_threads=threads, context=self.context)
+        self.nodes = []
+        self._error: BaseException | None = None
+        self._closed = False
+        self._thread = threading.Thread(target=self._spin, daemon=True,
+                                        name=f'graph-{domain_id}')
+        self._thread.start()
+
+    def _spin(self) -> None:
+        from rclpy.executors import ExternalShutdownException
+        try:
+            while self.context.ok() and not self._closed:
+                self.executor.spin_once(timeout_sec=0.1)
+        except ExternalShutdownException:
+            pass
+        except BaseException as error:  # noqa: B902 - handed to the test thread
+            if not self._closed:
+                self._error = error
+
+    def add(self, cls, *, namespace: str = '', **parameters):
+        """Construct ``cls`` in this context with parameter overrides and spin it."""
+        from rclpy.parameter import Parameter
+        overrides = [Parameter(k, value=v) for k, v in parameters.items()]
+        kwargs = {'context': self.context, 'parameter_overrides': overrides}
+        if namespace:
+            kwargs['namespace'] = namespace
+        node = cls(**kwargs)
+        self.nodes.append(node)
+        self.executor.add_node(node)
+        return node
+
+    def probe(self, name: str):
+        """Return a plain node for publishing and subscribing in tests and benchmarks."""
+        node = self._rclpy.create_node(name, context=self.context)
+        self.nodes.append(node)
+        self.executor.add_node(node)
+        return node
+
+    def remove(self, node) -> None:
+        """Stop spinning ``node`` and destroy it."""
+        self.executor.remove_node(node)
+        self.nodes.remove(node)
+        node.destroy_node()
+
+    def check(self) -> None:
+        """Re-raise the first exception a callback raised (as :class:`GraphError`)."""
+        if self._error is not None:
+            raise GraphError(f'a callback raised {type(self._error).__name__}: '
+                             f'{self._error}') from self._error
+
+    def wait(self, condition, timeout: float, what: str = 'the condition') -> None:
+        """
+        Wait until ``condition()`` is true; check for callback errors while waiting.
+
+        :raises TimeoutError: naming ``what``.
+        """
+        deadline = time.monotonic() + timeout
+        while not condition():
+            self.check()
+            if time.monotonic() > deadline:
+                raise TimeoutError(f'timed out after {timeout} s waiting for {what}')
+            time.sleep(0.01)
+        self.check()
+
+    def close(self) -> None:
+        """Shut down in the order of the module docstring; re-raise a callback error."""
+        if self._closed:
+            return
+        self._closed = True
+        for node in list(self.nodes):
+            self.executor.remove_node(node)
+        self._thread.join(timeout=10)
+        self.executor.shutdown(timeout_sec=10)
+        for node in self.nodes:
+            node.destroy_node()
+        self.nodes.clear()
+        self.context.try_shutdown()
+        self.check()
+
+    def __enter__(self):
+        return self
+
+    def __exit__(self, *exc):
+        self.close()
