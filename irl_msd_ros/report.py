@@ -18,9 +18,10 @@ The thesis' evaluation (chapter 5) re-run on this implementation: ``irl-msd repr
 :func:`plot` draws the figures (matplotlib, the optional ``report`` extra);
 :func:`write_readme` writes ``README.md`` comparing each number with the thesis'.
 
-Everything runs on the default task (section 7 of ``docs/irl-msd-math.md`` in the
-repository's README): known expert statistics (section 5.1 of the thesis) and 20 seeded
-sets of 7 demonstrations, seeds 0..19 (section 5.2).  Expected rewards are always those of
+Everything runs on the default task (:data:`irl_msd_ros.core.task.DEFAULT_TASK`, the
+thesis' task): known expert statistics (section 5.1 of the thesis) and 20 seeded sets of
+7 demonstrations, seeds 0..19 (section 5.2), with the thesis' solver settings
+(:data:`THESIS_SOLVER`).  Expected rewards are always those of
 the deterministic optimal controller of the learned reward, scored on the *true* reward
 (closed form, no sampling), as in the thesis.
 """
@@ -31,15 +32,15 @@ from pathlib import Path
 import platform
 import time
 
-import numpy as np
-
 from irl_msd_ros.core.expert import Expert, make_expert, sample_demonstrations
 from irl_msd_ros.core.extraction import extract_goals
-from irl_msd_ros.core.irl_msd import irl_msd, MsdOptions
+from irl_msd_ros.core.irl_msd import irl_msd
 from irl_msd_ros.core.lqg import hard_backward_pass, state_marginals
-from irl_msd_ros.core.maxent_irl import maxent_irl, MaxEntOptions
+from irl_msd_ros.core.maxent_irl import maxent_irl
+from irl_msd_ros.core.options import SolverConfig
 from irl_msd_ros.core.targets import estimate_targets
 from irl_msd_ros.core.task import DEFAULT_TASK, Task
+import numpy as np
 
 # The thesis' numbers (chapter 5), for comparison only.
 THESIS = {
@@ -57,6 +58,20 @@ TABLE_STEPS = THESIS['table_5_1']['steps']   # 1-based, as in the thesis
 WINDOWS = ((20, 27), (45, 50))               # steps shown around the via points (Fig 5.6)
 ACL_FIGURE_SIGMA = 10.0   # MSD-ACL's sigma0^2 in Figures 5.3 and 5.4, as in the thesis
 FULL_BUDGET = 1e-300      # a tolerance that never stops a run: fixed iteration budgets
+THESIS_SOLVER = {'matching': 'full', 'exact_mean': False, 'clip': 'hard', 'clip_level': 1e-9,
+                 'tolerance': 1e-8, 'sigma0_sq': 1e4}
+"""Algorithm 1 as the thesis runs it: the coupled iteration on the full state with the
+eigenvalue floor (``docs/math.md`` sections 6-7); MSD-REG takes the adaptive step."""
+
+
+def thesis_config(method: str = 'msd-reg', **values) -> SolverConfig:
+    """Return the thesis' solver settings with ``values`` on top."""
+    defaults = dict(THESIS_SOLVER)
+    if method == 'msd-reg':
+        defaults['step'] = 'adaptive'
+    elif method == 'maxcausalent':
+        defaults = {'tolerance': 1e-8, 'matching': 'full'}
+    return SolverConfig.from_mapping({**defaults, 'method': method, **values})
 
 
 @dataclass(frozen=True)
@@ -89,12 +104,12 @@ def _gap(value: float, expert: float) -> float:
 
 
 def _padded(values, length: int) -> list:
-    """A per-iteration curve of exactly ``length`` entries (held at its last value)."""
+    """Return a per-iteration curve of exactly ``length`` entries (held at its last value)."""
     values = list(values)[:length]
     return values + [values[-1]] * (length - len(values))
 
 
-def _timed_msd(task: Task, targets, options: MsdOptions, *, prefix: int = 50,
+def _timed_msd(task: Task, targets, options: SolverConfig, *, prefix: int = 50,
                repeats: int = 5):
     """
     Run without scoring; return (result, wall seconds at each accepted iterate).
@@ -106,12 +121,13 @@ def _timed_msd(task: Task, targets, options: MsdOptions, *, prefix: int = 50,
         stamps = []
         started = time.perf_counter()
         result = irl_msd(task.dynamics(), task.initial_mean, task.initial_cov, targets, opts,
+                         projection=task.projection,
                          callback=lambda i, record: stamps.append(time.perf_counter() -
                                                                   started))
         return result, np.asarray(stamps)
 
     result, stamps = timed(options)
-    short = replace(options, max_iterations=min(prefix, options.max_iterations))
+    short = replace(options, max_iterations=min(prefix, options.iteration_limit))
     for _ in range(repeats):
         _, again = timed(short)
         n = min(len(again), len(stamps))
@@ -119,7 +135,7 @@ def _timed_msd(task: Task, targets, options: MsdOptions, *, prefix: int = 50,
     return result, np.maximum.accumulate(stamps).tolist()
 
 
-def _timed_maxent(task: Task, targets, options: MaxEntOptions):
+def _timed_maxent(task: Task, targets, options: SolverConfig):
     stamps = [0.0]
     started = time.perf_counter()
     result = maxent_irl(task.dynamics(), task.initial_mean, task.initial_cov, targets,
@@ -128,12 +144,12 @@ def _timed_maxent(task: Task, targets, options: MaxEntOptions):
     return result, stamps
 
 
-def _scored_msd(task: Task, targets, options: MsdOptions):
+def _scored_msd(task: Task, targets, options: SolverConfig):
     return irl_msd(task.dynamics(), task.initial_mean, task.initial_cov, targets, options,
-                   true_reward=task.true_reward())
+                   projection=task.projection, true_reward=task.true_reward())
 
 
-def _scored_maxent(task: Task, targets, options: MaxEntOptions):
+def _scored_maxent(task: Task, targets, options: SolverConfig):
     return maxent_irl(task.dynamics(), task.initial_mean, task.initial_cov, targets,
                       np.diag(task.action_cost), options, true_reward=task.true_reward())
 
@@ -153,17 +169,19 @@ def _task_space_first(task: Task, mean, cov) -> dict:
     return {'mean': m.tolist(), 'two_sd': (2 * np.sqrt(np.maximum(v, 0))).tolist()}
 
 
-def _goal_rows(task: Task, state_cost, state_linear) -> dict:
+def _goal_rows(task: Task, state_cost, state_linear, targets) -> dict:
     """
     First task-space goal coordinate and two weights of it per step.
 
-    ``weight`` is ``R^TS[0, 0]`` with the velocity maximised out (what the package reports,
-    math section 6); ``weight_position_block`` maps the plain position block ``R_xx`` to
-    task space.  They differ when the reward sits on ``x + c v`` (a predictive reward): a
-    rank-deficient ``R`` whose velocity can cancel any position error has zero weight in
-    the first sense and a large one in the second.
+    The goals are the thesis' ``R^+ r / 2`` at every step (goal threshold 0, measured from
+    the demonstrated mean: ``docs/math.md`` section 8).  ``weight`` is ``R^TS[0, 0]`` with
+    the velocity maximised out (what the package reports); ``weight_position_block`` maps
+    the plain position block ``R_xx`` to task space.  They differ when the reward sits on
+    ``x + c v`` (a predictive reward): a rank-deficient ``R`` whose velocity can cancel any
+    position error has zero weight in the first sense and a large one in the second.
     """
-    goals = extract_goals(state_cost, state_linear, task.projection)
+    goals = extract_goals(state_cost, state_linear, task.projection, targets.mean,
+                          targets.cov, threshold=0.0)
     pinv = np.linalg.pinv(task.projection)
     joints = task.joints
     block = np.einsum('ji,tjk,kl->til', pinv, state_cost[:, :joints, :joints], pinv)
@@ -192,13 +210,13 @@ def known_statistics(task: Task, expert: Expert, config: ReportConfig, log) -> d
     targets = expert.marginals
     out = {'curves': {}, 'distributions': {}, 'goals': {}}
     length = config.known_iterations + 1
-    runs = [('msd-reg', s, MsdOptions(method='msd-reg', sigma0_sq=s,
-                                      max_iterations=config.known_iterations))
+    runs = [('msd-reg', s, thesis_config('msd-reg', sigma0_sq=s,
+                                         max_iterations=config.known_iterations))
             for s in config.reg_sigmas]
     # MSD-ACL runs its whole budget, as in the thesis: its stopping rule (relative change
     # below the tolerance) fires while sigma0^2 = 1 is still improving slowly
-    runs += [('msd-acl', s, MsdOptions(method='msd-acl', sigma0_sq=s, tolerance=FULL_BUDGET,
-                                       max_iterations=config.known_iterations))
+    runs += [('msd-acl', s, thesis_config('msd-acl', sigma0_sq=s, tolerance=FULL_BUDGET,
+                                          max_iterations=config.known_iterations))
              for s in config.acl_sigmas]
     for method, sigma, options in runs:
         log(f'known statistics: {method} sigma0^2={sigma:g}')
@@ -212,23 +230,25 @@ def known_statistics(task: Task, expert: Expert, config: ReportConfig, log) -> d
             'expected_true_reward': _padded(scored.history['expected_true_reward'], length),
             'seconds': stamps, 'ms_per_iteration': 1e3 * stamps[-1] / max(len(stamps) - 1, 1)}
         if method == 'msd-reg' and sigma == config.table_sigma:
-            out['goals']['msd-reg'] = _goal_rows(task, scored.state_cost, scored.state_linear)
+            out['goals']['msd-reg'] = _goal_rows(task, scored.state_cost,
+                                                 scored.state_linear, targets)
             out['distributions']['msd-reg final'] = controller_distribution(task, scored.reward)
         if method == 'msd-acl' and sigma == ACL_FIGURE_SIGMA:
             out['distributions']['msd-acl final'] = controller_distribution(task, scored.reward)
     # iteration 1, literal (the thesis' update): Fig 5.3's red curves
     for method, sigma in (('msd-reg', config.table_sigma), ('msd-acl', ACL_FIGURE_SIGMA)):
         first = irl_msd(task.dynamics(), task.initial_mean, task.initial_cov, targets,
-                        MsdOptions(method=method, sigma0_sq=sigma, step='literal',
-                                   max_iterations=1))
+                        thesis_config(method, sigma0_sq=sigma, step='literal',
+                                      max_iterations=1), projection=task.projection)
         out['distributions'][f'{method} iteration 1'] = controller_distribution(task,
                                                                                 first.reward)
     # the literal first MSD-REG update, the thesis' best iterate, per sigma0^2
     out['literal_iteration_1'] = {}
     for sigma in sorted(set(config.reg_sigmas) | {1e3}):
-        literal = _scored_msd(task, targets, MsdOptions(sigma0_sq=sigma, step='literal',
-                                                        max_iterations=1))
-        goals = extract_goals(literal.state_cost, literal.state_linear, task.projection)
+        literal = _scored_msd(task, targets, thesis_config(sigma0_sq=sigma, step='literal',
+                                                           max_iterations=1))
+        goals = extract_goals(literal.state_cost, literal.state_linear, task.projection,
+                              targets.mean, targets.cov, threshold=0.0)
         out['literal_iteration_1'][f'{sigma:g}'] = {
             'gap': float(_gap(literal.history['expected_true_reward'][1],
                               expert.expected_reward)),
@@ -236,7 +256,7 @@ def known_statistics(task: Task, expert: Expert, config: ReportConfig, log) -> d
                       (v.step for v in task.via_points)]}
 
     log(f'known statistics: MaxCausalEnt-IRL, {config.maxent_iterations} iterations')
-    maxent_options = MaxEntOptions(max_iterations=config.maxent_iterations,
+    maxent_options = thesis_config('maxcausalent', max_iterations=config.maxent_iterations,
                                    tolerance=FULL_BUDGET)
     scored = _scored_maxent(task, targets, maxent_options)
     timed, stamps = _timed_maxent(task, targets, maxent_options)
@@ -245,12 +265,14 @@ def known_statistics(task: Task, expert: Expert, config: ReportConfig, log) -> d
         'expected_true_reward': _padded(scored.history['expected_true_reward'],
                                         config.maxent_iterations + 1),
         'seconds': stamps, 'ms_per_iteration': 1e3 * stamps[-1] / max(len(stamps) - 1, 1)}
-    out['goals']['maxcausalent'] = _goal_rows(task, scored.state_cost, scored.state_linear)
+    out['goals']['maxcausalent'] = _goal_rows(task, scored.state_cost, scored.state_linear,
+                                              targets)
     out['distributions']['maxcausalent final'] = controller_distribution(task, scored.reward)
     early = min(1000, config.maxent_iterations // 10 or 1)
     partial = maxent_irl(task.dynamics(), task.initial_mean, task.initial_cov, targets,
                          np.diag(task.action_cost),
-                         MaxEntOptions(max_iterations=early, tolerance=FULL_BUDGET))
+                         thesis_config('maxcausalent', max_iterations=early,
+                                       tolerance=FULL_BUDGET))
     out['distributions'][f'maxcausalent {early}'] = controller_distribution(task,
                                                                             partial.reward)
     out['maxent_early_iterations'] = early
@@ -308,27 +330,27 @@ def from_samples(task: Task, expert: Expert, config: ReportConfig, log) -> dict:
             row = task.projection[0]
             out['set_0_trajectories'] = (demos.states[:, :, :task.joints] @ row).tolist()
         for name, positions in (('full', False), ('positions', True)):
-            result = _scored_msd(task, targets, MsdOptions(
-                sigma0_sq=config.table_sigma, ignore_velocities=positions,
+            result = _scored_msd(task, targets, thesis_config(
+                sigma0_sq=config.table_sigma, matching='positions' if positions else 'full',
                 max_iterations=config.sample_iterations))
             label = 'ignoring velocities' if positions else 'matching velocities'
             table[label].append(result.history['expected_true_reward'][-1])
-            rows = _goal_rows(task, result.state_cost, result.state_linear)
+            rows = _goal_rows(task, result.state_cost, result.state_linear, targets)
             goals[f'msd-reg {name}'].append(rows['goal'])
             weights[f'msd-reg {name}'].append(rows['weight'])
             blocks[f'msd-reg {name}'].append(rows['weight_position_block'])
         for name, positions, sigma in (('full', False, 10.0), ('positions', True, 1.0)):
-            result = _scored_msd(task, targets, MsdOptions(
-                method='msd-acl', sigma0_sq=sigma, ignore_velocities=positions,
+            result = _scored_msd(task, targets, thesis_config(
+                'msd-acl', sigma0_sq=sigma, matching='positions' if positions else 'full',
                 tolerance=FULL_BUDGET, max_iterations=config.sample_iterations))
             curves[f'msd-acl {name}'].append(_padded(result.history['expected_true_reward'],
                                                      length))
-        result = _scored_maxent(task, targets, MaxEntOptions(
-            max_iterations=config.sample_iterations, tolerance=FULL_BUDGET))
+        result = _scored_maxent(task, targets, thesis_config(
+            'maxcausalent', max_iterations=config.sample_iterations, tolerance=FULL_BUDGET))
         maxent_status.append(result.status)
         curves['maxcausalent'].append(_padded(result.history['expected_true_reward'], length))
         table['maxcausalent'].append(result.history['expected_true_reward'][-1])
-        rows = _goal_rows(task, result.state_cost, result.state_linear)
+        rows = _goal_rows(task, result.state_cost, result.state_linear, targets)
         goals['maxcausalent'].append(rows['goal'])
         weights['maxcausalent'].append(rows['weight'])
         blocks['maxcausalent'].append(rows['weight_position_block'])
@@ -355,11 +377,11 @@ def from_samples(task: Task, expert: Expert, config: ReportConfig, log) -> dict:
                             for status in sorted(set(maxent_status))}
     # timing for Fig 5.8's wall-time axis: one set, unscored
     targets = estimate_targets(sample_demonstrations(expert, config.samples, seed=0).states)
-    _, acl = _timed_msd(task, targets, MsdOptions(method='msd-acl', sigma0_sq=10.0,
-                                                  tolerance=FULL_BUDGET,
-                                                  max_iterations=config.sample_iterations))
-    _, maxent = _timed_maxent(task, targets, MaxEntOptions(
-        max_iterations=config.sample_iterations, tolerance=FULL_BUDGET))
+    _, acl = _timed_msd(task, targets, thesis_config('msd-acl', sigma0_sq=10.0,
+                                                     tolerance=FULL_BUDGET,
+                                                     max_iterations=config.sample_iterations))
+    _, maxent = _timed_maxent(task, targets, thesis_config(
+        'maxcausalent', max_iterations=config.sample_iterations, tolerance=FULL_BUDGET))
     out['ms_per_iteration'] = {'msd-acl full': 1e3 * acl[-1] / max(len(acl) - 1, 1),
                                'maxcausalent': 1e3 * maxent[-1] / max(len(maxent) - 1, 1)}
     return out
@@ -399,7 +421,7 @@ FIGURES = {
 
 
 def _cost_axis(ax, expert_value, label='expert'):
-    """Expected reward is negative: plot its magnitude on a log axis, lower is better."""
+    """Plot the magnitude of the (negative) expected reward on a log axis: lower is better."""
     ax.axhline(-expert_value, color='black', lw=1, ls='--', label=label)
     ax.set_yscale('log')
     ax.set_ylabel('- expected true reward')
@@ -533,7 +555,7 @@ def plot(data: dict, out: Path) -> list:
                 top.grid(True, alpha=0.3)
                 bottom.bar(window, np.maximum(w, 1e-12), color='tab:orange')
                 bottom.set_yscale('log')
-                bottom.set_ylabel('weight (P+\' R_xx P+)[0,0]', fontsize=7)
+                bottom.set_ylabel("weight (P+' R_xx P+)[0,0]", fontsize=7)
                 bottom.set_xlabel('time step')
         save(fig, name)
 
@@ -599,7 +621,7 @@ def _thesis_cells(values, via_steps) -> str:
 
 
 def summary(data: dict) -> dict:
-    """The headline numbers (also used by the README and the tests)."""
+    """Return the headline numbers (also used by the README and the tests)."""
     known, samples = data['known'], data['samples']
     expert_value = data['expert_expected_reward']
     rows = {}
@@ -626,7 +648,7 @@ def summary(data: dict) -> dict:
 
 def claims(data: dict) -> list:
     """
-    The thesis' qualitative claims of chapter 5, each checked on this run.
+    Return the thesis' qualitative claims of chapter 5, each checked on this run.
 
     :return: ``[(claim, what was measured, reproduced: bool)]``.
     """
@@ -639,7 +661,7 @@ def claims(data: dict) -> list:
     out = []
     acl = {k: v for k, v in conv.items() if k.startswith('msd-acl')}
     reg = {k: v for k, v in conv.items() if k.startswith('msd-reg')}
-    out.append(('MSD-ACL converges to the expert\'s expected reward (Fig. 5.2)',
+    out.append(("MSD-ACL converges to the expert's expected reward (Fig. 5.2)",
                 ', '.join(f"{k}: final gap {100 * v['final_gap']:.2f}%" for k, v in acl.items()),
                 all(v['final_gap'] < 0.01 for v in acl.values())))
     # a run that never gets within 1% counts as the slowest
@@ -655,7 +677,7 @@ def claims(data: dict) -> list:
     out.append(('MSD-REG is best after its first iteration and then converges to a slightly '
                 'worse solution (Fig. 5.2)',
                 ', '.join(f"sigma0^2 {s}: iteration 1 {100 * literal[s]['gap']:.2f}%, fixed "
-                          f"point {100 * g:.2f}%" for s, g in pairs if s in literal),
+                          f'point {100 * g:.2f}%' for s, g in pairs if s in literal),
                 all(literal[s]['gap'] < g for s, g in pairs if s in literal)))
     ttt = known['time_to_target']
     faster = [v['speedup'] for k, v in ttt.items() if k.startswith('msd-') and
@@ -674,8 +696,8 @@ def claims(data: dict) -> list:
                 ', '.join(f'step {s}: {maxent_goals[s - 1]:.4f}' for s in truth),
                 any(e > 0.05 for e in wrong.values())))
     sp = head['sparsity']
-    out.append(('MSD-REG\'s reward is sparser than MaxCausalEnt-IRL\'s (Fig. 5.6, 5.9)',
-                f"min via weight / median other, velocity maximised out: "
+    out.append(("MSD-REG's reward is sparser than MaxCausalEnt-IRL's (Fig. 5.6, 5.9)",
+                f'min via weight / median other, velocity maximised out: '
                 f"{sp['msd-reg']['velocity_maximised']:.0f}x vs "
                 f"{sp['maxcausalent']['velocity_maximised']:.2g}x; position block: "
                 f"{sp['msd-reg']['position_block']:.0f}x vs "
@@ -724,10 +746,10 @@ def write_readme(data: dict, out: Path, command: str) -> Path:
         'from Arenz (2014), chapter 5. Expected rewards are those of the deterministic '
         'optimal controller of the learned reward, scored in closed form on the true reward.',
         '',
-        f'The task is the package\'s default task (T = 50, N_a = 3, via points at steps '
+        f"The task is the package's default task (T = 50, N_a = 3, via points at steps "
         f'{via[0]} and {via[1]}). The thesis does not state its noise, via-point weights, '
         'projection, other goal coordinates or initial state, so absolute rewards differ: '
-        f'our expert\'s expected reward is **{expert_value:.2f}** (closed form); the thesis '
+        f"our expert's expected reward is **{expert_value:.2f}** (closed form); the thesis "
         f"reports its demonstrations' average, {THESIS['table_5_2']['expert demonstrations'][0]}.",
         '',
         '## Known expert statistics (thesis section 5.1)',
@@ -807,8 +829,8 @@ def write_readme(data: dict, out: Path, command: str) -> Path:
     lines += [
         '',
         'Weights are the first diagonal entry of the task-space weight, either with the '
-        'velocity maximised out, `P+\' (R_xx - R_xv R_vv^+ R_vx) P+` (what the package '
-        'reports), or of the position block alone, `P+\' R_xx P+`. Sparsity (smallest '
+        "velocity maximised out, `P+' (R_xx - R_xv R_vv^+ R_vx) P+` (what the package "
+        "reports), or of the position block alone, `P+' R_xx P+`. Sparsity (smallest "
         'via-point weight / median |weight| of the other steps): MSD-REG '
         f"{sp['msd-reg']['velocity_maximised']:.0f}x / {sp['msd-reg']['position_block']:.0f}x,"
         f" MaxCausalEnt-IRL {sp['maxcausalent']['velocity_maximised']:.2g}x / "
@@ -857,7 +879,7 @@ def write_readme(data: dict, out: Path, command: str) -> Path:
         f"{maxent['mean']:.0f} | ± {maxent['two_sd']:.0f} |",
         '',
         '"expert demonstrations" is the average true reward of the 7 demonstrations of a '
-        'set; mean and 2 sd are over the sets. The expert\'s closed-form expected reward is '
+        "set; mean and 2 sd are over the sets. The expert's closed-form expected reward is "
         f'{expert_value:.0f}. MaxCausalEnt-IRL status per set: {samples["maxent_status"]}.',
         '',
         '### Goals (Table 5.3, Figure 5.9)',
@@ -897,7 +919,7 @@ def write_readme(data: dict, out: Path, command: str) -> Path:
         '',
     ]
     for key, curve in samples['curves'].items():
-        lines.append(f"- {key}: mean expected reward after iteration 1 "
+        lines.append(f'- {key}: mean expected reward after iteration 1 '
                      f"{curve['mean'][1]:.0f}, after {len(curve['mean']) - 1} iterations "
                      f"{curve['mean'][-1]:.0f} ± {curve['two_sd'][-1]:.0f}")
     per = samples['ms_per_iteration']
@@ -926,12 +948,12 @@ DIFFERENCES = [
     'and via-point steps and first goal coordinates, not the noise, the via-point '
     'weights, the projection, the other coordinates or the initial state. The default task '
     'fixes them (package README, "Task file") so that the expert\'s expected reward has the '
-    'thesis\' order of magnitude; absolute rewards and the gaps depend on them.',
+    "thesis' order of magnitude; absolute rewards and the gaps depend on them.",
     '- **Damping.** The literal MSD-REG update is not a contraction (its linearisation at the '
     'fixed point has an eigenvalue near -14 at sigma0^2 = 1e4, so iterating it diverges '
     'here; `test/test_core_irl_msd.py` shows it). This implementation takes an adaptive step '
     '(a line search on the MSD objective with a damped fallback) that reaches the fixed '
-    'point of the damped iteration, which does not depend on the damping. MSD-REG\'s '
+    "point of the damped iteration, which does not depend on the damping. MSD-REG's "
     '"final" numbers are that fixed point; the literal first iterate is listed separately. '
     'The thesis does not say how its MSD-REG iterated for 5000 iterations.',
     '- **Clipping.** MSD-ACL clips the Schur complement of the state cost and re-centres it '
@@ -939,17 +961,17 @@ DIFFERENCES = [
     '(the thesis clips `R_t` and keeps `r_t`). This is what makes sigma0^2 = 100 and 1000 '
     'usable for MSD-ACL; the thesis shows 1 and 10 and reports instabilities for higher '
     'values.',
-    '- **MaxCausalEnt-IRL** uses the goal parametrisation `r_t = 2 L L\' g_t` starting from '
+    "- **MaxCausalEnt-IRL** uses the goal parametrisation `r_t = 2 L L' g_t` starting from "
     '`L = I` and `g` = the target means, learning rate 1e-4 adapted by x1.01 / x0.5 (the '
     'thesis gives only the adaptation factors). With goals as parameters, a goal moves only '
-    'as far as its gradient takes it, so the goals stay near the expert\'s mean trajectory; '
-    'the thesis\' goals of 1.2e5 and -7.9e5 are what `g = R^+ r / 2` gives when `R` is '
+    "as far as its gradient takes it, so the goals stay near the expert's mean trajectory; "
+    "the thesis' goals of 1.2e5 and -7.9e5 are what `g = R^+ r / 2` gives when `R` is "
     'near zero, as in an `(R, r)` parametrisation (the likely reason, not a certainty). Its '
     'gap after a fixed number of iterations depends on the initialisation and rate, so it is '
     'not comparable number for number. With 7 samples its dual can be unbounded below (a '
     'sample covariance smaller than the process noise is reachable by no policy): the '
     'status per set above says whether that happened.',
-    '- **Weights.** MaxCausalEnt-IRL\'s learned `R_t` is rank deficient at the via points '
+    "- **Weights.** MaxCausalEnt-IRL's learned `R_t` is rank deficient at the via points "
     '(cost on `x + c v`), so its weight with the velocity maximised out is zero there; both '
     'weight mappings are therefore shown.',
     '- **Shrinkage.** Sample covariances get OAS shrinkage of the correlation and a relative '

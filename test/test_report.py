@@ -20,7 +20,7 @@ import numpy as np
 import pytest
 
 pytest.importorskip('matplotlib')
-from irl_msd_ros.cli import main  # noqa: E402
+from irl_msd_ros.cli import main  # noqa: E402,I100
 from irl_msd_ros.report import FIGURES, summary, THESIS  # noqa: E402
 
 PNG_MAGIC = b'\x89PNG\r\n\x1a\n'
@@ -55,7 +55,7 @@ def test_readme_quotes_the_thesis_numbers_beside_ours(report):
 def test_known_statistics_numbers(report):
     _, data = report
     known = data['known']
-    # the literal first MSD-REG iteration recovers both via points (math file: goals
+    # the literal first MSD-REG iteration recovers both via points (docs/math.md section 12: goals
     # 10.00202, 19.99888 and gap 0.12325 at sigma0^2 = 1000)
     first = known['literal_iteration_1']['1000']
     assert first['goals'] == pytest.approx([10.00202, 19.99888], abs=1e-4)
