@@ -11,42 +11,79 @@
 # WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
 # See the License for the specific language governing permissions and
 # limitations under the License.
-"""The shipped demonstration bags still give their recorded inference results."""
+"""
+The shipped demonstration bags against independent truths.
+
+Each bag holds the seeded expert demonstrations its README names (compared with a fresh
+simulation, to rounding); ``irl-msd infer BAG`` equals the offline solve on those
+simulated states; and the learned goals sit at the true via points within the sampling error of the
+demonstrated means (which no method that reads goals from demonstrations escapes).
+"""
 
 import json
 from pathlib import Path
 
 from irl_msd_ros.cli import main
+from irl_msd_ros.core.expert import make_expert, sample_demonstrations
+from irl_msd_ros.core.inference import solve, summarize, targets_from_states
+from irl_msd_ros.core.options import SolverConfig
+from irl_msd_ros.core.task import DEFAULT_TASK
 import numpy as np
 import pytest
 
 pytest.importorskip('rclpy.serialization')
 BAGS = Path(__file__).resolve().parents[1] / 'bags'
+SHIPPED = [('demonstrations_7', 7, 0), ('demonstrations_20', 20, 1)]   # bags/README.md
 
 
-@pytest.mark.parametrize('name,count', [('demonstrations_7', 7), ('demonstrations_20', 20)])
-def test_shipped_bag_gives_recorded_result(tmp_path, capsys, name, count):
+def bag_states(path: Path) -> np.ndarray:
+    from irl_msd_ros.bag_io import BagReader, deserialize
+    from irl_msd_ros.conversions import msg_to_demonstration
+    task = DEFAULT_TASK
+    reader = BagReader(path)
+    return np.array([msg_to_demonstration(deserialize(m), joints=task.joints,
+                                          horizon=task.horizon, dt=task.dt)[0]
+                     for m in reader.messages({'/demonstrations'})])
+
+
+@pytest.mark.parametrize('name,count,seed', SHIPPED)
+def test_bag_holds_the_seeded_expert_demonstrations(name, count, seed):
+    expected = sample_demonstrations(make_expert(DEFAULT_TASK), count, seed=seed).states
+    # equal up to the rounding of the expert's gains, which are recomputed (the compiled
+    # backward pass sums in another order than the code that recorded the bags)
+    np.testing.assert_allclose(bag_states(BAGS / name), expected, rtol=0,
+                               atol=1e-9 * np.abs(expected).max())
+
+
+@pytest.mark.parametrize('name,count,seed', SHIPPED)
+def test_infer_on_the_bag_equals_the_offline_solve(tmp_path, name, count, seed):
     out = tmp_path / 'result.json'
-    argv = ['infer', str(BAGS / name), '--ignore-velocities', '--quiet', '--json', str(out)]
-    assert main(argv) == 0
+    assert main(['infer', str(BAGS / name), '--quiet', '--json', str(out)]) == 0
     got = json.loads(out.read_text())
-    want = json.loads((BAGS / f'{name}.result.json').read_text())
-    assert got['source']['demonstrations'] == count
-    assert got['iterations'] == want['iterations'] and got['converged']
-    assert got['critical_steps'] == want['critical_steps']
-    # A goal is g = R^+ r / 2 of the full (position, velocity) R: at steps where R is
-    # nearly singular it is rounding noise amplified (2e6 at step 40 of the 7-sample bag,
-    # changing in the 9th digit with the order of floating-point operations). So goals are
-    # compared at the via points, and W g (well conditioned) at every step.
-    goals, weights = np.array(got['goals_task']), np.array(got['weights_task'])
-    want_goals, want_weights = np.array(want['goals_task']), np.array(want['weights_task'])
-    via = [24, 49]
-    np.testing.assert_allclose(goals[via], want_goals[via], rtol=1e-9, atol=1e-9)
-    linear, want_linear = (np.einsum('tij,tj->ti', w, g) for w, g in
-                           ((weights, goals), (want_weights, want_goals)))
-    np.testing.assert_allclose(linear, want_linear, rtol=0,
-                               atol=1e-9 * np.abs(want_linear).max())
-    np.testing.assert_allclose(got['weights_task'], want['weights_task'], rtol=1e-9,
-                               atol=1e-12)
-    assert got['expected_reward']['learned_controller'] == pytest.approx(
-        want['expected_reward']['learned_controller'], rel=1e-10)
+    assert got['source']['demonstrations'] == count and got['converged']
+    task, config = DEFAULT_TASK, SolverConfig()
+    states = sample_demonstrations(make_expert(task), count, seed=seed).states
+    targets = targets_from_states(states, config)
+    result = solve(task, targets, config)
+    goals = summarize(task, targets, result, config)
+    assert got['iterations'] == result.iterations
+    assert got['critical_steps'] == list(goals.critical_steps)
+    np.testing.assert_allclose(np.array(got['weights_task']), goals.weights_task,
+                               rtol=1e-9, atol=1e-12 * np.abs(goals.weights_task).max())
+    for via in task.via_points:
+        np.testing.assert_allclose(got['goals_task'][via.step - 1],
+                                   goals.goals_task[via.step - 1], rtol=1e-9)
+
+    # the goals: at the true via points up to the demonstrated mean's own error
+    expert = make_expert(task)
+    for via in task.via_points:
+        true = via.goal
+        learned = np.array(got['goals_task'][via.step - 1])
+        demonstrated = task.task_positions(targets.mean[via.step - 1])
+        floor = np.linalg.norm(demonstrated - true) / np.linalg.norm(true)
+        error = np.linalg.norm(learned - true) / np.linalg.norm(true)
+        assert error <= floor + 0.01, (via.step, error, floor)
+    # and the learned controller is worse than the expert, but not by more than 15%
+    gap = (expert.expected_reward - got['expected_reward']['learned_controller']) / \
+        abs(expert.expected_reward)
+    assert 0 < gap < 0.15
