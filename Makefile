@@ -47,8 +47,10 @@ report: $(STAMP)
 soak: $(STAMP)
 	$(VPY) benchmarks/soak.py
 
+# ament_flake8 and ament_pep257 as colcon test runs them (test/test_lint.py runs the same)
 lint: $(STAMP)
-	$(VPY) -m flake8 irl_msd_ros test benchmarks
+	$(VENV)/bin/ament_flake8 irl_msd_ros test benchmarks setup.py
+	$(VENV)/bin/ament_pep257 irl_msd_ros test benchmarks setup.py
 
 clean:
 	rm -rf $(VENV) build install log *.egg-info

@@ -28,14 +28,14 @@ process and prints messages per second:
 
 import argparse
 import json
+from pathlib import Path
 import shutil
 import tempfile
 import time
-from pathlib import Path
 
 from irl_msd_ros.bag_io import BagReader, BagWriter, deserialize
 from irl_msd_ros.conversions import (
-    demonstration_cdr, demonstration_from_cdr, DEMONSTRATION_TYPE, demonstration_to_msg)
+    demonstration_cdr, demonstration_from_cdr, demonstration_to_msg, DEMONSTRATION_TYPE)
 from mcap.writer import Writer
 import numpy as np
 
@@ -95,13 +95,13 @@ def main(argv=None) -> int:
         shutil.rmtree(folder)
     print(f"write from arrays, flushed chunk per message:   {results['write_per_s']:8.0f} "
           'messages/s')
-    print(f"write from ROS messages, flushed chunk per msg: "
+    print(f'write from ROS messages, flushed chunk per msg: '
           f"{results['write_messages_per_s']:8.0f} messages/s")
-    print(f"write from arrays, 1 MiB chunks, no flush:      "
+    print(f'write from arrays, 1 MiB chunks, no flush:      '
           f"{results['write_unflushed_per_s']:8.0f} messages/s")
-    print(f"read + deserialize to arrays:                   "
+    print(f'read + deserialize to arrays:                   '
           f"{results['read_deserialize_per_s']:8.0f} messages/s")
-    print(f"read + deserialize to ROS messages (rclpy):     "
+    print(f'read + deserialize to ROS messages (rclpy):     '
           f"{results['read_deserialize_messages_per_s']:8.0f} messages/s")
     print(f"file size per message: {results['bytes_per_message_safe']:.0f} B crash-safe, "
           f"{results['bytes_per_message_plain']:.0f} B with big chunks")

@@ -50,7 +50,7 @@ METHODS = {
 
 
 def make_task(horizon: int, joints: int):
-    """The default task scaled to ``horizon`` steps and ``joints`` joints."""
+    """Return the default task scaled to ``horizon`` steps and ``joints`` joints."""
     data = dict(DEFAULT_TASK_DICT, horizon=horizon, joints=joints,
                 initial_mean=[0.0] * (2 * joints),
                 projection=default_projection(joints).tolist(),
@@ -208,7 +208,7 @@ def main(argv=None) -> int:
         print(f'  {name:22s} {value:10.1f} | {long[name]:10.1f}')
     report['time_to_target'] = target = time_to_target(args.maxent_iterations,
                                                        args.msd_iterations)
-    print(f"\nMaxCausalEnt-IRL gap after {args.maxent_iterations} iterations: "
+    print(f'\nMaxCausalEnt-IRL gap after {args.maxent_iterations} iterations: '
           f"{100 * target['maxent_gap_after_iterations']['gap']:.3f}%")
     for name in ('1%', 'maxent_final_gap'):
         print(f'\ntime to reach {name}:')

@@ -52,7 +52,7 @@ def build(core: dict, bags: dict, latency: dict) -> tuple[dict, str]:
             _cell(grid.get((horizon, joints, m))) for m in methods) + ' |')
     # scaling in T at fixed N_a: ms per iteration per time step
     lines += ['', 'Per time step (ms / iteration / T): ' + '; '.join(
-        f"{m} T={h}/N_a={j}: {1e3 * grid[(h, j, m)] / h:.1f} µs"
+        f'{m} T={h}/N_a={j}: {1e3 * grid[(h, j, m)] / h:.1f} µs'
         for m in ('msd-reg',) for h, j in sizes if (h, j, m) in grid and j == 7), '']
     target = core['time_to_target']
     gap = target['maxent_gap_after_iterations']

@@ -11,20 +11,39 @@
 # WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
 # See the License for the specific language governing permissions and
 # limitations under the License.
-"""Lint with the ament_flake8 settings mirrored in setup.cfg."""
+"""
+Lint exactly as ``colcon test`` does on a ROS 2 machine: ament_flake8 and ament_pep257.
+
+``ament_flake8`` runs flake8 with ament's configuration (max line 99, google import order,
+single quotes, its pep257 conventions) and the plugins it brings on a ROS system
+(flake8-docstrings, -import-order, -quotes, -builtins, -comprehensions), all pinned in
+``requirements/test.txt``.
+"""
 
 from pathlib import Path
-import subprocess
-import sys
+
+import pytest
 
 ROOT = Path(__file__).resolve().parents[1]
+CHECKED = ['irl_msd_ros', 'test', 'benchmarks', 'setup.py']
 
 
-def test_flake8():
-    result = subprocess.run(
-        [sys.executable, '-m', 'flake8', 'irl_msd_ros', 'test', 'benchmarks', 'setup.py'],
-        cwd=ROOT, capture_output=True, text=True)
-    assert result.returncode == 0, result.stdout + result.stderr
+@pytest.mark.flake8
+@pytest.mark.linter
+def test_flake8(monkeypatch):
+    from ament_flake8.main import main_with_errors
+    monkeypatch.chdir(ROOT)
+    rc, errors = main_with_errors(argv=CHECKED)
+    assert rc == 0, f'Found {len(errors)} code style errors / warnings:\n' + \
+        '\n'.join(errors)
+
+
+@pytest.mark.linter
+@pytest.mark.pep257
+def test_pep257(monkeypatch):
+    from ament_pep257.main import main
+    monkeypatch.chdir(ROOT)
+    assert main(argv=CHECKED) == 0, 'Found code style errors / warnings'
 
 
 def test_copyright_headers():
