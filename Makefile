@@ -12,7 +12,7 @@ export ROS_AUTOMATIC_DISCOVERY_RANGE := LOCALHOST
 export ROS_DOMAIN_ID ?= 42
 export PYTHONDONTWRITEBYTECODE := 1
 
-.PHONY: demo test bench soak report lint clean venv
+.PHONY: demo test bench soak report quality lint clean venv
 
 venv: $(STAMP)
 
@@ -41,6 +41,12 @@ bench: $(STAMP)
 # and the figures.  matplotlib (the `report` extra) is installed with the environment.
 report: $(STAMP)
 	$(VENV)/bin/irl-msd reproduce --out docs/results
+
+# The evaluation suite (irl-msd evaluate): every method and matching on 14 tasks, N = 5,
+# 10, 20, 50 (and 7 on up to 4 joints), 10 seeds, known statistics.  Writes
+# docs/evaluation/README.md, results.json and suite.png; the time is in that README.
+quality: $(STAMP)
+	$(VENV)/bin/irl-msd evaluate --out docs/evaluation
 
 # Not part of `make test` (about 9 minutes): 10,000 demonstrations into a live inference
 # node; memory and latency per window of 1000.  Writes benchmarks/results_soak.json.

@@ -175,7 +175,8 @@ def evaluate(out, *, quick: bool = False, seeds: int | None = None, jobs: int | 
     data = {'spec': {'tasks': descriptions, 'counts': list(spec.counts),
                      'extra_cells': [list(c) for c in spec.extra_cells],
                      'methods': list(spec.methods), 'matchings': list(spec.matchings),
-                     'seeds': spec.seeds, 'maxent_iterations': spec.maxent_iterations},
+                     'seeds': spec.seeds, 'maxent_iterations': spec.maxent_iterations,
+                     'acl_iterations': spec.acl_iterations},
             'wall_time_s': elapsed, 'python': platform.python_version(),
             'targets': targets, **summary, 'records': records}
     (out / 'results.json').write_text(json.dumps(data, indent=1, default=float) + '\n')
@@ -185,7 +186,8 @@ def evaluate(out, *, quick: bool = False, seeds: int | None = None, jobs: int | 
             f'({len(records)} solves, {spec.seeds} seeds per cell, Python '
             f'{platform.python_version()}).  Every solve uses the default options except '
             f'the method and the matching; MaxCausalEnt-IRL runs {spec.maxent_iterations} '
-            'iterations.  N = known: the exact expert statistics.\n',
+            f'iterations and MSD-ACL {spec.acl_iterations}.  N = known: the exact expert '
+            'statistics.\n',
             '## Targets\n', targets_table(targets), '',
             '## By number of demonstrations\n', summary_table(summary['by_count']), '']
     for count in sorted({c['count'] for c in summary['cells'] if c['count'] > 0}):

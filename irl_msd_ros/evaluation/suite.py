@@ -16,7 +16,9 @@ The evaluation suite: every method on every task, demonstration count and seed.
 
 A *cell* is (task, demonstration count, method, matching); each cell is run for
 ``seeds`` seeded sets of demonstrations with the default options (only the method and
-the matching change, and MaxCausalEnt-IRL gets ``maxent_iterations``).  Count 0 is the
+the matching change; MaxCausalEnt-IRL gets ``maxent_iterations`` and MSD-ACL
+``acl_iterations``, because neither converges to the tolerance within its default limit:
+README, "Evaluation suite").  Count 0 is the
 exact expert statistics (one run per task): what a method gets wrong with infinitely
 many demonstrations is its bias, not sampling.  The demonstrations
 of seed ``s`` are the same for every method and matching, and the first ``N`` of them
@@ -56,7 +58,8 @@ class SuiteSpec:
     methods: tuple[str, ...] = METHODS
     matchings: tuple[str, ...] = MATCHINGS
     seeds: int = 10
-    maxent_iterations: int = 2000
+    maxent_iterations: int = 500
+    acl_iterations: int = 300
     known: bool = True
     """Also run every task once on the exact expert statistics (count 0)."""
     few: bool = True
@@ -86,6 +89,8 @@ class SuiteSpec:
         values = dict(self.overrides, method=method, matching=matching)
         if method == 'maxcausalent':
             values['max_iterations'] = self.maxent_iterations
+        elif method == 'msd-acl':
+            values['max_iterations'] = self.acl_iterations
         return SolverConfig.from_mapping(values)
 
 
@@ -221,29 +226,35 @@ def check_targets(records: list[dict], tasks: tuple[SuiteTask, ...]) -> list[dic
         rows.append({'target': name, 'want': want, 'measured': measured, 'met': bool(met),
                      'note': note})
 
+    for matching in ('positions', 'task'):
+        reg = _select(records, method='msd-reg', matching=matching)
+        label = f'msd-reg, {matching} matching'
+        many = _select(reg, count=lambda c: c >= 20)
+        if many:
+            summary = summarize_records(many)
+            worst_goal = summary['goal_error_worst']
+            target(f'gap, >= 20 demonstrations, {label} (worst seed)', '<= 10%',
+                   summary['gap_worst'], summary['gap_worst'] <= 0.10,
+                   f"oracle floor worst {summary['oracle_gap_worst']:.3f}")
+            target(f'goal error, >= 20 demonstrations, {label} (worst)', '<= 5%',
+                   worst_goal, worst_goal is not None and worst_goal <= 0.05,
+                   f"demonstrated mean's own error worst {summary['mean_error_worst']:.3f}")
+        arm = _select(reg, task='arm7', count=30)
+        if arm:
+            summary = summarize_records(arm)
+            target(f'arm7, 30 demonstrations, {label}: gap (worst seed)', '<= 7%',
+                   summary['gap_worst'], summary['gap_worst'] <= 0.07,
+                   f"oracle floor worst {summary['oracle_gap_worst']:.3f}")
+            target(f'arm7, 30 demonstrations, {label}: goal error (worst)', '<= 2%',
+                   summary['goal_error_worst'], (summary['goal_error_worst'] or 0) <= 0.02,
+                   f"demonstrated mean's own error worst {summary['mean_error_worst']:.3f}")
+        few = _select(reg, count=FEW, task=lambda name: joints.get(name, 99) <= FEW_JOINTS)
+        if few:
+            summary = summarize_records(few)
+            target(f'stretch: 7 demonstrations, <= 4 joints, {label}: gap (worst seed)',
+                   '<= 20%', summary['gap_worst'], summary['gap_worst'] <= 0.20,
+                   f"oracle floor worst {summary['oracle_gap_worst']:.3f}")
     reg = _select(records, method='msd-reg', matching='task')
-    many = _select(reg, count=lambda c: c >= 20)
-    if many:
-        summary = summarize_records(many)
-        worst_goal = summary['goal_error_worst']
-        target('gap, >= 20 demonstrations, msd-reg defaults (worst seed)', '<= 10%',
-               summary['gap_worst'], summary['gap_worst'] <= 0.10,
-               f"oracle floor worst {summary['oracle_gap_worst']:.3f}")
-        target('goal error, >= 20 demonstrations, msd-reg defaults (worst)', '<= 5%',
-               worst_goal, worst_goal is not None and worst_goal <= 0.05)
-    arm = _select(reg, task='arm7', count=30)
-    if arm:
-        summary = summarize_records(arm)
-        target('arm7, 30 demonstrations: gap (worst seed)', '<= 7%', summary['gap_worst'],
-               summary['gap_worst'] <= 0.07,
-               f"oracle floor worst {summary['oracle_gap_worst']:.3f}")
-        target('arm7, 30 demonstrations: goal error (worst)', '<= 2%',
-               summary['goal_error_worst'], (summary['goal_error_worst'] or 0) <= 0.02)
-    few = _select(reg, count=FEW, task=lambda name: joints.get(name, 99) <= FEW_JOINTS)
-    if few:
-        summary = summarize_records(few)
-        target('stretch: 7 demonstrations, <= 4 joints: gap (worst seed)', '<= 20%',
-               summary['gap_worst'], summary['gap_worst'] <= 0.20)
     twenty = _select(reg, count=20)
     if twenty:
         summary = summarize_records(twenty)
