@@ -133,3 +133,21 @@ def test_cli_flags_are_the_options():
     help_text = build_parser()._subparsers._group_actions[0].choices['infer'].format_help()
     for parameter in PARAMETERS:
         assert parameter.flag in help_text
+
+
+def test_demo_runs_the_graph_and_shuts_down_without_spurious_errors(tmp_path):
+    """``make demo``: five nodes, a bag, a replay; nothing after the result but logs."""
+    import os
+    import subprocess
+    import sys
+    pytest.importorskip('rclpy')
+    env = dict(os.environ, ROS_DOMAIN_ID='90')
+    done = subprocess.run([sys.executable, '-m', 'irl_msd_ros.cli', 'demo', '--out',
+                           str(tmp_path / 'demo')], capture_output=True, text=True,
+                          timeout=300, env=env)
+    assert done.returncode == 0, done.stdout + done.stderr
+    assert 'replayed through the player' in done.stdout
+    assert 'critical steps (learned): [' in done.stdout
+    for noise in ('Traceback', 'never retrieved', 'Destroyable', 'Exception'):
+        assert noise not in done.stderr, done.stderr
+    assert (tmp_path / 'demo' / 'metadata.yaml').is_file()

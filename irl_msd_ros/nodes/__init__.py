@@ -21,8 +21,11 @@ values with the same code at start-up and on ``ros2 param set``, and the ``main(
 skeleton (configuration errors: one line on stderr and exit status 2).
 """
 
+import signal
 import sys
+import time
 
+from irl_msd_ros.core import kernels
 from irl_msd_ros.core.options import Parameter
 from rcl_interfaces.msg import (
     FloatingPointRange, IntegerRange, ParameterDescriptor, SetParametersResult)
@@ -53,18 +56,37 @@ def descriptor(parameter: Parameter, *, read_only: bool = False) -> ParameterDes
 
 
 def declare_all(node, parameters, *, read_only=()) -> dict:
-    """Declare ``parameters`` on ``node``; return their values by name."""
+    """
+    Declare ``parameters`` on ``node``; return their values by name.
+
+    rclpy checks an override (``-p name:=value``, a parameter file) against the declared
+    type and range, as it checks ``ros2 param set``; :func:`checked` and the node's
+    set-parameters callback add what a descriptor cannot say (choices, open bounds).
+
+    :raises ConfigurationError: on an override of the wrong type or out of range.
+    """
+    from rclpy.exceptions import InvalidParameterTypeException, \
+        InvalidParameterValueException
     values = {}
     for parameter in parameters:
-        values[parameter.name] = node.declare_parameter(
-            parameter.name, parameter.default,
-            descriptor(parameter, read_only=parameter.name in read_only)).value
+        try:
+            values[parameter.name] = node.declare_parameter(
+                parameter.name, parameter.default,
+                descriptor(parameter, read_only=parameter.name in read_only)).value
+        except InvalidParameterTypeException as error:
+            kind = {bool: 'true or false', int: 'an integer', float: 'a floating-point '
+                    'number (write 1000.0, not 1000)', str: 'a string'}[parameter.kind]
+            raise ConfigurationError(f'{parameter.name}: expected {kind} ({error})') \
+                from None
+        except InvalidParameterValueException:
+            raise ConfigurationError(f'{parameter.name}: must be '
+                                     f'{parameter.range_text()}') from None
     return values
 
 
 def checked(parameters, values: dict) -> dict:
     """
-    ``values`` checked against their :class:`Parameter` entries.
+    Check ``values`` against their :class:`Parameter` entries.
 
     :raises ConfigurationError: naming the first invalid parameter.
     """
@@ -107,7 +129,12 @@ def spin(node, executor=None) -> None:
 
 def run(name: str, make_node, args=None, *, executor=None, spin_node=None) -> int:
     """
-    Return the ``main()`` of every node: init, construct, spin until shutdown, destroy, shut down.
+    Run a node's whole life: init, construct, spin until shutdown, destroy, shut down.
+
+    This is the ``main()`` of every node.  Ctrl-C in a terminal sends SIGINT to the whole
+    process group, and ``ros2 launch`` forwards another one: the second arrives while the
+    node is being destroyed, after rclpy has given SIGINT back to Python, so it is
+    ignored during teardown instead of ending it with a ``KeyboardInterrupt`` traceback.
 
     :param name: printed before a configuration error.
     :param make_node: builds the node (after ``rclpy.init``); raises
@@ -138,14 +165,32 @@ def run(name: str, make_node, args=None, *, executor=None, spin_node=None) -> in
     except (KeyboardInterrupt, ExternalShutdownException):
         pass
     finally:
-        if spinner is not None:
+        previous = signal.signal(signal.SIGINT, signal.SIG_IGN)
+        try:
+            if spinner is not None:
+                if node is not None:
+                    spinner.remove_node(node)
+                spinner.shutdown(timeout_sec=5)
             if node is not None:
-                spinner.remove_node(node)
-            spinner.shutdown(timeout_sec=5)
-        if node is not None:
-            node.destroy_node()
-        rclpy.try_shutdown()
+                node.destroy_node()
+            rclpy.try_shutdown()
+        finally:
+            signal.signal(signal.SIGINT, previous)
     return status
+
+
+def compile_kernels(node) -> None:
+    """
+    Compile (or load from numba's cache) the LQG kernels before the node reports ready.
+
+    Otherwise the first update would wait for the compilation (seconds on a cold cache).
+    """
+    started = time.perf_counter()
+    kernels.warm_up()
+    elapsed = time.perf_counter() - started
+    if elapsed > 0.5:
+        node.get_logger().info(f'compiled the LQG kernels in {elapsed:.1f} s (cached for '
+                               'the next start)')
 
 
 def exit_with(status: int) -> None:

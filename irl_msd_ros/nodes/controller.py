@@ -32,7 +32,8 @@ from irl_msd_ros.core.expert import make_expert, psd_factor
 from irl_msd_ros.core.lqg import expected_rewards, hard_backward_pass, state_marginals
 from irl_msd_ros.core.options import Parameter
 from irl_msd_ros.core.task import resolve_task
-from irl_msd_ros.nodes import checked, ConfigurationError, declare_all, exit_with, run
+from irl_msd_ros.nodes import (
+    checked, compile_kernels, ConfigurationError, declare_all, exit_with, run)
 from irl_msd_ros.qos import latched, stream
 import numpy as np
 from rclpy.node import Node
@@ -78,6 +79,7 @@ class ControllerNode(Node):
         self._reward_pub = self.create_publisher(Float64, 'expected_reward', latched())
         self.create_subscription(Float64MultiArray, 'learned_reward', self._on_reward,
                                  latched())
+        compile_kernels(self)
         self._start_episode()
         if rate > 0:
             self.create_timer(1.0 / rate, self._step)

@@ -46,7 +46,8 @@ from irl_msd_ros.core.options import Parameter, PARAMETERS, SolverConfig
 from irl_msd_ros.core.results import SolverResult
 from irl_msd_ros.core.targets import TargetEstimator
 from irl_msd_ros.core.task import resolve_task
-from irl_msd_ros.nodes import checked, ConfigurationError, declare_all, exit_with, rejection, run
+from irl_msd_ros.nodes import (
+    checked, compile_kernels, ConfigurationError, declare_all, exit_with, rejection, run)
 from irl_msd_ros.qos import demonstrations_subscription, DURABILITIES, latched
 import numpy as np
 from rcl_interfaces.msg import SetParametersResult
@@ -140,6 +141,7 @@ class InferenceNode(Node):
                           callback_group=receive_group)
         self.add_on_set_parameters_callback(self._validate_parameters)
         self.add_post_set_parameters_callback(self._apply_parameters)
+        compile_kernels(self)
         self.get_logger().info(
             f'inference ready: T={self.task.horizon}, {self.task.joints} joints, method '
             f'{self.config.method} ({self.config.matching} matching, step '
