@@ -12,6 +12,10 @@ setup(
         ('share/ament_index/resource_index/packages', ['resource/' + package_name]),
         ('share/' + package_name, ['package.xml']),
         ('share/' + package_name + '/tasks', glob('irl_msd_ros/tasks/*.yaml')),
+        ('share/' + package_name + '/launch', glob('launch/*.launch.py') +
+         glob('launch/*.launch.xml')),
+        ('share/' + package_name + '/config', glob('config/*.yaml')),
+        ('share/' + package_name + '/rviz', glob('rviz/*.rviz')),
     ],
     package_data={package_name: ['tasks/*.yaml']},
     install_requires=['setuptools', 'numpy', 'scipy', 'PyYAML', 'mcap', 'numba'],

@@ -25,7 +25,7 @@ from pathlib import Path
 import pytest
 
 ROOT = Path(__file__).resolve().parents[1]
-CHECKED = ['irl_msd_ros', 'test', 'benchmarks', 'setup.py']
+CHECKED = ['irl_msd_ros', 'test', 'benchmarks', 'launch', 'setup.py']
 
 
 @pytest.mark.flake8
@@ -47,7 +47,8 @@ def test_pep257(monkeypatch):
 
 
 def test_copyright_headers():
-    missing = [str(path.relative_to(ROOT)) for folder in ('irl_msd_ros', 'test', 'benchmarks')
+    folders = [name for name in CHECKED if (ROOT / name).is_dir()]
+    missing = [str(path.relative_to(ROOT)) for folder in folders
                for path in (ROOT / folder).rglob('*.py')
                if path.stat().st_size and 'Licensed under the Apache License' not in
                path.read_text(encoding='utf-8')]
