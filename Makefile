@@ -5,6 +5,13 @@ PYTHON ?= python3
 VENV ?= .venv
 VPY := $(VENV)/bin/python
 STAMP := $(VENV)/.installed
+# The real ros2cli and launch (wheels built from their jazzy sources), when present: the
+# tests that run `ros2 run/launch/topic/param/service` use them and skip without them.
+# launch_testing is left out: its pytest plugin does not load under pytest 9.
+ROS2_TOOLS ?= ../shared/wheels/ros2-jazzy-tools
+ROS2_TOOL_WHEELS := ros2cli ros2pkg ros2run ros2topic ros2node ros2param ros2service \
+	ros2interface rosidl_runtime_py launch launch_xml launch_yaml launch_ros ros2launch \
+	composition_interfaces_stub
 
 # Network rule: every process that may initialise ROS 2 stays on loopback, in its own
 # DDS domain.
@@ -17,11 +24,19 @@ export PYTHONDONTWRITEBYTECODE := 1
 venv: $(STAMP)
 
 $(STAMP): requirements/base.txt requirements/test.txt requirements/ros.txt \
-		requirements/report.txt setup.py
+		requirements/report.txt requirements/ros2-tools.txt setup.py
 	test -x $(VPY) || $(PYTHON) -m venv $(VENV)
 	$(VPY) -m pip install --quiet --disable-pip-version-check \
 		-r requirements/ros.txt -r requirements/test.txt
 	$(VPY) -m pip install --quiet --disable-pip-version-check --no-deps -e .
+	if [ -d "$(ROS2_TOOLS)" ]; then \
+		$(VPY) -m pip install --quiet --disable-pip-version-check \
+			-r requirements/ros2-tools.txt && \
+		$(VPY) -m pip install --quiet --disable-pip-version-check --no-deps --no-index \
+			--find-links "$(ROS2_TOOLS)" $(ROS2_TOOL_WHEELS); \
+	else \
+		echo "note: $(ROS2_TOOLS) not found: tests through the ros2 CLI will skip"; \
+	fi
 	touch $(STAMP)
 
 # The five-node graph on the default task; `make demo OUT=DIR` keeps the bag in DIR.

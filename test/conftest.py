@@ -14,6 +14,9 @@
 """Shared fixtures: the default task and its expert, hypothesis profiles, ROS isolation."""
 
 import os
+from pathlib import Path
+import shutil
+import subprocess
 import sys
 
 from hypothesis import settings
@@ -33,11 +36,8 @@ settings.load_profile('ci' if os.environ.get('CI') else
                       os.environ.get('HYPOTHESIS_PROFILE', 'ci'))
 
 
-def assert_loopback_only() -> None:
-    """Fail before any DDS participant exists unless discovery is confined to loopback."""
-    assert os.environ.get('ROS_AUTOMATIC_DISCOVERY_RANGE') == 'LOCALHOST', (
-        'ROS_AUTOMATIC_DISCOVERY_RANGE must be LOCALHOST before a ROS 2 context starts')
-    assert os.environ.get('ROS_DOMAIN_ID', '').isdigit(), 'ROS_DOMAIN_ID must be set'
+ROOT = Path(__file__).resolve().parents[1]
+VENV_BIN = Path(sys.executable).parent
 
 
 def private_context(domain_id: int):
@@ -47,6 +47,7 @@ def private_context(domain_id: int):
     Every test that starts ROS 2 in-process goes through here (``test_lint`` checks), so
     the network rule is asserted before each context, not just set once.
     """
+    from irl_msd_ros.graph import assert_loopback_only
     assert_loopback_only()
     import rclpy
     from rclpy.context import Context
@@ -57,7 +58,37 @@ def private_context(domain_id: int):
 
 @pytest.fixture(scope='session', autouse=True)
 def _loopback_only():
+    from irl_msd_ros.graph import assert_loopback_only
     assert_loopback_only()
+
+
+@pytest.fixture(scope='session')
+def colcon_install(tmp_path_factory):
+    """Build the package with colcon (ament_python layout); return its install prefix."""
+    colcon = shutil.which('colcon', path=str(VENV_BIN)) or shutil.which('colcon')
+    if colcon is None:
+        pytest.skip('colcon is not installed')
+    base = tmp_path_factory.mktemp('colcon')
+    env = dict(os.environ, AMENT_PREFIX_PATH=os.environ.get('AMENT_PREFIX_PATH', sys.prefix),
+               PATH=f'{VENV_BIN}{os.pathsep}{os.environ["PATH"]}')
+    result = subprocess.run(
+        [colcon, '--log-base', str(base / 'log'), 'build', '--base-paths', str(ROOT),
+         '--build-base', str(base / 'build'), '--install-base', str(base / 'install')],
+        cwd=base, env=env, capture_output=True, text=True, timeout=300)
+    assert result.returncode == 0, result.stdout + result.stderr
+    return base / 'install' / 'irl_msd_ros'
+
+
+def installed_env(install: Path, domain: int) -> dict:
+    """Return the environment of a process running the colcon-built package in ``domain``."""
+    site = next((install / 'lib').glob('python3*/site-packages'))
+    env = dict(os.environ, PYTHONPATH=f'{site}{os.pathsep}{os.environ.get("PYTHONPATH", "")}',
+               AMENT_PREFIX_PATH=f'{install}{os.pathsep}'
+               f'{os.environ.get("AMENT_PREFIX_PATH", sys.prefix)}',
+               PATH=f'{VENV_BIN}{os.pathsep}{os.environ["PATH"]}',
+               ROS_DOMAIN_ID=str(domain), PYTHONUNBUFFERED='1')
+    assert env['ROS_AUTOMATIC_DISCOVERY_RANGE'] == 'LOCALHOST'
+    return env
 
 
 @pytest.fixture(scope='session')

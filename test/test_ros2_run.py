@@ -21,13 +21,13 @@ stopped with SIGINT and must exit cleanly (status 0).
 
 import os
 from pathlib import Path
-import shutil
 import signal
 import subprocess
 import sys
 import threading
 import time
 
+from conftest import installed_env
 import pytest
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -38,20 +38,8 @@ STARTUP = {'demonstrator': 'demonstrator:', 'inference': 'inference ready',
 
 
 @pytest.fixture(scope='module')
-def install(tmp_path_factory):
-    colcon = shutil.which('colcon', path=str(Path(sys.executable).parent)) or \
-        shutil.which('colcon')
-    if colcon is None:
-        pytest.skip('colcon is not installed')
-    base = tmp_path_factory.mktemp('colcon')
-    env = dict(os.environ, AMENT_PREFIX_PATH=os.environ.get('AMENT_PREFIX_PATH', sys.prefix),
-               PATH=f'{Path(sys.executable).parent}{os.pathsep}{os.environ["PATH"]}')
-    result = subprocess.run(
-        [colcon, '--log-base', str(base / 'log'), 'build', '--base-paths', str(ROOT),
-         '--build-base', str(base / 'build'), '--install-base', str(base / 'install')],
-        cwd=base, env=env, capture_output=True, text=True, timeout=300)
-    assert result.returncode == 0, result.stdout + result.stderr
-    return base / 'install' / 'irl_msd_ros'
+def install(colcon_install):
+    return colcon_install
 
 
 def test_install_layout(install):
@@ -70,15 +58,9 @@ def test_pip_console_scripts_have_the_same_names():
 
 
 def start(install, name, arguments, domain):
-    site = next((install / 'lib').glob('python3*/site-packages'))
-    env = dict(os.environ, PYTHONPATH=f'{site}{os.pathsep}{os.environ.get("PYTHONPATH", "")}',
-               AMENT_PREFIX_PATH=f'{install}{os.pathsep}'
-               f'{os.environ.get("AMENT_PREFIX_PATH", sys.prefix)}',
-               ROS_DOMAIN_ID=str(domain), PYTHONUNBUFFERED='1')
-    assert env['ROS_AUTOMATIC_DISCOVERY_RANGE'] == 'LOCALHOST'
     return subprocess.Popen([str(install / 'lib' / 'irl_msd_ros' / name), '--ros-args',
-                             *arguments], env=env, stdout=subprocess.PIPE,
-                            stderr=subprocess.STDOUT, text=True)
+                             *arguments], env=installed_env(install, domain),
+                            stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
 
 
 def test_recorder_finishes_its_bag_on_sigterm(install, tmp_path):
