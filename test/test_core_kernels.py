@@ -137,3 +137,36 @@ def test_reports_the_first_step_without_a_positive_definite_model_covariance():
     cov_p = cov_p.copy()
     cov_p[3] = -np.eye(cov_p.shape[1])
     assert run(D, cov_p, chol, inv_chol)[4] == 3
+
+
+def test_psd_projection_floors_negative_eigenvalues_and_keeps_the_rest():
+    rng = np.random.default_rng(5)
+    positive = np.array([random_spd(rng, 3) for _ in range(4)])
+    indefinite = positive - 8.0 * np.eye(3)
+    S = np.concatenate([positive, indefinite])
+    out = kernels.psd_projection(S, 1e-12)
+    np.testing.assert_array_equal(out[:4], positive)          # no eigendecomposition
+    for got, raw in zip(out[4:], indefinite):
+        e, V = np.linalg.eigh(raw)
+        np.testing.assert_allclose(got, (V * np.maximum(e, 0.0)) @ V.T, atol=1e-12)
+    singular = np.zeros((1, 3, 3))
+    singular[0, 0, 0] = 2.0                                   # PSD, not PD: kept
+    np.testing.assert_allclose(kernels.psd_projection(singular, 1e-12), singular)
+
+
+def test_solves_use_the_specialisations_warm_up_compiled():
+    """A second process that ran warm_up() loads everything it needs: nothing compiles."""
+    from irl_msd_ros.core.expert import make_expert
+    from irl_msd_ros.core.inference import solve
+    from irl_msd_ros.core.options import SolverConfig
+    from irl_msd_ros.core.task import DEFAULT_TASK
+    kernels.warm_up()
+    compiled = [kernels._riccati, kernels._propagate, kernels._covariance_state_terms,
+                kernels._psd_projection]
+    before = [len(kernel.signatures) for kernel in compiled]
+    targets = make_expert(DEFAULT_TASK).marginals
+    for method in ('msd-reg', 'msd-acl', 'maxcausalent'):
+        for matching in ('task', 'full'):
+            solve(DEFAULT_TASK, targets, SolverConfig(method=method, matching=matching,
+                                                      max_iterations=5))
+    assert [len(kernel.signatures) for kernel in compiled] == before

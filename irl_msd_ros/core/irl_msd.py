@@ -70,6 +70,9 @@ import numpy as np
 RATE_WINDOW = 5
 """Number of recent changes from which MSD-ACL's convergence rate is estimated."""
 MAX_RATE = 0.999
+PSD_TOLERANCE = 1e-12
+"""An Anderson candidate's ``S_t`` with eigenvalues above ``-PSD_TOLERANCE tr|S_t|`` is
+kept as it is; below, its negative eigenvalues are set to zero."""
 
 
 @dataclass(frozen=True)
@@ -296,13 +299,8 @@ class _MsdProblem:
         return float(0.5 * (trace_qp + maha - self.k + t.logdet - logdet_p).sum())
 
     def admissible(self, theta: FloatArray) -> FloatArray:
-        """``theta`` with each ``S_t`` symmetric positive semi-definite (step 1 zero)."""
-        S = self.unpack_cost(theta)
-        S = symmetrize(S)
-        values, vectors = np.linalg.eigh(S)
-        if np.any(values < 0.0):
-            S = symmetrize((vectors * np.maximum(values, 0.0)[:, None, :]) @
-                           np.swapaxes(vectors, 1, 2))
+        """Return ``theta`` with each ``S_t`` symmetric positive semi-definite (step 1 zero)."""
+        S = kernels.psd_projection(symmetrize(self.unpack_cost(theta)), PSD_TOLERANCE)
         S[0] = 0.0
         return self.with_cost(theta, S)
 
@@ -368,9 +366,18 @@ class SplitMsd(_MsdProblem):
         self.mean_kept = mean @ self.D.T
 
     def initial_theta(self, warm_start: WarmStart | None) -> FloatArray:
-        """Zero state cost, or the warm start's."""
+        """
+        Return zero state cost, or the warm start's in the current targets' scale.
+
+        The warm start holds the whitened cost ``L_q' S L_q`` of the targets it was solved
+        for; a new demonstration changes the per-step precisions by tens of percent (most
+        at the via points, where the variances are smallest), while the whitened cost
+        barely moves, so it is unwhitened with the new ``L_q``.
+        """
         if warm_start is not None:
-            return warm_start.theta.copy()
+            white = warm_start.theta.reshape(self.T, self.k, self.k)
+            inv = self.targets.inv_chol
+            return symmetrize(np.swapaxes(inv, 1, 2) @ white @ inv).ravel()
         return np.zeros(self.T * self.k * self.k)
 
     def unpack_cost(self, theta: FloatArray) -> FloatArray:
@@ -394,7 +401,9 @@ class SplitMsd(_MsdProblem):
         """``|F(theta) - theta| / |F(theta)|`` (inf for a failed evaluation)."""
         if ev.proposal is None:
             return np.inf
-        return _relative_change(ev.proposal, ev.theta)
+        if ev.residual is None:
+            ev.residual = _relative_change(ev.proposal, ev.theta)
+        return ev.residual
 
     def evaluate(self, theta: FloatArray) -> Evaluation:
         """Return the soft policy of ``S``, its covariances and the proposal ``F(S)``."""
@@ -437,8 +446,11 @@ class SplitMsd(_MsdProblem):
         return build_reward(S, lin, c, self.D, self.reference, self.n), S, lin
 
     def warm_start(self, ev: Evaluation) -> WarmStart:
-        """Continue from ``S``."""
-        return WarmStart('split', ev.theta.copy(), (self.T, self.k), None)
+        """Continue from ``S``, stored whitened (:meth:`initial_theta`)."""
+        S = ev.theta.reshape(self.T, self.k, self.k)
+        chol = self.targets.chol
+        white = symmetrize(np.swapaxes(chol, 1, 2) @ S @ chol)
+        return WarmStart('split', white.ravel(), (self.T, self.k), None)
 
 
 class CoupledMsd(_MsdProblem):
@@ -501,9 +513,11 @@ class CoupledMsd(_MsdProblem):
         """``max`` over ``S`` and ``l`` of ``|F - theta| / |F|`` (inf for a failed one)."""
         if ev.proposal is None:
             return np.inf
-        S_new, l_new = self._split(ev.proposal)
-        S, lin = self._split(ev.theta)
-        return max(_relative_change(S_new, S), _relative_change(l_new, lin))
+        if ev.residual is None:
+            S_new, l_new = self._split(ev.proposal)
+            S, lin = self._split(ev.theta)
+            ev.residual = max(_relative_change(S_new, S), _relative_change(l_new, lin))
+        return ev.residual
 
     def evaluate(self, theta: FloatArray) -> Evaluation:
         """Return the soft policy of ``(S, l)`` with the current reference, and the proposal."""

@@ -59,7 +59,7 @@ def _cholesky_inplace(a, size):
 
 
 @numba.njit(**_JIT)
-def riccati(reward_af, state_cost, linear, D, transition, m, alpha, soft):
+def _riccati(reward_af, state_cost, linear, D, transition, m, alpha, soft):
     """
     Backward pass in homogeneous, action-first coordinates ``z = [a; s; 1]``.
 
@@ -214,7 +214,7 @@ def _inverse_spd_from_factor(L, size, inv, out, scale):
 
 
 @numba.njit(**_JIT)
-def propagate(A, B, b, noise, K, k, policy_cov, mean0, cov0):
+def _propagate(A, B, b, noise, K, k, policy_cov, mean0, cov0):
     """
     Forward pass ``m' = (A + B K) m + B k + b``, ``S' = Acl S Acl' + B Sigma_pi B' + noise``.
 
@@ -307,7 +307,7 @@ def _symmetric_clip(M, size, floor, values_out):
 
 
 @numba.njit(**_JIT)
-def covariance_state_terms(cov, D, chol_q, inv_chol_q, eps, floors, mode, influenced):
+def _covariance_state_terms(cov, D, chol_q, inv_chol_q, eps, floors, mode, influenced):
     """
     Return the quadratic MSD state terms ``S_t = 1/2 (Sigma_q~^{-1} - Sigma_p~^{-1})``, clipped.
 
@@ -441,6 +441,68 @@ def covariance_state_terms(cov, D, chol_q, inv_chol_q, eps, floors, mode, influe
     return S, logdet_p, trace_qp, clipped, -1
 
 
+@numba.njit(**_JIT)
+def _psd_projection(S, tolerance):
+    """
+    Project each ``S_t`` on the positive semi-definite matrices (eigenvalues floored at 0).
+
+    A step whose ``S_t + tolerance tr|S_t| I`` has a Cholesky factor is kept as it is
+    (only rounding-level negative eigenvalues, if any); the others are eigendecomposed.
+
+    :param S: symmetric matrices, shape ``(T, k, k)``; returned as a new array.
+    :param tolerance: relative, dimensionless (e.g. 1e-12).
+    """
+    T, k = S.shape[0], S.shape[1]
+    out = S.copy()
+    trial = np.empty((k, k))
+    values = np.empty(k)
+    for t in range(T):
+        scale = 0.0
+        for i in range(k):
+            scale += abs(S[t, i, i])
+        for i in range(k):
+            for j in range(k):
+                trial[i, j] = S[t, i, j]
+            trial[i, i] += tolerance * scale + 1e-300
+        if not _cholesky_inplace(trial, k):
+            _symmetric_clip(out[t], k, 0.0, values)
+    return out
+
+
+def _array(value):
+    # one specialisation per kernel: C-contiguous, writeable float64 arrays (numba would
+    # compile, and cache, another version for each layout or read-only flag it meets)
+    if type(value) is np.ndarray and value.dtype == np.float64:
+        flags = value.flags
+        if flags.c_contiguous and flags.writeable:
+            return value
+    return np.require(value, np.float64, ('C', 'W'))
+
+
+def riccati(reward_af, state_cost, linear, D, transition, m: int, alpha: float, soft: bool):
+    """Backward pass (:func:`_riccati`: shapes and results)."""
+    return _riccati(_array(reward_af), _array(state_cost), _array(linear), _array(D),
+                    _array(transition), int(m), float(alpha), bool(soft))
+
+
+def propagate(A, B, b, noise, K, k, policy_cov, mean0, cov0):
+    """Forward pass (:func:`_propagate`: shapes and results)."""
+    return _propagate(_array(A), _array(B), _array(b), _array(noise), _array(K), _array(k),
+                      _array(policy_cov), _array(mean0), _array(cov0))
+
+
+def covariance_state_terms(cov, D, chol_q, inv_chol_q, eps: float, floors, mode: int,
+                           influenced):
+    """Clipped state terms (:func:`_covariance_state_terms`: shapes and results)."""
+    return _covariance_state_terms(_array(cov), _array(D), _array(chol_q), _array(inv_chol_q),
+                                   float(eps), _array(floors), int(mode), _array(influenced))
+
+
+def psd_projection(S, tolerance: float):
+    """Positive semi-definite projection (:func:`_psd_projection`: shapes and results)."""
+    return _psd_projection(_array(S), float(tolerance))
+
+
 def warm_up() -> None:
     """Compile (or load from the cache) every kernel on tiny inputs."""
     m, n, T = 1, 2, 3
@@ -458,3 +520,4 @@ def warm_up() -> None:
     for mode in (SMOOTH, HARD):
         covariance_state_terms(chol, D, chol, chol, 1e-3, np.full(T, 1e-3), mode,
                                np.ones((T, n)))
+    psd_projection(chol, 1e-12)

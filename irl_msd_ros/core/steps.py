@@ -53,6 +53,8 @@ class Evaluation:
     """Why the evaluation failed (empty when it did not)."""
     payload: object = None
     """What the problem needs to build a result from this iterate."""
+    residual: float | None = None
+    """The problem's fixed-point residual, once computed (it is asked for repeatedly)."""
 
 
 @dataclass(frozen=True)
@@ -145,34 +147,45 @@ class Anderson:
         self.depth = config.anderson_depth
         self.mixing = config.anderson_mixing
         self.min_mixing = min(config.min_step, config.anderson_mixing)
-        self.images: list[FloatArray] = []
-        self.residuals: list[FloatArray] = []
+        # the last ``depth`` differences of damped images and of residuals, as the rows
+        # of two ring buffers (their order does not matter to the least squares)
+        self.dX: FloatArray | None = None
+        self.dR: FloatArray | None = None
+        self.count = 0
+        self.last: tuple[FloatArray, FloatArray] | None = None
+
+    def _clear(self) -> None:
+        self.count = 0
+        self.last = None
 
     def step(self, problem, current: Evaluation) -> Outcome:
         """One safeguarded Anderson step."""
         residual = problem.residual(current)
-        difference = current.proposal - current.theta
+        r = problem.scaled(current.proposal - current.theta)
         damped = problem.damped(current, self.mixing)
-        self.images.append(damped)
-        self.residuals.append(problem.scaled(difference))
-        if len(self.images) > self.depth + 1:
-            del self.images[0], self.residuals[0]
-        if len(self.images) == 1:
+        if self.last is None:
+            self.last = (damped, r)
             return Outcome(problem.evaluate(damped), self.mixing)
-        dR = np.diff(np.stack(self.residuals, axis=1), axis=1)
-        dX = np.diff(np.stack(self.images, axis=1), axis=1)
-        normal = dR.T @ dR
-        normal[np.diag_indices_from(normal)] += self.REGULARISATION * max(
-            float(np.trace(normal)), 1e-300)
+        if self.dX is None or self.dX.shape[1] != r.size:
+            self.dX = np.empty((self.depth, r.size))
+            self.dR = np.empty((self.depth, r.size))
+        row = self.count % self.depth
+        np.subtract(damped, self.last[0], out=self.dX[row])
+        np.subtract(r, self.last[1], out=self.dR[row])
+        self.count += 1
+        self.last = (damped, r)
+        used = min(self.count, self.depth)
+        dR, dX = self.dR[:used], self.dX[:used]
+        normal = dR @ dR.T
+        normal.flat[::used + 1] += self.REGULARISATION * max(float(np.trace(normal)), 1e-300)
         try:
-            gamma = np.linalg.solve(normal, dR.T @ self.residuals[-1])
+            gamma = np.linalg.solve(normal, dR @ r)
         except np.linalg.LinAlgError:
-            gamma = np.zeros(dR.shape[1])
-        candidate = problem.admissible(damped - dX @ gamma)
+            gamma = np.zeros(used)
+        candidate = problem.admissible(damped - gamma @ dX)
         trial = problem.evaluate(candidate)
         if trial.error or not problem.residual(trial) <= self.GROWTH_LIMIT * residual:
-            self.images.clear()
-            self.residuals.clear()
+            self._clear()
             step = self.mixing
             self.mixing = max(self.min_mixing, 0.5 * self.mixing)
             return Outcome(problem.evaluate(damped), step, fallback=True)
