@@ -14,39 +14,49 @@
 """
 Benchmark of the numerical core (a script, not a test): ``make bench``.
 
-Measures in one process, on known expert statistics:
+Prints, in one run, and writes ``--json``:
 
-1. the time per iteration of MSD-REG, MSD-ACL and MaxCausalEnt-IRL for
-   ``(T, N_a)`` in ``--sizes`` (default: T in {50, 200, 1000} x N_a in {1, 3, 7}), over
-   ``--iterations`` iterations at T = 50 and proportionally fewer for longer horizons;
-2. on the default task, the iterations and wall time each method needs to get within 1%
-   of the expert's expected reward, and within the gap MaxCausalEnt-IRL reaches after
-   ``--maxent-iterations`` (default 10,000) iterations, with the ratios.
-
-Writes a JSON (``--json``) and prints a table.  Timings exclude the scoring on the true
-reward: the target iteration is found first, then that many iterations are re-run and
-timed without scoring.
+1. the machine's matrix-multiply rate (numpy, batched small matrices of the kernels'
+   size and one large product);
+2. per ``(T, N_a)``: the time per iteration and the time to a converged answer of every
+   method under its defaults (known expert statistics); for MSD-REG the counted flops of
+   one evaluation (``kernel_reference.evaluation_flops``) over its time, beside the
+   matrix-multiply rates, and the same evaluation written in numpy (timed, checked equal);
+3. the issue's case: 7 joints, T = 100, 30 demonstrations, positions only: a cold solve
+   and warm-started online updates (iterations and time per update);
+4. on the default task: MaxCausalEnt-IRL's gap after ``--maxent-iterations`` and the
+   time MSD-REG / MSD-ACL need to reach it at sigma0^2 = 1e3 and 1e5, with the ratios;
+5. the kernels' compile cost in a fresh process (empty numba cache), their load time in
+   a second process, and that second process's first solve against a warmed one.
 """
 
 import argparse
 import json
+import os
+from pathlib import Path
 import platform
+import subprocess
+import sys
+import tempfile
 import time
 
-from irl_msd_ros.core.expert import make_expert
-from irl_msd_ros.core.irl_msd import irl_msd, MsdOptions
-from irl_msd_ros.core.maxent_irl import maxent_irl, MaxEntOptions
+from irl_msd_ros.core import kernels
+from irl_msd_ros.core.expert import make_expert, sample_demonstrations
+from irl_msd_ros.core.inference import solve, targets_from_states
+from irl_msd_ros.core.irl_msd import make_problem
+from irl_msd_ros.core.options import SolverConfig
 from irl_msd_ros.core.task import default_projection, DEFAULT_TASK, DEFAULT_TASK_DICT, \
     task_from_dict
+from irl_msd_ros.evaluation.tasks import arm7_task
+import kernel_reference
 import numpy as np
 
-METHODS = {
-    'msd-reg': {'method': 'msd-reg', 'sigma0_sq': 1e4},
-    'msd-acl': {'method': 'msd-acl', 'sigma0_sq': 1e3},
-    # with the re-centred clipping MSD-ACL is stable well above the thesis' sigma0^2
-    # (docs/results: 5000 iterations at 1e4 and 1e5), and a larger one converges faster
-    'msd-acl-1e5': {'method': 'msd-acl', 'sigma0_sq': 1e5},
-}
+SIZES = ((50, 1), (50, 3), (50, 7), (200, 1), (200, 3), (200, 7), (1000, 1), (1000, 3),
+         (1000, 7), (2000, 7))
+METHODS = ('msd-reg', 'msd-acl', 'maxcausalent')
+CONVERGENCE_LIMITS = {'maxcausalent': 3000}
+"""Iteration limit of the time-to-converged runs where the default (10,000) would take
+hours at T = 1000; the status says whether the run converged."""
 
 
 def make_task(horizon: int, joints: int):
@@ -59,171 +69,271 @@ def make_task(horizon: int, joints: int):
     return task_from_dict(data)
 
 
-def run(task, targets, method: str, iterations: int, *, score: bool = False):
-    """Run ``iterations`` iterations (no early stop); return (result, seconds)."""
-    dynamics = task.dynamics()
-    true_reward = task.true_reward() if score else None
+def best_of(function, repeat: int) -> float:
+    """Return the fastest of ``repeat`` runs of ``function()``, in seconds."""
+    best = np.inf
+    for _ in range(repeat):
+        started = time.perf_counter()
+        function()
+        best = min(best, time.perf_counter() - started)
+    return best
+
+
+def matmul_rates() -> dict:
+    """GFLOP/s of numpy's matmul: batched 22 x 22 (an arm's ``m + n + 1``) and 1024^2."""
+    rng = np.random.default_rng(0)
+    small = rng.standard_normal((2000, 22, 22))
+    seconds = best_of(lambda: np.matmul(small, small), 20)
+    large = rng.standard_normal((1024, 1024))
+    seconds_large = best_of(lambda: large @ large, 5)
+    return {'batched_22_gflops': 2 * 22 ** 3 * 2000 / seconds / 1e9,
+            'large_1024_gflops': 2 * 1024 ** 3 / seconds_large / 1e9}
+
+
+def run_method(task, targets, method: str, **values):
+    config = SolverConfig.from_mapping({'method': method, **values})
     started = time.perf_counter()
-    if method == 'maxcausalent':
-        result = maxent_irl(dynamics, task.initial_mean, task.initial_cov, targets,
-                            np.diag(task.action_cost),
-                            MaxEntOptions(max_iterations=iterations, tolerance=1e-300),
-                            true_reward=true_reward)
-    else:
-        result = irl_msd(dynamics, task.initial_mean, task.initial_cov, targets,
-                         MsdOptions(max_iterations=iterations, tolerance=1e-300,
-                                    **METHODS[method]), true_reward=true_reward)
+    result = solve(task, targets, config)
     return result, time.perf_counter() - started
 
 
-def per_iteration(sizes, repeat_iterations: int) -> list:
+def per_iteration_ms(task, targets, method: str, iterations: int) -> float:
+    """Wall time per iteration over a fixed number of iterations (no early stop)."""
+    run_method(task, targets, method, max_iterations=2, tolerance=1e-300)   # warm-up
+    result, seconds = run_method(task, targets, method, max_iterations=iterations,
+                                 tolerance=1e-300)
+    return 1e3 * seconds / max(result.iterations, 1)
+
+
+def evaluation_cost(task, targets, rates: dict) -> dict:
+    """One MSD-REG evaluation at its fixed point: time, counted flops, numpy's time."""
+    config = SolverConfig()
+    result = solve(task, targets, config)
+    problem = make_problem(task.dynamics(), task.initial_mean, task.initial_cov, targets,
+                           config, None, task.projection)
+    theta = result.warm_start.theta
+    evaluation = problem.evaluate(theta)
+    repeat = max(3, int(200 * 50 / task.horizon / max(task.joints, 1)))
+    seconds = best_of(lambda: problem.evaluate(theta), repeat)
+    clipped = int(problem.covariance_terms(evaluation.payload)[3].sum())
+    flops = kernel_reference.evaluation_flops(task.horizon, task.n_state, task.joints,
+                                              problem.k, clipped)
+    size = theta.size
+    flops['anderson'] = kernel_reference.anderson_flops(size, config.anderson_depth)
+    numpy_seconds = numpy_evaluation_seconds(problem, theta, max(1, repeat // 20))
+    gflops = flops['total'] / seconds / 1e9
+    return {'evaluation_ms': 1e3 * seconds, 'numpy_evaluation_ms': 1e3 * numpy_seconds,
+            'numba_speedup': numpy_seconds / seconds, 'flops': flops,
+            'clipped_steps': clipped, 'gflops': gflops,
+            'fraction_of_batched_matmul': gflops / rates['batched_22_gflops'],
+            'fraction_of_large_matmul': gflops / rates['large_1024_gflops']}
+
+
+def numpy_evaluation_seconds(problem, theta, repeat: int) -> float:
+    """Time the numpy version of the evaluation's three passes; check it equals the kernels."""
+    S = theta.reshape(problem.T, problem.k, problem.k)
+    zero = np.zeros((problem.T, problem.k))
+    d, t = problem.dynamics, problem.targets
+
+    def passes():
+        solution, policy_cov, _ = kernel_reference.numpy_backward(
+            problem.reference_af, S, zero, problem.D, problem.transition, problem.m,
+            problem.alpha)
+        K = -solution[:, :, :problem.n]
+        _, cov = kernel_reference.numpy_forward(d.A, d.B, d.b, d.noise, K,
+                                                np.zeros((problem.T - 1, problem.m)),
+                                                policy_cov, problem.initial_mean,
+                                                problem.initial_cov)
+        return kernel_reference.numpy_state_terms(cov, problem.D, t.chol, t.inv_chol,
+                                                  problem.clip_level), cov
+    numpy_terms, cov = passes()
+    compiled = problem.covariance_terms(cov)[0]
+    influenced = problem.influenced
+    keep = influenced[:, :, None] * influenced[:, None, :] > 0
+    difference = np.linalg.norm(np.where(keep, numpy_terms - compiled, 0.0))
+    # the forward pass's rounding grows with T (1e-8 relative at T = 200, 7 joints)
+    assert difference <= 1e-6 * np.linalg.norm(compiled), 'numpy and kernels differ'
+    return best_of(passes, repeat)
+
+
+def grid(sizes, iterations: int, rates: dict, log) -> list:
     rows = []
     for horizon, joints in sizes:
         task = make_task(horizon, joints)
         targets = make_expert(task).marginals
-        iterations = max(20, repeat_iterations * 50 // horizon)
-        for method in ('msd-reg', 'msd-acl', 'maxcausalent'):
-            run(task, targets, method, 2)  # warm-up
-            result, seconds = run(task, targets, method, iterations)
-            count = max(result.iterations, 1)
-            rows.append({'horizon': horizon, 'joints': joints, 'method': method,
-                         'iterations': result.iterations,
-                         'ms_per_iteration': 1e3 * seconds / count})
-            print(f'T={horizon:5d} N_a={joints}  {method:13s} '
-                  f'{1e3 * seconds / count:8.3f} ms/iteration ({result.iterations} it.)',
-                  flush=True)
+        count = max(5, iterations * 50 // horizon)
+        row = {'horizon': horizon, 'joints': joints, 'methods': {}}
+        for method in METHODS:
+            if method == 'maxcausalent' and horizon > 1000:
+                continue
+            entry = {'ms_per_iteration': per_iteration_ms(task, targets, method, count)}
+            limit = CONVERGENCE_LIMITS.get(method, 0)
+            if method != 'maxcausalent' or horizon <= 200:
+                result, seconds = run_method(task, targets, method, max_iterations=limit)
+                entry.update({'status': result.status, 'iterations': result.iterations,
+                              'seconds_to_converged': seconds})
+            row['methods'][method] = entry
+        row['msd_reg_evaluation'] = evaluation_cost(task, targets, rates)
+        rows.append(row)
+        cost = row['msd_reg_evaluation']
+        log(f'T={horizon:5d} N_a={joints}: ' + '; '.join(
+            f"{m} {e['ms_per_iteration']:.3f} ms/it" +
+            (f", {e['status']} in {e['iterations']} it / {e['seconds_to_converged']:.3f} s"
+             if 'status' in e else '') for m, e in row['methods'].items()) +
+            f"; evaluation {cost['evaluation_ms']:.3f} ms = {cost['gflops']:.2f} GFLOP/s "
+            f"({100 * cost['fraction_of_batched_matmul']:.1f}% of batched matmul), numpy "
+            f"{cost['numpy_evaluation_ms']:.1f} ms ({cost['numba_speedup']:.0f}x)")
     return rows
 
 
-def first_reaching(history, expert_value: float, gap: float):
-    values = np.asarray(history['expected_true_reward'])
-    gaps = (expert_value - values) / abs(expert_value)
-    hits = np.flatnonzero(np.abs(gaps) <= gap)
-    return (int(hits[0]) if hits.size else None), gaps
+def arm_case(count: int = 30, seed: int = 0) -> dict:
+    """7 joints, T = 100, ``count`` demonstrations, positions only: cold and online."""
+    task = arm7_task().task
+    states = sample_demonstrations(make_expert(task), count, seed).states
+    out = {}
+    for matching in ('positions', 'task'):
+        config = SolverConfig(matching=matching)
+        targets = targets_from_states(states, config)
+        solve(task, targets, config)   # warm-up
+        started = time.perf_counter()
+        result = solve(task, targets, config)
+        cold = time.perf_counter() - started
+        # online: one update per new demonstration, each from the last one's warm start
+        warm, iterations, seconds, cold_iterations = None, [], [], []
+        for n in range(2, count + 1):
+            targets_n = targets_from_states(states[:n], config)
+            started = time.perf_counter()
+            update = solve(task, targets_n, config, warm_start=warm)
+            seconds.append(time.perf_counter() - started)
+            iterations.append(update.iterations)
+            cold_iterations.append(solve(task, targets_n, config).iterations)
+            warm = update.warm_start
+        out[matching] = {'cold_seconds': cold, 'cold_iterations': result.iterations,
+                         'converged': result.converged,
+                         'update_iterations_median': float(np.median(iterations)),
+                         'update_iterations_cold_median': float(np.median(cold_iterations)),
+                         'update_ms_median': 1e3 * float(np.median(seconds)),
+                         'update_ms_max': 1e3 * float(np.max(seconds))}
+    return out
 
 
-def time_to_target(maxent_iterations: int, msd_iterations: int) -> dict:
+def maxent_ratio(maxent_iterations: int) -> dict:
+    """Time MSD's runs to MaxCausalEnt-IRL's final gap on the default task (same run)."""
     task = DEFAULT_TASK
     expert = make_expert(task)
     targets = expert.marginals
-    out = {'expert_expected_reward': expert.expected_reward, 'methods': {}}
-    scored = {}
-    for method, iterations in (('maxcausalent', maxent_iterations),
-                               ('msd-reg', msd_iterations), ('msd-acl', msd_iterations),
-                               ('msd-acl-1e5', msd_iterations)):
-        result, _ = run(task, targets, method, iterations, score=True)
-        scored[method] = result
-    _, maxent_gaps = first_reaching(scored['maxcausalent'].history, expert.expected_reward,
-                                    0.0)
-    maxent_final_gap = float(abs(maxent_gaps[-1]))
-    out['maxent_gap_after_iterations'] = {'iterations': maxent_iterations,
-                                          'gap': maxent_final_gap}
-    for target_name, gap in (('1%', 0.01), ('maxent_final_gap', maxent_final_gap)):
-        for method, result in scored.items():
-            hit, gaps = first_reaching(result.history, expert.expected_reward, gap)
-            entry = out['methods'].setdefault(method, {})
-            if hit is None:
-                entry[target_name] = {'iterations': None, 'seconds': None,
-                                      'best_gap': float(np.min(np.abs(gaps)))}
+    true_reward = task.true_reward()
+
+    def curve(values):
+        config = SolverConfig.from_mapping({**values, 'tolerance': 1e-300})
+        result = solve(task, targets, config, true_reward=true_reward)
+        rewards = np.asarray(result.history['expected_true_reward'])
+        return np.abs((expert.expected_reward - rewards) / expert.expected_reward)
+
+    maxent = curve({'method': 'maxcausalent', 'max_iterations': maxent_iterations})
+    goal = float(maxent[-1])
+    maxent_seconds = run_method(task, targets, 'maxcausalent',
+                                max_iterations=maxent_iterations, tolerance=1e-300)[1]
+    out = {'maxent_iterations': maxent_iterations, 'maxent_gap': goal,
+           'maxent_seconds': maxent_seconds, 'methods': {}}
+    for method in ('msd-reg', 'msd-acl'):
+        for sigma0_sq in (1e3, 1e5):
+            values = {'method': method, 'sigma0_sq': sigma0_sq, 'max_iterations': 1000}
+            gaps = curve(values)
+            hits = np.flatnonzero(gaps <= goal)
+            key = f'{method} sigma0^2={sigma0_sq:g}'
+            if not hits.size:
+                out['methods'][key] = {'iterations': None, 'best_gap': float(gaps.min())}
                 continue
-            _, seconds = run(task, targets, method, max(hit, 1))
-            # short runs are timed again (best of several) so that scheduler noise on a
-            # shared machine does not decide the ratio
-            for _ in range(min(20, int(0.5 / max(seconds, 1e-6)))):
-                seconds = min(seconds, run(task, targets, method, max(hit, 1))[1])
-            entry[target_name] = {'iterations': hit, 'seconds': seconds}
-    for target_name in ('1%', 'maxent_final_gap'):
-        base = out['methods']['maxcausalent'][target_name]['seconds']
-        for method in ('msd-reg', 'msd-acl', 'msd-acl-1e5'):
-            entry = out['methods'][method][target_name]
-            if base is not None and entry['seconds']:
-                entry['speedup_vs_maxcausalent'] = base / entry['seconds']
+            iterations = max(int(hits[0]), 1)
+            seconds = best_of(lambda: run_method(task, targets, method, sigma0_sq=sigma0_sq,
+                                                 max_iterations=iterations,
+                                                 tolerance=1e-300), 5)
+            out['methods'][key] = {'iterations': iterations, 'seconds': seconds,
+                                   'ratio': maxent_seconds / seconds}
     return out
 
 
-def profile_evaluation(task=DEFAULT_TASK, *, iterations: int = 1000,
-                       repeat: int = 300) -> dict:
-    """
-    Where one MSD evaluation spends its time, in microseconds.
+COMPILE_PROBE = """
+import time
+started = time.perf_counter()
+from irl_msd_ros.core import kernels
+kernels.warm_up()
+warm_up = time.perf_counter() - started
+from irl_msd_ros.core.expert import make_expert
+from irl_msd_ros.core.inference import solve
+from irl_msd_ros.core.options import SolverConfig
+from irl_msd_ros.core.task import DEFAULT_TASK
+targets = make_expert(DEFAULT_TASK).marginals
+started = time.perf_counter()
+solve(DEFAULT_TASK, targets, SolverConfig())
+first = time.perf_counter() - started
+started = time.perf_counter()
+solve(DEFAULT_TASK, targets, SolverConfig())
+print(warm_up, first, time.perf_counter() - started)
+"""
 
-    The parts are timed at the iterate MSD-REG (sigma0^2 = 1e4) reaches after
-    ``iterations`` iterations (its fixed point on the default task).  ``reference_terms``
-    is recomputed every iteration by MSD-ACL only.
-    """
-    from irl_msd_ros.core import irl_msd as msd
-    from irl_msd_ros.core.lqg import soft_backward_pass, state_marginals
-    dynamics = task.dynamics()
-    n, m, T = task.n_state, task.joints, task.horizon
-    keep = np.arange(n)
-    marginals_q = make_expert(task).marginals
-    targets = msd._prepare_targets(marginals_q, keep, 1e-9)
-    result = irl_msd(dynamics, task.initial_mean, task.initial_cov, marginals_q,
-                     MsdOptions(sigma0_sq=1e4, max_iterations=iterations))
-    reference = msd.reference_policy(T, n, m, 1e4)
-    terms = msd.reference_terms(reference, 1.0, n)
-    reward, policy, marginals = result.reward, result.policy, result.marginals
-    S, lin, c = msd.state_terms(targets, marginals)
-    parts = {
-        'backward_pass': lambda: soft_backward_pass(dynamics, reward, 1.0),
-        'forward_pass': lambda: state_marginals(dynamics, policy, task.initial_mean,
-                                                task.initial_cov),
-        'new_state_terms': lambda: msd.state_terms(targets, marginals),
-        'build_reward': lambda: msd.build_reward(S, lin, c, keep, terms, n),
-        'objective': lambda: msd._objective_parts(targets, marginals, policy, terms),
-        'reference_terms': lambda: msd.reference_terms(policy, 1.0, n),
-    }
-    out = {}
-    for name, function in parts.items():
-        started = time.perf_counter()
-        for _ in range(repeat):
-            function()
-        out[name] = 1e6 * (time.perf_counter() - started) / repeat
-    steps = np.asarray(result.history['step'][1:])
-    out['adaptive_iterations'] = result.iterations
-    out['adaptive_mean_step'] = float(steps.mean())
-    return out
+
+def compile_cost() -> dict:
+    """Fresh process, empty cache: compile; second process, same cache: load (seconds)."""
+    with tempfile.TemporaryDirectory() as cache:
+        env = dict(os.environ, NUMBA_CACHE_DIR=cache)
+        runs = []
+        for _ in range(2):
+            output = subprocess.run([sys.executable, '-c', COMPILE_PROBE], env=env,
+                                    capture_output=True, text=True, check=True).stdout
+            runs.append([float(v) for v in output.split()])
+    (compile_s, first_cold, _), (load_s, first_second, warmed) = runs
+    return {'first_process_warm_up_s': compile_s, 'first_process_first_solve_s': first_cold,
+            'second_process_warm_up_s': load_s,
+            'second_process_first_solve_s': first_second,
+            'warmed_solve_s': warmed,
+            'second_process_first_over_warmed': first_second / warmed}
 
 
 def main(argv=None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[1])
-    parser.add_argument('--sizes', default=','.join(f'{t}x{j}' for t in (50, 200, 1000)
-                                                    for j in (1, 3, 7)),
+    parser.add_argument('--sizes', default=','.join(f'{t}x{j}' for t, j in SIZES),
                         help='comma-separated TxN_a pairs')
-    parser.add_argument('--iterations', type=int, default=200,
-                        help='iterations per timing run')
+    parser.add_argument('--iterations', type=int, default=100,
+                        help='iterations per timing run at T = 50 (fewer for longer T)')
     parser.add_argument('--maxent-iterations', type=int, default=10000)
-    parser.add_argument('--msd-iterations', type=int, default=1000)
     parser.add_argument('--json', default='benchmarks/results_core.json')
     args = parser.parse_args(argv)
+    log = (lambda line: print(line, flush=True))
     sizes = [tuple(int(v) for v in item.split('x')) for item in args.sizes.split(',')]
+    kernels.warm_up()
+    rates = matmul_rates()
+    log(f"numpy matmul: {rates['batched_22_gflops']:.2f} GFLOP/s batched 22x22, "
+        f"{rates['large_1024_gflops']:.1f} GFLOP/s 1024x1024")
     report = {'machine': {'python': platform.python_version(), 'numpy': np.__version__,
-                          'processor': platform.processor() or platform.machine()},
-              'per_iteration': per_iteration(sizes, args.iterations)}
-    report['profile_us'] = profile = profile_evaluation()
-    report['profile_us_1000x7'] = long = profile_evaluation(make_task(1000, 7),
-                                                            iterations=20, repeat=10)
-    print('\none MSD evaluation (microseconds): default task | T=1000, N_a=7 (after 20 '
-          'iterations)')
-    for name, value in profile.items():
-        print(f'  {name:22s} {value:10.1f} | {long[name]:10.1f}')
-    report['time_to_target'] = target = time_to_target(args.maxent_iterations,
-                                                       args.msd_iterations)
-    print(f'\nMaxCausalEnt-IRL gap after {args.maxent_iterations} iterations: '
-          f"{100 * target['maxent_gap_after_iterations']['gap']:.3f}%")
-    for name in ('1%', 'maxent_final_gap'):
-        print(f'\ntime to reach {name}:')
-        for method, entry in target['methods'].items():
-            cell = entry[name]
-            if cell['iterations'] is None:
-                print(f"  {method:13s} not reached (best gap {100 * cell['best_gap']:.3f}%)")
-                continue
-            ratio = cell.get('speedup_vs_maxcausalent')
-            extra = f', {ratio:.0f}x faster than maxcausalent' if ratio else ''
-            print(f"  {method:13s} {cell['iterations']:6d} iterations {cell['seconds']:9.3f} s"
-                  f'{extra}')
-    with open(args.json, 'w', encoding='utf-8') as stream:
-        json.dump(report, stream, indent=1)
-    print(f'\nwrote {args.json}')
+                          'numba': __import__('numba').__version__,
+                          'processor': platform.processor() or platform.machine(),
+                          'cpus': os.cpu_count()},
+              'matmul': rates, 'grid': grid(sizes, args.iterations, rates, log)}
+    report['arm7_30_demonstrations'] = arm = arm_case()
+    for matching, entry in arm.items():
+        log(f"arm7, 30 demonstrations, {matching}: cold solve {1e3 * entry['cold_seconds']:.0f} "
+            f"ms ({entry['cold_iterations']} iterations); online updates median "
+            f"{entry['update_iterations_median']:.0f} iterations (cold "
+            f"{entry['update_iterations_cold_median']:.0f}), {entry['update_ms_median']:.0f} "
+            f"ms, max {entry['update_ms_max']:.0f} ms")
+    report['maxent_ratio'] = ratio = maxent_ratio(args.maxent_iterations)
+    log(f"MaxCausalEnt-IRL after {ratio['maxent_iterations']} iterations: gap "
+        f"{100 * ratio['maxent_gap']:.3f}% in {ratio['maxent_seconds']:.1f} s")
+    for key, entry in ratio['methods'].items():
+        if entry['iterations'] is None:
+            log(f"  {key}: never reaches it (best gap {100 * entry['best_gap']:.3f}%)")
+        else:
+            log(f"  {key}: {entry['iterations']} iterations, {1e3 * entry['seconds']:.1f} ms "
+                f"-> {entry['ratio']:.0f}x shorter")
+    report['compile'] = cost = compile_cost()
+    log(f"kernels: compile {cost['first_process_warm_up_s']:.1f} s in a fresh process, "
+        f"load {cost['second_process_warm_up_s']:.2f} s in the next; its first solve "
+        f"{1e3 * cost['second_process_first_solve_s']:.1f} ms vs "
+        f"{1e3 * cost['warmed_solve_s']:.1f} ms warmed")
+    Path(args.json).write_text(json.dumps(report, indent=1), encoding='utf-8')
+    log(f'wrote {args.json}')
     return 0
 
 

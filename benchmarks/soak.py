@@ -15,39 +15,32 @@
 Soak: stream many demonstrations into a live inference node and watch memory and latency.
 
 ``make soak`` (10,000 demonstrations at 20 Hz, ``max_demos`` 200: about 9 minutes).  The
-node runs in-process on a MultiThreadedExecutor, in its own DDS domain on loopback; a
-probe publishes the demonstrations over DDS and timestamps every ``learned_reward``.
+node runs in-process (:class:`~irl_msd_ros.graph.InProcessGraph`), in its own DDS domain
+on loopback; a probe publishes the demonstrations over DDS.
 
 Per window of demonstrations it reports the latency from a demonstration's publish to the
-first ``learned_reward`` whose statistics include it (p50, p99, max), the number of
-solves, the resident set size and the node's buffer length.  At the end it checks that
-the node's last reward equals an offline solve over the last ``max_demos`` demonstrations
-(the ring buffer's add/remove statistics have not drifted), and that memory after the
-first window stays within a bound.  Exit status 1 if either check fails.
+first update whose statistics include it (the node's ``updates`` log: p50, p99, max), the
+number of solves, the resident set size and the demonstrations the node holds. At the end
+it checks that the node's last reward equals an offline solve over the last ``max_demos``
+demonstrations (the ring buffer's add/remove statistics have not drifted), and that memory
+after the first window stays within a bound. Exit status 1 if either check fails.
 """
 
 import argparse
 from collections import deque
 import json
 import os
-import threading
 import time
 
-# a benchmark is a private experiment: its DDS traffic never leaves loopback
-os.environ['ROS_AUTOMATIC_DISCOVERY_RANGE'] = 'LOCALHOST'
-
-from irl_msd_ros.conversions import demonstration_to_msg  # noqa: E402
-from irl_msd_ros.core.expert import make_expert, sample_demonstrations  # noqa: E402
-from irl_msd_ros.core.irl_msd import irl_msd  # noqa: E402
-from irl_msd_ros.core.targets import estimate_targets  # noqa: E402
-from irl_msd_ros.core.task import DEFAULT_TASK  # noqa: E402
-from irl_msd_ros.nodes.inference import InferenceNode, latched  # noqa: E402
-import numpy as np  # noqa: E402
-import rclpy  # noqa: E402
-from rclpy.context import Context  # noqa: E402
-from rclpy.executors import MultiThreadedExecutor  # noqa: E402
-from rclpy.parameter import Parameter  # noqa: E402
-from trajectory_msgs.msg import JointTrajectory  # noqa: E402
+from irl_msd_ros.conversions import demonstration_to_msg
+from irl_msd_ros.core.expert import make_expert, sample_demonstrations
+from irl_msd_ros.core.inference import solve, targets_from_states
+from irl_msd_ros.core.task import DEFAULT_TASK
+from irl_msd_ros.graph import InProcessGraph
+from irl_msd_ros.nodes.inference import InferenceNode
+from irl_msd_ros.qos import demonstrations_publisher
+import numpy as np
+from trajectory_msgs.msg import JointTrajectory
 
 
 def resident_mib() -> float:
@@ -68,34 +61,27 @@ def demonstration_batches(total: int, batch: int, seed: int):
 
 def soak(total: int, rate_hz: float, max_demos: int, window: int, seed: int,
          domain: int) -> dict:
-    context = Context()
-    rclpy.init(context=context, domain_id=domain)
-    executor = MultiThreadedExecutor(num_threads=4, context=context)
-    node = InferenceNode(context=context, parameter_overrides=[
-        Parameter('max_demos', value=max_demos)])
-    probe = rclpy.create_node('soak_probe', context=context)
-    publisher = probe.create_publisher(JointTrajectory, 'demonstrations', latched(1000))
-    # (publish time, demonstrations received behind the reward), taken by the node right
-    # after it publishes; read from its bounded publish_log, consumed per window
+    graph = InProcessGraph(domain)
+    node = graph.add(InferenceNode, max_demos=max_demos)
+    probe = graph.probe('soak_probe')
+    publisher = probe.create_publisher(JointTrajectory, 'demonstrations',
+                                       demonstrations_publisher(1000))
+    # (publish time, demonstrations received behind the update), from the node's public
+    # update log, consumed per window
     arrivals = deque()
-    seen = [0.0]   # time of the newest entry already copied
+    seen = [0]   # number of the newest update already copied
 
     def collect():
-        # called on every publish: walk back only over the entries not seen yet
+        # called on every publish: walk back only over the updates not seen yet
         new = []
-        for entry in reversed(list(node.publish_log)):
-            if entry[0] <= seen[0]:
+        for update in reversed(node.updates):
+            if update.number <= seen[0]:
                 break
-            new.append(entry[:2])
+            new.append(update)
         if new:
-            arrivals.extend(reversed(new))
-            seen[0] = new[0][0]
-    executor.add_node(node)
-    executor.add_node(probe)
-    thread = threading.Thread(target=executor.spin, daemon=True)
-    thread.start()
-    while publisher.get_subscription_count() == 0:
-        time.sleep(0.01)
+            arrivals.extend((u.published_at, u.received) for u in reversed(new))
+            seen[0] = new[0].number
+    graph.wait(lambda: publisher.get_subscription_count() > 0, 30, 'matching')
 
     period = 1.0 / rate_hz if rate_hz > 0 else 0.0
     sent = []             # publish times of the current, not yet fully answered window(s)
@@ -127,7 +113,7 @@ def soak(total: int, rate_hz: float, max_demos: int, window: int, seed: int,
                 'max_ms': float(np.max(latency)),
                 'solves': sum(1 for _, n in answered if n <= last),
                 'rss_mib': resident_mib(),
-                'buffer': len(node._buffer),
+                'buffer': node.latest.demonstrations if node.latest else 0,
                 'elapsed_s': time.perf_counter() - started})
             row = windows[-1]
             print(f"  {row['demonstrations'][0]:6d}-{row['demonstrations'][1]:6d}: "
@@ -153,27 +139,17 @@ def soak(total: int, rate_hz: float, max_demos: int, window: int, seed: int,
             publisher.publish(message)
             index += 1
             close_windows()
-    deadline = time.monotonic() + 120
-    while node.last_solved_received < total and time.monotonic() < deadline:
-        time.sleep(0.01)
+    last = node.wait_for_update(received=total, timeout=120)
     close_windows(final=True)
-
-    executor.remove_node(node)
-    executor.remove_node(probe)
-    executor.shutdown(timeout_sec=10)
-    thread.join(timeout=10)
-    task = DEFAULT_TASK
-    offline = irl_msd(task.dynamics(), task.initial_mean, task.initial_cov,
-                      estimate_targets(np.stack(recent)), node._options)
-    online = node.last_result
+    config = node.config
+    graph.close()
+    offline = solve(DEFAULT_TASK, targets_from_states(np.stack(recent), config), config)
+    online = last.result
     scale = np.abs(offline.state_linear).max()
     difference = float(np.abs(online.state_linear - offline.state_linear).max() / scale)
-    summary = {'received': node.received, 'rejected': node.rejected, 'solves': node.solves,
-               'last_solved_received': node.last_solved_received,
+    summary = {'received': node.received, 'rejected': node.rejected, 'solves': last.number,
+               'last_solved_received': last.received,
                'relative_difference_to_offline': difference}
-    node.destroy_node()
-    probe.destroy_node()
-    context.try_shutdown()
     return {'demonstrations': total, 'rate_hz': rate_hz, 'max_demos': max_demos,
             'window': window, 'windows': windows, 'summary': summary}
 

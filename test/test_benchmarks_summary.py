@@ -11,7 +11,7 @@
 # WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
 # See the License for the specific language governing permissions and
 # limitations under the License.
-"""benchmarks/summary.py: the merged table and the goal checks of ``make bench``."""
+"""benchmarks/summary.py: the merged table and the target checks of ``make bench``."""
 
 from pathlib import Path
 import sys
@@ -22,51 +22,82 @@ sys.path.insert(0, str(Path(__file__).resolve().parents[1] / 'benchmarks'))
 import summary  # noqa: E402
 
 
-def _inputs(ms_50x3: float, ms_1000x7: float, speedup_seconds: float):
-    rows = [{'horizon': h, 'joints': j, 'method': m, 'iterations': 20,
-             'ms_per_iteration': {(50, 3): ms_50x3, (1000, 7): ms_1000x7}.get((h, j), 5.0)}
-            for h in (50, 1000) for j in (3, 7) for m in ('msd-reg', 'msd-acl', 'maxcausalent')]
-    entry = {'iterations': 10, 'seconds': speedup_seconds}
-    core = {'machine': {'python': '3.11', 'numpy': '2', 'processor': 'x'},
-            'per_iteration': rows,
-            'time_to_target': {
-                'maxent_gap_after_iterations': {'iterations': 10000, 'gap': 0.015},
-                'methods': {
-                    'maxcausalent': {'1%': {'iterations': None, 'seconds': None,
-                                            'best_gap': 0.015},
-                                     'maxent_final_gap': {'iterations': 10000,
-                                                          'seconds': 10.0}},
-                    'msd-reg': {'1%': {'iterations': None, 'seconds': None, 'best_gap': 0.03},
-                                'maxent_final_gap': {'iterations': None, 'seconds': None,
-                                                     'best_gap': 0.03}},
-                    'msd-acl': {'1%': entry, 'maxent_final_gap': dict(
-                        entry, speedup_vs_maxcausalent=10.0 / speedup_seconds)}}}}
+def _inputs(ms_50x3: float, ms_1000x7: float, acl_seconds: float, converged=True):
+    def row(horizon, joints, ms):
+        status = 'converged' if converged or (horizon, joints) != (1000, 7) else \
+            'max_iterations'
+        methods = {'msd-reg': {'ms_per_iteration': ms, 'status': status, 'iterations': 20,
+                               'seconds_to_converged': 20 * ms / 1e3},
+                   'msd-acl': {'ms_per_iteration': 2 * ms},
+                   'maxcausalent': {'ms_per_iteration': 3 * ms}}
+        cost = {'evaluation_ms': ms / 2, 'gflops': 1.5, 'fraction_of_batched_matmul': 0.05,
+                'fraction_of_large_matmul': 0.04, 'numpy_evaluation_ms': 20 * ms,
+                'numba_speedup': 40.0}
+        return {'horizon': horizon, 'joints': joints, 'methods': methods,
+                'msd_reg_evaluation': cost}
+    core = {'machine': {'python': '3.11', 'numpy': '2', 'numba': '0.6', 'processor': 'x',
+                        'cpus': 2},
+            'matmul': {'batched_22_gflops': 30.0, 'large_1024_gflops': 40.0},
+            'grid': [row(50, 3, ms_50x3), row(1000, 7, ms_1000x7)],
+            'arm7_30_demonstrations': {m: {'cold_seconds': 0.1, 'cold_iterations': 20,
+                                           'converged': True, 'update_iterations_median': 18,
+                                           'update_iterations_cold_median': 20,
+                                           'update_ms_median': 90.0, 'update_ms_max': 120.0}
+                                       for m in ('positions', 'task')},
+            'maxent_ratio': {'maxent_iterations': 10000, 'maxent_gap': 0.05,
+                             'maxent_seconds': 10.0, 'methods': {
+                                 'msd-reg sigma0^2=1000': {'iterations': None,
+                                                           'best_gap': 0.18},
+                                 'msd-acl sigma0^2=1000': {
+                                     'iterations': 5, 'seconds': acl_seconds,
+                                     'ratio': 10.0 / acl_seconds}}},
+            'compile': {'first_process_warm_up_s': 8.0, 'first_process_first_solve_s': 0.02,
+                        'second_process_warm_up_s': 0.5,
+                        'second_process_first_solve_s': 0.011, 'warmed_solve_s': 0.01,
+                        'second_process_first_over_warmed': 1.1}}
     bags = {'write_per_s': 9000.0, 'write_messages_per_s': 3600.0,
             'read_deserialize_per_s': 2000.0, 'read_deserialize_messages_per_s': 2800.0}
-    latency = {'online': [{'ignore_velocities': False, 'median_ms': 100.0, 'p90_ms': 120.0,
-                           'median_solve_ms': 90.0},
-                          {'ignore_velocities': True, 'median_ms': 40.0, 'p90_ms': 60.0,
-                           'median_solve_ms': 30.0}]}
-    return core, bags, latency
+    latency = {'online': [
+        {'task': 'builtin', 'matching': 'positions', 'median_ms': 15.0, 'p90_ms': 18.0,
+         'p99_ms': 20.0, 'max_ms': 22.0, 'median_solve_ms': 9.0},
+        {'task': 'builtin', 'matching': 'full', 'median_ms': 25.0, 'p90_ms': 30.0,
+         'p99_ms': 35.0, 'max_ms': 40.0, 'median_solve_ms': 18.0},
+        {'task': 'arm7', 'matching': 'positions', 'median_ms': 120.0, 'p90_ms': 150.0,
+         'p99_ms': 200.0, 'max_ms': 210.0, 'median_solve_ms': 100.0}]}
+    soak = {'windows': [{'p50_ms': 10.0, 'p99_ms': 25.0}, {'p50_ms': 10.0, 'p99_ms': 40.0}]}
+    return core, bags, latency, soak
 
 
-def test_goal_checks_follow_the_measurements():
-    merged, table = summary.build(*_inputs(0.8, 25.0, 0.005))
+def test_targets_follow_the_measurements():
+    merged, table = summary.build(*_inputs(0.3, 20.0, 0.005))
     goals = merged['goals']
     assert goals['ms_per_iteration_50x3']['met']
     assert not goals['ms_per_iteration_1000x7']['met']
-    assert goals['ms_per_iteration_1000x7']['factor_from_goal'] == pytest.approx(1.25)
-    assert goals['speedup_vs_maxcausalent']['measured'] == pytest.approx(2000.0)
-    assert goals['speedup_vs_maxcausalent']['met']
-    assert goals['latency_median_ms']['met']          # the better of the two variants
+    assert goals['ms_per_iteration_1000x7']['factor_from_goal'] == pytest.approx(20 / 15)
+    assert goals['maxent_ratio_1e3']['measured'] == pytest.approx(2000.0)
+    assert goals['maxent_ratio_1e3']['met']
+    # the slower of the two built-in variants decides
+    assert goals['latency_builtin_median_ms']['measured'] == 25.0
+    assert not goals['latency_builtin_median_ms']['met']
+    assert goals['latency_arm7_median_ms']['met']
+    assert goals['soak_p99_over_median']['measured'] == pytest.approx(4.0)
+    assert not goals['soak_p99_over_median']['met']
     assert goals['bag_write_per_s']['met'] and not goals['bag_read_per_s']['met']
-    assert '| 1000 | 7 | 25.00 |' in table and '1.25x off' in table and '1.50x off' in table
+    assert goals['msd_reg_converged_everywhere']['measured'] == 1.0
+    assert '| 1000 | 7 | 20.000 |' in table and '1.33x off' in table
 
 
-def test_a_missed_speedup_is_reported_with_its_factor():
-    merged, table = summary.build(*_inputs(2.0, 10.0, 0.02))
+def test_a_missed_ratio_and_a_cell_that_did_not_converge_are_reported():
+    merged, table = summary.build(*_inputs(2.0, 10.0, 0.02, converged=False))
     goals = merged['goals']
-    assert not goals['speedup_vs_maxcausalent']['met']
-    assert goals['speedup_vs_maxcausalent']['factor_from_goal'] == pytest.approx(2.0)
-    assert not goals['ms_per_iteration_50x3']['met']
-    assert '| speedup_vs_maxcausalent | >= 1000 | 500 | no | 2.00x off |' in table
+    assert not goals['maxent_ratio_1e3']['met']
+    assert goals['maxent_ratio_1e3']['factor_from_goal'] == pytest.approx(2.0)
+    assert goals['msd_reg_converged_everywhere']['measured'] == 0.5
+    assert '(max_iterations)' in table and 'never (best gap 18.000%)' in table
+
+
+def test_without_a_soak_run_its_target_is_unmeasured():
+    core, bags, latency, _ = _inputs(0.3, 10.0, 0.005)
+    merged, table = summary.build(core, bags, latency, None)
+    assert merged['goals']['soak_p99_over_median']['measured'] is None
+    assert not merged['goals']['soak_p99_over_median']['met']

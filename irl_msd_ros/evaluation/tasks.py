@@ -99,15 +99,19 @@ def generated_task(seed: int) -> SuiteTask:
     return SuiteTask(f'gen-{seed:02d}', task, description)
 
 
+ARM7_TASK_DICT = {
+    'joints': 7, 'dt': 0.1, 'horizon': 100, 'action_cost': 0.01,
+    'position_variance': 0.05, 'velocity_variance': 1.0, 'initial_variance': 0.01,
+    'projection': default_projection(7).round(7).tolist(),
+    'via_points': [{'step': 40, 'goal': [10.0, -5.0, 3.0], 'weight': 50000.0},
+                   {'step': 100, 'goal': [20.0, 5.0, -4.0], 'weight': 50000.0}]}
+"""The 7-joint arm as a task file's contents (the benchmarks write it for the node)."""
+
+
 def arm7_task() -> SuiteTask:
-    """7 joints, T = 100, two via points in a 3-d task space (the issue's 7-joint case)."""
-    task = task_from_dict({
-        'joints': 7, 'dt': 0.1, 'horizon': 100, 'action_cost': 0.01,
-        'position_variance': 0.05, 'velocity_variance': 1.0, 'initial_variance': 0.01,
-        'projection': default_projection(7).round(7).tolist(),
-        'via_points': [{'step': 40, 'goal': [10.0, -5.0, 3.0], 'weight': 50000.0},
-                       {'step': 100, 'goal': [20.0, 5.0, -4.0], 'weight': 50000.0}]})
-    return SuiteTask('arm7', task, '7 joints, T=100, d=3, via points at [40, 100]')
+    """Return the 7-joint arm: T = 100, two via points in a 3-d task space."""
+    return SuiteTask('arm7', task_from_dict(ARM7_TASK_DICT),
+                     '7 joints, T=100, d=3, via points at [40, 100]')
 
 
 def builtin_task() -> SuiteTask:

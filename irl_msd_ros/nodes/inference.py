@@ -76,6 +76,8 @@ NODE_PARAMETERS = (
 )
 """The node's own parameters (the solver options come from ``PARAMETERS``)."""
 READ_ONLY = ('task_file', 'demonstrations_durability', 'diagnostics_period')
+UPDATE_LOG = 10000
+"""Updates kept in :attr:`InferenceNode.updates`."""
 LEVELS = {'ok': DiagnosticStatus.OK, 'warn': DiagnosticStatus.WARN,
           'error': DiagnosticStatus.ERROR}
 
@@ -92,6 +94,20 @@ class Update:
     """Demonstrations received in all (valid ones) when its statistics were taken."""
     result: SolverResult
     goals: Goals
+    solve_seconds: float
+    published_at: float
+    """``time.perf_counter()`` right after the outputs were published."""
+
+
+@dataclass(frozen=True)
+class UpdateRecord:
+    """What :attr:`InferenceNode.updates` keeps of an update (a few numbers, no arrays)."""
+
+    number: int
+    demonstrations: int
+    received: int
+    iterations: int
+    converged: bool
     solve_seconds: float
     published_at: float
     """``time.perf_counter()`` right after the outputs were published."""
@@ -122,6 +138,7 @@ class InferenceNode(Node):
         self._rejected = 0
         self._number = 0
         self._latest: Update | None = None
+        self._log: deque[UpdateRecord] = deque(maxlen=UPDATE_LOG)
         self._status = ('warn', 'waiting for demonstrations')
         receive_group = MutuallyExclusiveCallbackGroup()
         solver_group = MutuallyExclusiveCallbackGroup()
@@ -159,6 +176,12 @@ class InferenceNode(Node):
     def rejected(self) -> int:
         """Demonstrations dropped as malformed."""
         return self._rejected
+
+    @property
+    def updates(self) -> tuple[UpdateRecord, ...]:
+        """Return the last :data:`UPDATE_LOG` updates' records, oldest first (latency tools)."""
+        with self._lock:
+            return tuple(self._log)
 
     @property
     def latest(self) -> Update | None:
@@ -313,6 +336,8 @@ class InferenceNode(Node):
         text = 'converged' if result.converged else f'not converged ({result.status})'
         with self._updated:
             self._latest = Update(number, count, received, result, goals, elapsed, published)
+            self._log.append(UpdateRecord(number, count, received, result.iterations,
+                                          result.converged, elapsed, published))
             self._status = (level, text)
             self._updated.notify_all()
         self._publish_diagnostics()
