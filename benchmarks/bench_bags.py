@@ -34,8 +34,8 @@ import tempfile
 import time
 
 from irl_msd_ros.bag_io import BagReader, BagWriter, deserialize
-from irl_msd_ros.conversions import (
-    demonstration_cdr, demonstration_from_cdr, demonstration_to_msg, DEMONSTRATION_TYPE)
+from irl_msd_ros.cdr import demonstration_cdr, demonstration_from_cdr
+from irl_msd_ros.conversions import demonstration_to_msg, DEMONSTRATION_TYPE
 from mcap.writer import Writer
 import numpy as np
 

@@ -30,7 +30,7 @@ written at :meth:`BagWriter.close` through a temporary file and a rename.
 
 Exact CDR: with Fast DDS ``rclpy.serialization.serialize_message`` returns an upper-bound
 buffer with trailing bytes after the payload, which ``rosbags`` rejects; the writer stores
-the exact CDR length, computed by walking the message type (:func:`cdr_size`).
+the exact CDR bytes (:func:`irl_msd_ros.cdr.serialize`).
 
 Reading (:class:`BagReader`) is always a bounded streaming read of the MCAP records, so
 the same code reads finished bags, bags recorded by rosbag2 (a directory with
@@ -55,6 +55,7 @@ import time
 from irl_msd_ros.bag_metadata import (
     bag_metadata, dump_metadata, dump_profiles, load_profiles, MCAP_METADATA_NAME,
     mcap_metadata_record, QosProfile)
+from irl_msd_ros.cdr import serialize
 from mcap.exceptions import McapError
 from mcap.records import Channel, Chunk, Footer, Message, Schema
 from mcap.stream_reader import breakup_chunk, StreamReader
@@ -62,11 +63,6 @@ from mcap.writer import CompressionType, Writer
 import yaml
 
 SEPARATOR = '=' * 80
-_PRIMITIVE_SIZES = {
-    'bool': 1, 'boolean': 1, 'byte': 1, 'char': 1, 'octet': 1, 'int8': 1, 'uint8': 1,
-    'int16': 2, 'uint16': 2, 'int32': 4, 'uint32': 4, 'float': 4,
-    'int64': 8, 'uint64': 8, 'double': 8,
-}
 DEFAULT_OFFER = (QosProfile(depth=1000, durability='transient_local'),)
 """The offer recorded for a topic added without profiles: what the demonstrator offers."""
 
@@ -167,82 +163,6 @@ def type_hash(type_name: str) -> str:
         if entry['type_name'] == type_name:
             return entry['hash_string']
     raise ValueError(f'no type hash for {type_name} in {path}')
-
-
-_PLANS: dict[type, tuple] = {}
-
-
-def _plan(cls) -> tuple:
-    """Per message class: ``(attribute, kind, detail)`` for every field, cached."""
-    plan = _PLANS.get(cls)
-    if plan is not None:
-        return plan
-    steps = []
-    for name, field_type in cls.get_fields_and_field_types().items():
-        # the generated classes store field ``x`` in slot ``_x`` (its property adds checks)
-        attribute = f'_{name}' if f'_{name}' in getattr(cls, '__slots__', ()) else name
-        sequence = field_type.startswith('sequence<')
-        inner = field_type[len('sequence<'):-1].split(',')[0] if sequence else field_type
-        array = not sequence and inner.endswith(']')
-        if array:
-            inner = inner[:inner.index('[')]
-        if inner.startswith('wstring'):
-            raise ValueError('wstring fields are not supported')
-        if inner in _PRIMITIVE_SIZES:
-            kind = 'primitive'
-            detail = _PRIMITIVE_SIZES[inner]
-        elif inner == 'string' or inner.startswith('string<'):
-            kind, detail = 'string', None
-        else:
-            kind, detail = 'message', message_class(inner.replace('/', '/msg/', 1)
-                                                    if '/msg/' not in inner else inner)
-        steps.append((attribute, kind, detail, sequence, array))
-    plan = _PLANS[cls] = tuple(steps)
-    return plan
-
-
-def _message_size(message, offset: int) -> int:
-    plan = _PLANS.get(type(message))
-    if plan is None:
-        if not hasattr(message, 'get_fields_and_field_types'):
-            raise ValueError(f'cannot size a CDR field holding {type(message).__name__}')
-        plan = _plan(type(message))
-    for attribute, kind, detail, sequence, array in plan:
-        value = getattr(message, attribute)
-        if sequence:
-            offset += (-offset % 4) + 4
-        if sequence or array:
-            if kind == 'primitive':
-                if len(value):
-                    offset += (-offset % detail) + detail * len(value)
-            elif kind == 'string':
-                for item in value:
-                    offset += (-offset % 4) + 5 + len(item.encode('utf-8'))
-            else:
-                for item in value:
-                    offset = _message_size(item, offset)
-        elif kind == 'primitive':
-            offset += (-offset % detail) + detail
-        elif kind == 'string':
-            offset += (-offset % 4) + 5 + len(value.encode('utf-8'))
-        else:
-            offset = _message_size(value, offset)
-    return offset
-
-
-def cdr_size(message) -> int:
-    """Exact length of the CDR serialisation of ``message`` (4-byte header included)."""
-    return 4 + _message_size(message, 0)
-
-
-def serialize(message) -> bytes:
-    """Exact CDR bytes of a ROS message (no trailing bytes)."""
-    from rclpy.serialization import serialize_message
-    data = serialize_message(message)
-    size = cdr_size(message)
-    if size > len(data):
-        raise ValueError(f'CDR size {size} exceeds the serialised buffer ({len(data)})')
-    return data[:size]
 
 
 class BagWriter:

@@ -365,7 +365,8 @@ def read_demonstrations(path, topic: str, task) -> np.ndarray:
     Malformed messages are reported on stderr and skipped; earlier ones are kept.
     """
     from irl_msd_ros.bag_io import BagError, BagReader, check_topic
-    from irl_msd_ros.conversions import demonstration_from_cdr, DEMONSTRATION_TYPE
+    from irl_msd_ros.cdr import demonstration_from_cdr
+    from irl_msd_ros.conversions import DEMONSTRATION_TYPE
     states = []
     try:
         reader = BagReader(path)
@@ -394,7 +395,8 @@ def read_demonstrations(path, topic: str, task) -> np.ndarray:
 def command_simulate(args) -> int:
     """``irl-msd simulate``."""
     from irl_msd_ros.bag_io import BagError, BagWriter
-    from irl_msd_ros.conversions import demonstration_cdr, DEMONSTRATION_TYPE
+    from irl_msd_ros.cdr import demonstration_cdr
+    from irl_msd_ros.conversions import DEMONSTRATION_TYPE
     try:
         task = resolve_task(args.task)
     except ValueError as error:

@@ -15,7 +15,8 @@
 
 from pathlib import Path
 
-from irl_msd_ros.bag_io import BagWriter, cdr_size, schema_text, serialize, type_hash
+from irl_msd_ros.bag_io import BagWriter, schema_text, type_hash
+from irl_msd_ros.cdr import cdr_size, serialize
 import numpy as np
 import pytest
 import yaml

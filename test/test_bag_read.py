@@ -212,7 +212,8 @@ def test_wrong_topic_type_schema_and_empty_bags(tmp_path):
 
 def test_reads_bags_of_independent_writers(tmp_path):
     """Read bags of rosbags' rosbag2 writer (MCAP) and of mcap-ros2-support (zstd)."""
-    from irl_msd_ros.bag_io import schema_text, serialize, type_hash
+    from irl_msd_ros.bag_io import schema_text, type_hash
+    from irl_msd_ros.cdr import serialize
     from mcap.records import Schema
     from mcap_ros2.writer import Writer as Ros2Writer
     from rosbags.rosbag2 import StoragePlugin, Writer as RosbagsWriter

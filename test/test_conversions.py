@@ -17,10 +17,10 @@ import numpy as np
 import pytest
 
 rclpy_serialization = pytest.importorskip('rclpy.serialization')
-from irl_msd_ros.bag_io import serialize  # noqa: E402,I100 - needs the ROS messages
+from irl_msd_ros.cdr import (  # noqa: E402,I100 - needs the ROS messages
+    demonstration_cdr, demonstration_from_cdr, serialize)
 from irl_msd_ros.conversions import (  # noqa: E402
-    demonstration_cdr, demonstration_from_cdr, demonstration_to_msg, joint_names,
-    msg_to_demonstration)
+    demonstration_to_msg, joint_names, msg_to_demonstration)
 
 
 def arrays(T=50, joints=3, seed=0):

@@ -152,7 +152,7 @@ _QOS = [dump_profiles([QosProfile(durability='transient_local')]), '', '[',
 
 
 def _valid_payload(type_name):
-    from irl_msd_ros.bag_io import serialize
+    from irl_msd_ros.cdr import serialize
     if 'JointTrajectory' in type_name:
         demos = sample_demonstrations(make_expert(DEFAULT_TASK), 1, seed=0)
         return serialize(demonstration_to_msg(demos.states[0], demos.actions[0], 0.1, 0))
@@ -276,5 +276,5 @@ def test_player_survives_hostile_bags(context, tmp_path):
 
 
 def _serialize(message):
-    from irl_msd_ros.bag_io import serialize
+    from irl_msd_ros.cdr import serialize
     return serialize(message)

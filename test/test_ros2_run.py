@@ -127,7 +127,7 @@ def test_executable_starts_and_stops_on_sigint(install, tmp_path, name):
 def test_sigkilled_recorder_keeps_every_message_it_wrote(install, tmp_path):
     """SIGKILL mid-run: whatever the recorder had written is in the bag, intact."""
     from irl_msd_ros.bag_io import BagReader, recover_bag
-    from irl_msd_ros.conversions import demonstration_from_cdr
+    from irl_msd_ros.cdr import demonstration_from_cdr
     bag = tmp_path / 'bag'
     recorder = start(install, 'recorder', ['-p', f'output:={bag}'], 163)
     demonstrator = start(install, 'demonstrator', ['-p', 'num_demos:=200',
