@@ -55,9 +55,10 @@ def test_readme_quotes_the_thesis_numbers_beside_ours(report):
 def test_known_statistics_numbers(report):
     _, data = report
     known = data['known']
-    # the literal first MSD-REG iteration recovers both via points (docs/math.md section 12: goals
-    # 10.00202, 19.99888 and gap 0.12325 at sigma0^2 = 1000)
-    first = known['literal_iteration_1']['1000']
+    # the literal first MSD-REG iteration recovers both via points (docs/math.md section
+    # 12: goals 10.00202, 19.99888 and gap 0.12325 at sigma0^2 = 1000)
+    first = next(entry for entry in known['literal_iteration_1']
+                 if entry['sigma0_sq'] == 1000)
     assert first['goals'] == pytest.approx([10.00202, 19.99888], abs=1e-4)
     assert first['gap'] == pytest.approx(0.12325, abs=1e-4)
     head = summary(data)
@@ -65,11 +66,10 @@ def test_known_statistics_numbers(report):
     assert head['sparsity']['msd-reg']['velocity_maximised'] > 50
     assert head['sparsity']['msd-reg']['via_share_velocity_maximised'] > 0.3
     # and MSD reaches MaxCausalEnt-IRL's final gap faster (same run, wall time)
-    for key, entry in head['time_to_target'].items():
-        if key.startswith('msd-'):
-            assert entry['speedup'] > 1, key
+    for entry in head['time_to_target']['runs']:
+        assert entry['speedup'] > 1, entry
     # curves have one entry per iteration and wall times are increasing
-    for curve in known['curves'].values():
+    for curve in known['curves']:
         assert np.all(np.diff(curve['seconds']) >= 0)
         assert np.all(np.isfinite(curve['expected_true_reward']))
 
