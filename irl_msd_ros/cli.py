@@ -43,6 +43,7 @@ from irl_msd_ros.core.options import PARAMETERS, SolverConfig
 from irl_msd_ros.core.results import relative_gap
 from irl_msd_ros.core.task import resolve_task
 import numpy as np
+import yaml
 
 
 class UserError(Exception):
@@ -162,6 +163,10 @@ def build_parser() -> argparse.ArgumentParser:
                           help='seeded demonstration sets per cell (default 10; 2 quick)')
     evaluate.add_argument('--jobs', type=_count, default=0,
                           help='worker processes (default: one per core)')
+    evaluate.add_argument('--set', action='append', default=[], metavar='NAME=VALUE',
+                          dest='overrides', help='a solver option for every solve (an '
+                          'experiment against the defaults; repeatable), e.g. '
+                          '--set goal_threshold=0.01')
     demo = commands.add_parser('demo', help='run the five-node graph on the default task')
     demo.add_argument('--out', default=None, help='bag directory to record (default: a '
                       'temporary directory)')
@@ -468,8 +473,17 @@ def command_evaluate(args) -> int:
     """``irl-msd evaluate``: the evaluation suite (``make quality``)."""
     from irl_msd_ros.evaluation import report
     log = (lambda message: print(message, file=sys.stderr, flush=True))
-    summary = report.evaluate(args.out, quick=args.quick, seeds=args.seeds,
-                              jobs=args.jobs or None, log=log)
+    overrides = {}
+    for item in args.overrides:
+        name, separator, text = item.partition('=')
+        if not separator:
+            raise UserError(f'--set {item}: expected NAME=VALUE')
+        overrides[name.strip()] = yaml.safe_load(text)
+    try:
+        summary = report.evaluate(args.out, quick=args.quick, seeds=args.seeds,
+                                  jobs=args.jobs or None, overrides=overrides, log=log)
+    except ValueError as error:
+        raise UserError(f'--set: {error}') from None
     print(summary)
     return 0
 

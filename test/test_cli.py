@@ -118,6 +118,9 @@ def test_other_methods(capsys, method):
     (['infer', '--simulate', '5', '--seed', '1', '--covariance', 'x'], 'covariance'),
     (['infer', '--known', '--method', 'msd-acl', '--step', 'anderson'], 'step'),
     (['frobnicate'], 'invalid choice'),
+    (['evaluate', '--quick', '--set', 'goal_treshold=1'], 'goal_treshold'),
+    (['evaluate', '--quick', '--set', 'tolerance=-1'], 'tolerance'),
+    (['evaluate', '--quick', '--set', 'tolerance'], 'NAME=VALUE'),
 ])
 def test_user_errors_exit_2(capsys, argv, message):
     status, _, err = run(capsys, *argv)

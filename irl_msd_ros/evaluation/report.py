@@ -19,11 +19,13 @@ and one row per task for the default method; ``suite.png`` plots the gap and the
 error against the number of demonstrations, one line per method.
 """
 
+from dataclasses import replace
 import json
 from pathlib import Path
 import platform
 import time
 
+from irl_msd_ros.core.options import SolverConfig
 from irl_msd_ros.evaluation.suite import aggregate, check_targets, run, SuiteSpec
 from irl_msd_ros.evaluation.tasks import arm7_task, builtin_task, generated_task
 import numpy as np
@@ -155,15 +157,21 @@ def plot(by_count: list[dict], path: Path) -> bool:
 
 
 def evaluate(out, *, quick: bool = False, seeds: int | None = None, jobs: int | None = None,
-             log=None) -> str:
+             overrides: dict | None = None, log=None) -> str:
     """
     Run the suite (or its quick subset) and write the three files into ``out``.
 
+    :param overrides: solver options applied to every solve (an experiment against the
+        defaults); validated before anything runs.
     :return: the targets table (markdown).
+    :raises ValueError: on an unknown or invalid override.
     """
     spec = QUICK_SPEC if quick else SuiteSpec()
     if seeds:
-        spec = SuiteSpec(**{**spec.__dict__, 'seeds': seeds})
+        spec = replace(spec, seeds=seeds)
+    if overrides:
+        SolverConfig.from_mapping(overrides)
+        spec = replace(spec, overrides=tuple(sorted(overrides.items())))
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)
     started = time.monotonic()
@@ -173,6 +181,7 @@ def evaluate(out, *, quick: bool = False, seeds: int | None = None, jobs: int | 
     targets = check_targets(records, spec.tasks)
     descriptions = {t.name: t.description for t in spec.tasks}
     data = {'spec': {'tasks': descriptions, 'counts': list(spec.counts),
+                     'overrides': dict(spec.overrides),
                      'extra_cells': [list(c) for c in spec.extra_cells],
                      'methods': list(spec.methods), 'matchings': list(spec.matchings),
                      'seeds': spec.seeds, 'maxent_iterations': spec.maxent_iterations,
@@ -181,13 +190,15 @@ def evaluate(out, *, quick: bool = False, seeds: int | None = None, jobs: int | 
             'targets': targets, **summary, 'records': records}
     (out / 'results.json').write_text(json.dumps(data, indent=1, default=float) + '\n')
     figure = plot(summary['by_count'], out / 'suite.png')
-    command = 'irl-msd evaluate' + (' --quick' if quick else '') + f' --out {out}'
+    command = 'irl-msd evaluate' + (' --quick' if quick else '') + ''.join(
+        f' --set {name}={value}' for name, value in spec.overrides) + f' --out {out}'
+    overridden = ''.join(f', {name} = {value}' for name, value in spec.overrides)
     text = [f'# Evaluation suite\n\nWritten by `{command}` in {elapsed / 60:.1f} min '
             f'({len(records)} solves, {spec.seeds} seeds per cell, Python '
             f'{platform.python_version()}).  Every solve uses the default options except '
-            f'the method and the matching; MaxCausalEnt-IRL runs {spec.maxent_iterations} '
-            f'iterations and MSD-ACL {spec.acl_iterations}.  N = known: the exact expert '
-            'statistics.\n',
+            f'the method and the matching{overridden}; MaxCausalEnt-IRL runs '
+            f'{spec.maxent_iterations} iterations and MSD-ACL {spec.acl_iterations}.  '
+            'N = known: the exact expert statistics.\n',
             '## Targets\n', targets_table(targets), '',
             '## By number of demonstrations\n', summary_table(summary['by_count']), '']
     for count in sorted({c['count'] for c in summary['cells'] if c['count'] > 0}):
