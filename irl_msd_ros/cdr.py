@@ -20,8 +20,9 @@ CDR, the one module that knows its layout: exact sizes, exact bytes, demonstrati
   rejects).
 - :func:`demonstration_cdr` and :func:`demonstration_from_cdr` encode and decode a
   demonstration (``conversions.demonstration_to_msg``'s layout) straight from and to
-  arrays, byte for byte what rclpy would produce, about 10x faster than through message
-  objects; any other layout falls back to rclpy.
+  arrays, byte for byte what rclpy would produce, without message objects
+  (``benchmarks/bench_bags.py`` measures both paths); any other layout falls back to
+  rclpy.
 
 ``test/test_conversions.py`` and ``test/test_bag_io.py`` check all of it against rclpy.
 """
@@ -155,8 +156,8 @@ def demonstration_cdr(states: FloatArray, actions: FloatArray, dt: float, stamp_
     """
     Return the exact CDR bytes of :func:`demonstration_to_msg`, encoded straight from the arrays.
 
-    Byte for byte what ``rclpy`` serialises (trailing bytes trimmed), about 10x faster
-    than building the message and serialising it; the simulator and benchmarks use it.
+    Byte for byte what ``rclpy`` serialises (trailing bytes trimmed), without building
+    the message; the simulator and the benchmarks use it.
     """
     states = np.asarray(states, dtype='<f8')
     actions = np.asarray(actions, dtype='<f8')

@@ -97,6 +97,14 @@ def precision_and_logdet(cov: FloatArray, name: str) -> tuple[FloatArray, FloatA
     return symmetrize(np.linalg.inv(cov)), logdet
 
 
+def _unchecked(cls, **fields):
+    """Build a frozen dataclass without running its validating ``__post_init__``."""
+    instance = object.__new__(cls)
+    for name, value in fields.items():
+        object.__setattr__(instance, name, value)
+    return instance
+
+
 @dataclass(frozen=True)
 class LinearGaussianDynamics:
     """Time-invariant dynamics ``s' = A s + B a + b + eps``, ``eps ~ N(0, noise)``."""
@@ -152,10 +160,7 @@ class GaussianSequence:
     @classmethod
     def trusted(cls, mean: FloatArray, cov: FloatArray) -> 'GaussianSequence':
         """Wrap arrays the core computed itself (consistent shapes), skipping validation."""
-        sequence = object.__new__(cls)
-        object.__setattr__(sequence, 'mean', mean)
-        object.__setattr__(sequence, 'cov', cov)
-        return sequence
+        return _unchecked(cls, mean=mean, cov=cov)
 
     @property
     def horizon(self) -> int:
@@ -198,11 +203,7 @@ class LinearGaussianPolicy:
     @classmethod
     def trusted(cls, K: FloatArray, k: FloatArray, cov: FloatArray) -> 'LinearGaussianPolicy':
         """Wrap arrays the core computed itself (consistent shapes), skipping validation."""
-        policy = object.__new__(cls)
-        object.__setattr__(policy, 'K', K)
-        object.__setattr__(policy, 'k', k)
-        object.__setattr__(policy, 'cov', cov)
-        return policy
+        return _unchecked(cls, K=K, k=k, cov=cov)
 
     @property
     def horizon(self) -> int:
@@ -249,10 +250,7 @@ class QuadraticReward:
     @classmethod
     def trusted(cls, M: FloatArray, n_state: int) -> 'QuadraticReward':
         """Wrap ``M`` built by the core itself (already symmetric), skipping validation."""
-        reward = object.__new__(cls)
-        object.__setattr__(reward, 'M', M)
-        object.__setattr__(reward, 'n_state', n_state)
-        return reward
+        return _unchecked(cls, M=M, n_state=n_state)
 
     @classmethod
     def from_terms(cls, R, r, H, F=None, h=None, c=None) -> 'QuadraticReward':
