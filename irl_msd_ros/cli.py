@@ -102,6 +102,7 @@ def add_solver_arguments(parser: argparse.ArgumentParser) -> None:
                        dest='matching_flag',
                        help='the same as --matching positions (thesis eq. 4.8)')
     group.add_argument('--iterations', type=_count, default=None, dest='iterations_flag',
+                       metavar='K',
                        help='the same as --max-iterations')
 
 

@@ -237,3 +237,29 @@ def test_restarted_inference_rebuilds_the_same_result(graph):
     graph.remove(first)
     second = graph.add(InferenceNode, matching='positions', **LATE_JOINER)
     assert_same_reward(second.wait_for_update(received=8).result, reward)
+
+
+def test_node_and_cli_give_the_same_result_on_the_same_bag(tmp_path):
+    """Defaults are shared: ``irl-msd infer BAG`` and the node fed by the player agree."""
+    import json
+    from pathlib import Path
+    from irl_msd_ros.cli import main
+    from irl_msd_ros.nodes.inference import InferenceNode
+    from irl_msd_ros.nodes.player import PlayerNode
+    bag = Path(__file__).resolve().parents[1] / 'bags' / 'demonstrations_7'
+    assert main(['infer', str(bag), '--quiet', '--json', str(tmp_path / 'cli.json')]) == 0
+    cli = json.loads((tmp_path / 'cli.json').read_text())
+    with new_graph() as graph:
+        inference = graph.add(InferenceNode, **LATE_JOINER)
+        player = graph.add(PlayerNode, bag=str(bag), rate=0.0)
+        assert player.wait_done(30)
+        update = inference.wait_for_update(received=7)
+    goals = update.goals
+    # the node's solve is warm-started by its earlier updates, the CLI's is cold: both stop
+    # within the (relative, global) tolerance of the same fixed point
+    weights = np.array(cli['weights_task'])
+    assert np.linalg.norm(goals.weights_task - weights) <= 1e-5 * np.linalg.norm(weights)
+    for via in DEFAULT_TASK.via_points:
+        np.testing.assert_allclose(goals.goals_task[via.step - 1],
+                                   cli['goals_task'][via.step - 1], rtol=1e-5)
+    assert list(goals.critical_steps) == cli['critical_steps']
