@@ -481,10 +481,11 @@ def command_evaluate(args) -> int:
             raise UserError(f'--set {item}: expected NAME=VALUE')
         overrides[name.strip()] = yaml.safe_load(text)
     try:
-        summary = report.evaluate(args.out, quick=args.quick, seeds=args.seeds,
-                                  jobs=args.jobs or None, overrides=overrides, log=log)
+        SolverConfig.from_mapping(overrides)
     except ValueError as error:
         raise UserError(f'--set: {error}') from None
+    summary = report.evaluate(args.out, quick=args.quick, seeds=args.seeds,
+                              jobs=args.jobs or None, overrides=overrides, log=log)
     print(summary)
     return 0
 

@@ -23,7 +23,7 @@ demonstrated means; the critical steps are exact with known statistics; and it b
 MaxCausalEnt-IRL on every solve.
 """
 
-from irl_msd_ros.evaluation.report import QUICK_SPEC
+from irl_msd_ros.evaluation.report import plot, QUICK_SPEC
 from irl_msd_ros.evaluation.suite import aggregate, check_targets, run
 import numpy as np
 import pytest
@@ -84,3 +84,14 @@ def test_targets_table_is_computed_from_the_records(records):
     largest = rows['largest goal / largest true goal, every cell']
     assert largest['met'] and largest['measured'] == max(r.get('goal_ratio', 0)
                                                          for r in records)
+
+
+def test_figure_is_written_when_an_error_is_infinite(records, tmp_path):
+    # a goal missing at a via point scores an infinite error: the figure must still be
+    # written (a log axis cannot show it), not fail the whole suite at its end
+    by_count = aggregate(records)['by_count']
+    for row in by_count:
+        row['goal_error_mean'] = row['goal_error_worst'] = float('inf')
+    pytest.importorskip('matplotlib')
+    assert plot(by_count, tmp_path / 'suite.png')
+    assert (tmp_path / 'suite.png').stat().st_size > 1000

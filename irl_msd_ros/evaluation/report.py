@@ -106,6 +106,13 @@ def targets_table(targets: list[dict]) -> str:
     return '\n'.join(lines)
 
 
+def _drawable(values) -> np.ndarray:
+    """Values for a log axis: ``None`` and non-finite values become NaN, others >= 1e-4."""
+    array = np.array([np.nan if v is None else v for v in values], dtype=float)
+    array[~np.isfinite(array)] = np.nan
+    return np.maximum(array, 1e-4)
+
+
 def plot(by_count: list[dict], path: Path) -> bool:
     """Gap and goal error against N, one line per method (mean solid, worst dashed)."""
     try:
@@ -128,23 +135,27 @@ def plot(by_count: list[dict], path: Path) -> bool:
             counts = [r['count'] for r in rows]
             for row_index, key in enumerate(('gap', 'goal_error')):
                 ax = axes[row_index, column]
-                mean = [r[f'{key}_mean'] if r[f'{key}_mean'] is not None else np.nan
-                        for r in rows]
-                worst = [r[f'{key}_worst'] if r[f'{key}_worst'] is not None else np.nan
-                         for r in rows]
-                ax.plot(counts, np.maximum(mean, 1e-4), '-o', color=colours.get(method),
-                        label=f'{method} mean')
-                ax.plot(counts, np.maximum(worst, 1e-4), '--', color=colours.get(method),
-                        label=f'{method} worst')
+                for suffix, style in (('mean', '-o'), ('worst', '--')):
+                    # an infinite error (a goal missing where a via point is) is not
+                    # drawable on a log axis: it is left out and said in the legend
+                    values = _drawable([r[f'{key}_{suffix}'] for r in rows])
+                    missing = int(np.sum(np.isnan(values)))
+                    note = f' ({missing} not finite)' if missing else ''
+                    ax.plot(counts, values, style, color=colours.get(method),
+                            label=f'{method} {suffix}{note}')
         rows = sorted((r for r in by_count if r['matching'] == matching and
                        r['method'] == methods[0] and r['count'] > 0), key=lambda r: r['count'])
         axes[0, column].plot([r['count'] for r in rows],
-                             [max(r['oracle_gap_mean'], 1e-4) for r in rows], ':', color='grey',
+                             _drawable([r['oracle_gap_mean'] for r in rows]), ':', color='grey',
                              label='oracle mean')
         axes[0, column].set_title(f'matching: {matching}')
         for row_index, label in enumerate(('gap to the expert', 'via-point goal error')):
             ax = axes[row_index, column]
-            ax.set_yscale('log')
+            if any(np.isfinite(line.get_ydata()).any() for line in ax.get_lines()):
+                ax.set_yscale('log')
+            else:
+                ax.text(0.5, 0.5, 'no finite values', transform=ax.transAxes,
+                        ha='center', va='center')
             ax.set_xscale('log')
             ax.grid(True, which='both', alpha=0.3)
             ax.set_ylabel(label)

@@ -1,5 +1,5 @@
 # The built-in demonstrator task: the thesis' evaluation task (Arenz 2014, ch. 5) with
-# the parameters the thesis does not state fixed as in irl-msd-math.md section 7.
+# the parameters the thesis does not state fixed as in docs/math.md section 12.
 # Expert (time-varying LQR) expected reward: -66129.52.
 joints: 3
 dt: 0.1
