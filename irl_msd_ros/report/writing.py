@@ -225,7 +225,11 @@ def write_readme(data: dict, out: Path, command: str) -> Path:
         '### Goals and weights (Table 5.1, Figure 5.6)',
         '',
         f'First task-space goal coordinate; MSD-REG at sigma0^2 = {sigma:g} (fixed point), '
-        f"MaxCausalEnt-IRL after {config['maxent_iterations']} iterations.",
+        f"MaxCausalEnt-IRL after {config['maxent_iterations']} iterations. "
+        "Goals in this report are read as the thesis reads them, `R^+ r / 2` at every step "
+        '(`goal_threshold` 0), so that they compare with its tables; the package publishes '
+        'goals with the default threshold, under which weakly weighted steps stay at the '
+        'demonstrated mean (docs/evaluation measures those).',
         '',
         '| time step | ' + ' | '.join(str(s) for s in TABLE_STEPS) + ' |',
         '|---|' + '---|' * len(TABLE_STEPS),
@@ -257,8 +261,8 @@ def write_readme(data: dict, out: Path, command: str) -> Path:
         f"{100 * sp['msd-reg']['via_share_position_block']:.0f}%, MaxCausalEnt-IRL "
         f"{100 * sp['maxcausalent']['via_share_velocity_maximised']:.0f}% / "
         f"{100 * sp['maxcausalent']['via_share_position_block']:.0f}%. Critical steps "
-        'found by the '
-        f"heuristic (`extract_goals`): MSD-REG {known['goals']['msd-reg']['critical_steps']}, "
+        '(docs/math.md section 9: a rule on the demonstrated spread, so both methods get '
+        f"the same): MSD-REG {known['goals']['msd-reg']['critical_steps']}, "
         f"MaxCausalEnt-IRL {known['goals']['maxcausalent']['critical_steps']}.",
         '',
         "The literal MSD-REG update's first iterate (the thesis' update, before any damping):",
@@ -302,7 +306,7 @@ def write_readme(data: dict, out: Path, command: str) -> Path:
         '### Goals (Table 5.3, Figure 5.9)',
         '',
         'First task-space goal coordinate, median over the sets (mean ± 2 sd at the via '
-        'points below).',
+        'points below); read as `R^+ r / 2` (`goal_threshold` 0), as in Table 5.1.',
         '',
         '| time step | ' + ' | '.join(str(s) for s in TABLE_STEPS) + ' |',
         '|---|' + '---|' * len(TABLE_STEPS),
@@ -385,9 +389,10 @@ DIFFERENCES = [
     "the thesis' goals of 1.2e5 and -7.9e5 are what `g = R^+ r / 2` gives when `R` is "
     'near zero, as in an `(R, r)` parametrisation (the likely reason, not a certainty). Its '
     'gap after a fixed number of iterations depends on the initialisation and rate, so it is '
-    'not comparable number for number. With 7 samples its dual can be unbounded below (a '
-    'sample covariance smaller than the process noise is reachable by no policy): the '
-    'status per set above says whether that happened.',
+    'not comparable number for number. From samples its targets are lifted to the dynamics '
+    'noise (a sample covariance below it is reachable by no policy, and the dual would be '
+    'unbounded below; docs/math.md section 7); the status per set above says whether a run '
+    'stopped on its tolerance or its iteration limit.',
     "- **Weights.** MaxCausalEnt-IRL's learned `R_t` is rank deficient at the via points "
     '(cost on `x + c v`), so its weight with the velocity maximised out is zero there; both '
     'weight mappings are therefore shown.',
