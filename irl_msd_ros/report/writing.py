@@ -226,7 +226,7 @@ def write_readme(data: dict, out: Path, command: str) -> Path:
         '',
         f'First task-space goal coordinate; MSD-REG at sigma0^2 = {sigma:g} (fixed point), '
         f"MaxCausalEnt-IRL after {config['maxent_iterations']} iterations. "
-        "Goals in this report are read as the thesis reads them, `R^+ r / 2` at every step "
+        'Goals in this report are read as the thesis reads them, `R^+ r / 2` at every step '
         '(`goal_threshold` 0), so that they compare with its tables; the package publishes '
         'goals with the default threshold, under which weakly weighted steps stay at the '
         'demonstrated mean (docs/evaluation measures those).',
