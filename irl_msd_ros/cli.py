@@ -39,11 +39,10 @@ import time
 
 from irl_msd_ros.core.expert import make_expert, sample_demonstrations
 from irl_msd_ros.core.inference import solve, summarize, targets_from_states
-from irl_msd_ros.core.options import PARAMETERS, SolverConfig
+from irl_msd_ros.core.options import BY_NAME, PARAMETERS, SolverConfig
 from irl_msd_ros.core.results import relative_gap
 from irl_msd_ros.core.task import resolve_task
 import numpy as np
-import yaml
 
 
 class UserError(Exception):
@@ -84,6 +83,11 @@ def _count(text: str) -> int:
     return value
 
 
+def _converter(kind: type):
+    """Parse a flag's text as an option of type ``kind`` (``1e-3`` is a number)."""
+    return _boolean if kind is bool else (str if kind is str else _number(kind))
+
+
 def add_solver_arguments(parser: argparse.ArgumentParser) -> None:
     """
     One flag per solver option (``--sigma0-sq`` for ``sigma0_sq``), from the option table.
@@ -94,8 +98,7 @@ def add_solver_arguments(parser: argparse.ArgumentParser) -> None:
     group = parser.add_argument_group('solver options (defaults shared with the node)')
     for parameter in PARAMETERS:
         kind = parameter.kind
-        convert = _boolean if kind is bool else (str if kind is str else _number(kind))
-        group.add_argument(parameter.flag, dest=parameter.name, type=convert,
+        group.add_argument(parameter.flag, dest=parameter.name, type=_converter(kind),
                            default=None, metavar=kind.__name__.upper(),
                            help=parameter.help_text())
     group.add_argument('--ignore-velocities', action='store_const', const='positions',
@@ -470,20 +473,36 @@ def format_bag_info(info: dict) -> str:
     return '\n'.join(lines)
 
 
-def command_evaluate(args) -> int:
-    """``irl-msd evaluate``: the evaluation suite (``make quality``)."""
-    from irl_msd_ros.evaluation import report
-    log = (lambda message: print(message, file=sys.stderr, flush=True))
+def parse_overrides(items: list[str]) -> dict:
+    """
+    ``--set NAME=VALUE`` items as solver options of their declared types.
+
+    :raises UserError: on a malformed item, an unknown name or an invalid value.
+    """
     overrides = {}
-    for item in args.overrides:
+    for item in items:
         name, separator, text = item.partition('=')
+        name = name.strip()
         if not separator:
             raise UserError(f'--set {item}: expected NAME=VALUE')
-        overrides[name.strip()] = yaml.safe_load(text)
+        if name not in BY_NAME:
+            raise UserError(f'--set: unknown option {name!r}')
+        try:
+            overrides[name] = _converter(BY_NAME[name].kind)(text.strip())
+        except argparse.ArgumentTypeError as error:
+            raise UserError(f'--set {name}: {error}') from None
     try:
         SolverConfig.from_mapping(overrides)
     except ValueError as error:
         raise UserError(f'--set: {error}') from None
+    return overrides
+
+
+def command_evaluate(args) -> int:
+    """``irl-msd evaluate``: the evaluation suite (``make quality``)."""
+    from irl_msd_ros.evaluation import report
+    log = (lambda message: print(message, file=sys.stderr, flush=True))
+    overrides = parse_overrides(args.overrides)
     summary = report.evaluate(args.out, quick=args.quick, seeds=args.seeds,
                               jobs=args.jobs or None, overrides=overrides, log=log)
     print(summary)

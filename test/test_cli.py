@@ -15,7 +15,7 @@
 
 import json
 
-from irl_msd_ros.cli import main
+from irl_msd_ros.cli import main, parse_overrides
 import pytest
 
 
@@ -121,6 +121,7 @@ def test_other_methods(capsys, method):
     (['evaluate', '--quick', '--set', 'goal_treshold=1'], 'goal_treshold'),
     (['evaluate', '--quick', '--set', 'tolerance=-1'], 'tolerance'),
     (['evaluate', '--quick', '--set', 'tolerance'], 'NAME=VALUE'),
+    (['evaluate', '--quick', '--set', 'exact_mean=maybe'], 'exact_mean'),
 ])
 def test_user_errors_exit_2(capsys, argv, message):
     status, _, err = run(capsys, *argv)
@@ -154,3 +155,11 @@ def test_demo_runs_the_graph_and_shuts_down_without_spurious_errors(tmp_path):
     for noise in ('Traceback', 'never retrieved', 'Destroyable', 'Exception'):
         assert noise not in done.stderr, done.stderr
     assert (tmp_path / 'demo' / 'metadata.yaml').is_file()
+
+
+def test_set_values_are_parsed_as_the_options_types():
+    # YAML would read 1e-3 as a string; the option's type decides
+    assert parse_overrides(['goal_threshold=1e-3', 'exact_mean=false', 'anderson_depth=4',
+                            'covariance=oas']) == {
+        'goal_threshold': 1e-3, 'exact_mean': False, 'anderson_depth': 4,
+        'covariance': 'oas'}
