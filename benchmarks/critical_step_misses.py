@@ -1,0 +1,90 @@
+# Copyright 2026 The irl_msd_ros authors
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+"""
+Which via points the critical-step rule misses, and which steps it reports wrongly.
+
+The rule (``extraction.critical_steps``, docs/math.md section 9) reads only the
+demonstrations, so this needs no solve: for every suite task and seed it draws the
+suite's demonstrations, applies the rule, and prints per via point its relative weight,
+its neighbours and how often it was missed, then the false detections and the
+precision and recall for each ``z``.  About a minute.
+
+    python benchmarks/critical_step_misses.py --demos 20
+"""
+
+import argparse
+from collections import Counter
+
+from irl_msd_ros.core.expert import make_expert, sample_demonstrations
+from irl_msd_ros.core.extraction import critical_steps, CRITICAL_Z, spread_profile
+from irl_msd_ros.evaluation.suite import demonstration_seed
+from irl_msd_ros.evaluation.tasks import suite_tasks
+import numpy as np
+
+
+def weight_of(via) -> float:
+    return float(np.trace(np.atleast_2d(via.weight)))
+
+
+def main(argv=None) -> int:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[1])
+    parser.add_argument('--demos', type=int, default=20)
+    parser.add_argument('--seeds', type=int, default=10)
+    parser.add_argument('--z', type=float, nargs='*', default=[2.0, 2.5, CRITICAL_Z, 3.5])
+    args = parser.parse_args(argv)
+    profiles = []
+    for suite_task in suite_tasks():
+        expert = make_expert(suite_task.task)
+        for seed in range(args.seeds):
+            states = sample_demonstrations(
+                expert, max(args.demos, 50), demonstration_seed(suite_task.name, seed)
+            ).states[:args.demos]
+            cov = np.einsum('nti,ntj->tij', states - states.mean(0), states - states.mean(0))
+            cov /= args.demos - 1
+            profiles.append((suite_task, spread_profile(cov, suite_task.task.projection)))
+    for z in args.z:
+        missed, total, wrong = Counter(), Counter(), Counter()
+        hits = detections = 0
+        for suite_task, profile in profiles:
+            vias = {via.step: via for via in suite_task.task.via_points}
+            found = set(critical_steps(profile, z=z))
+            hits += len(found & set(vias))
+            detections += len(found)
+            strongest = max(weight_of(v) for v in vias.values())
+            for step, via in vias.items():
+                near = sorted(s - step for s in vias if 0 < abs(s - step) <= 2)
+                key = (suite_task.name, step, weight_of(via) / strongest, tuple(near))
+                total[key] += 1
+                missed[key] += step not in found
+            for step in found - set(vias):
+                offset = min((step - s for s in vias), key=abs)
+                wrong[offset if abs(offset) <= 2 else 'other'] += 1
+        via_count = sum(total.values())
+        print(f'z = {z:g}, N = {args.demos}: precision {hits / max(detections, 1):.3f}, '
+              f'recall {hits / via_count:.3f}')
+        if z == CRITICAL_Z:
+            print('  missed via points (task, step, weight / strongest, other via points '
+                  'within 2 steps): missed / seeds')
+            for key in sorted(total):
+                if missed[key]:
+                    name, step, relative, near = key
+                    print(f'    {name} step {step}: weight {relative:.3f}, near {list(near)}: '
+                          f'{missed[key]} / {total[key]}')
+            print('  false detections by offset from the nearest via point:',
+                  dict(sorted(wrong.items(), key=str)))
+    return 0
+
+
+if __name__ == '__main__':
+    raise SystemExit(main())
