@@ -200,7 +200,12 @@ def evaluate(out, *, quick: bool = False, seeds: int | None = None, jobs: int | 
             'wall_time_s': elapsed, 'python': platform.python_version(),
             'targets': targets, **summary, 'records': records}
     (out / 'results.json').write_text(json.dumps(data, indent=1, default=float) + '\n')
-    figure = plot(summary['by_count'], out / 'suite.png')
+    try:
+        figure = plot(summary['by_count'], out / 'suite.png')
+    except Exception as error:   # noqa: B902 - an hour of results must not be lost to a plot
+        figure = False
+        if log is not None:
+            log(f'evaluate: the figure could not be drawn ({error}); README and JSON written')
     command = 'irl-msd evaluate' + (' --quick' if quick else '') + ''.join(
         f' --set {name}={value}' for name, value in spec.overrides) + f' --out {out}'
     overridden = ''.join(f', {name} = {value}' for name, value in spec.overrides)
