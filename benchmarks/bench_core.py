@@ -51,8 +51,8 @@ from irl_msd_ros.evaluation.tasks import arm7_task
 import kernel_reference
 import numpy as np
 
-SIZES = ((50, 1), (50, 3), (50, 7), (200, 1), (200, 3), (200, 7), (1000, 1), (1000, 3),
-         (1000, 7), (2000, 7))
+SIZES = ((50, 1), (50, 3), (50, 7), (200, 1), (200, 3), (200, 7), (500, 7), (1000, 1),
+         (1000, 3), (1000, 7), (2000, 7))
 METHODS = ('msd-reg', 'msd-acl', 'maxcausalent')
 CONVERGENCE_LIMITS = {'maxcausalent': 3000}
 """Iteration limit of the time-to-converged runs where the default (10,000) would take
