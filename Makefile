@@ -59,7 +59,7 @@ report: $(STAMP)
 
 # The evaluation suite (irl-msd evaluate): every method and matching on 14 tasks, N = 5,
 # 10, 20, 50 (and 7 on up to 4 joints), 10 seeds, known statistics.  Writes
-# docs/evaluation/README.md, results.json and suite.png; the time is in that README.
+# docs/evaluation/README.md, results.json and suite.png.  About 100 minutes on 2 cores.
 quality: $(STAMP)
 	$(VENV)/bin/irl-msd evaluate --out docs/evaluation
 
