@@ -27,6 +27,7 @@ CDR, the one module that knows its layout: exact sizes, exact bytes, demonstrati
 ``test/test_conversions.py`` and ``test/test_bag_io.py`` check all of it against rclpy.
 """
 
+import functools
 import struct
 
 from irl_msd_ros.core.containers import FloatArray
@@ -139,16 +140,42 @@ def _point_fields(base: int, T: int, joints: int) -> tuple[np.ndarray, int]:
         offset += -offset % 4
         counts.append(offset)
         layouts[start] = (np.array(counts + data + [offset + 4]) - start, offset + 12 - start)
-    # which of the two layouts each point uses (a cheap integer walk), then all offsets
-    kinds = np.empty(T, dtype=np.int64)
-    kind = base % 8
-    for t in range(T):
-        kinds[t] = kind
-        kind = (kind + layouts[kind][1]) % 8
+    # which of the two layouts each point uses: the next point's start modulo 8 depends
+    # only on this one's, so the sequence settles after at most one point into a constant
+    # or alternating pattern
+    step = {kind: (kind + layouts[kind][1]) % 8 for kind in (0, 4)}
+    first = base % 8
+    second = step[first]
+    if step[second] == second:
+        kinds = np.full(T, second)
+        kinds[:1] = first
+    else:
+        kinds = np.where(np.arange(T) % 2 == 0, first, second)
     sizes = np.where(kinds == 0, layouts[0][1], layouts[4][1])
     starts = base + np.concatenate([[0], np.cumsum(sizes[:-1])]).astype(np.int64)
     relative = np.where((kinds == 0)[:, None], layouts[0][0], layouts[4][0])
     return relative + starts[:, None], int(base + sizes.sum())
+
+
+@functools.lru_cache(maxsize=64)
+def _point_bytes(base: int, T: int, joints: int) -> tuple[np.ndarray, int]:
+    """
+    Body offsets of every payload byte of the points.
+
+    Per point: the three sequence counts, the positions, velocities and accelerations,
+    then ``time_from_start``.
+
+    :return: ``(T, 12 + 24 joints + 8)`` offsets relative to ``base``, and the body size.
+        Computed once per layout (the simulator writes thousands of equal-sized messages).
+    """
+    fields, size = _point_fields(base, T, joints)
+    fields = fields - base
+    widths = [4, 4, 4] + [8 * joints] * 3 + [8]
+    columns = [0, 1, 2, 4, 5, 6, 7]
+    index = np.concatenate([fields[:, [c]] + np.arange(w) for c, w in zip(columns, widths)],
+                           axis=1)
+    index.setflags(write=False)
+    return index, size - base
 
 
 def demonstration_cdr(states: FloatArray, actions: FloatArray, dt: float, stamp_ns: int,
@@ -188,23 +215,16 @@ def demonstration_cdr(states: FloatArray, actions: FloatArray, dt: float, stamp_
     align(4)
     head.extend(struct.pack('<I', T))
     base = len(head) - 4
-    fields, size = _point_fields(base, T, joints)
-    fields -= base
-    body = np.zeros(size - base, dtype=np.uint8)
-
-    def put(at: np.ndarray, values: np.ndarray) -> None:
-        raw = np.ascontiguousarray(values).view(np.uint8).reshape(len(at), -1)
-        body[at[:, None] + np.arange(raw.shape[1])] = raw
-
-    for k in range(3):
-        put(fields[:, k], np.full((T, 1), joints, dtype='<u4'))
-    if joints:
-        put(fields[:, 4], states[:, :joints])
-        put(fields[:, 5], states[:, joints:])
-        put(fields[:, 6], padded)
+    index, size = _point_bytes(base, T, joints)
     nanoseconds = np.rint(np.arange(T) * dt * 1e9).astype(np.int64)
-    stamps = np.stack([nanoseconds // 1_000_000_000, nanoseconds % 1_000_000_000], axis=1)
-    put(fields[:, 7], stamps.astype('<u4'))
+    stamps = np.stack([nanoseconds // 1_000_000_000, nanoseconds % 1_000_000_000],
+                      axis=1).astype('<u4')
+    counts = np.full((T, 3), joints, dtype='<u4')
+    row = np.concatenate([counts.view(np.uint8), np.ascontiguousarray(states[:, :joints]).view(
+        np.uint8), np.ascontiguousarray(states[:, joints:]).view(np.uint8),
+        np.ascontiguousarray(padded).view(np.uint8), stamps.view(np.uint8)], axis=1)
+    body = np.zeros(size, dtype=np.uint8)
+    body[index] = row
     return bytes(head) + body.tobytes()
 
 
