@@ -162,17 +162,16 @@ def _point_bytes(base: int, T: int, joints: int) -> tuple[np.ndarray, int]:
     """
     Body offsets of every payload byte of the points.
 
-    Per point: the three sequence counts, the positions, velocities and accelerations,
-    then ``time_from_start``.
+    Per point: the four sequence counts (positions, velocities, accelerations, effort),
+    the positions, velocities and accelerations, then ``time_from_start``.
 
-    :return: ``(T, 12 + 24 joints + 8)`` offsets relative to ``base``, and the body size.
+    :return: ``(T, 16 + 24 joints + 8)`` offsets relative to ``base``, and the body size.
         Computed once per layout (the simulator writes thousands of equal-sized messages).
     """
     fields, size = _point_fields(base, T, joints)
     fields = fields - base
-    widths = [4, 4, 4] + [8 * joints] * 3 + [8]
-    columns = [0, 1, 2, 4, 5, 6, 7]
-    index = np.concatenate([fields[:, [c]] + np.arange(w) for c, w in zip(columns, widths)],
+    widths = [4] * 4 + [8 * joints] * 3 + [8]
+    index = np.concatenate([fields[:, [c]] + np.arange(w) for c, w in enumerate(widths)],
                            axis=1)
     index.setflags(write=False)
     return index, size - base
@@ -219,7 +218,8 @@ def demonstration_cdr(states: FloatArray, actions: FloatArray, dt: float, stamp_
     nanoseconds = np.rint(np.arange(T) * dt * 1e9).astype(np.int64)
     stamps = np.stack([nanoseconds // 1_000_000_000, nanoseconds % 1_000_000_000],
                       axis=1).astype('<u4')
-    counts = np.full((T, 3), joints, dtype='<u4')
+    counts = np.zeros((T, 4), dtype='<u4')
+    counts[:, :3] = joints
     row = np.concatenate([counts.view(np.uint8), np.ascontiguousarray(states[:, :joints]).view(
         np.uint8), np.ascontiguousarray(states[:, joints:]).view(np.uint8),
         np.ascontiguousarray(padded).view(np.uint8), stamps.view(np.uint8)], axis=1)
@@ -295,26 +295,26 @@ def _decode_canonical(data: bytes, joints: int, horizon: int, dt):
     offset += 4
     if points != horizon:
         raise ValueError(f'expected {horizon} points (the horizon), got {points}')
-    fields, end = _point_fields(offset, horizon, joints)
-    if end != len(view):
+    index, size = _point_bytes(offset, horizon, joints)
+    if offset + size != len(view):
         raise _NotCanonical
-    body = np.frombuffer(view, dtype=np.uint8)
+    row = np.frombuffer(view, dtype=np.uint8)[offset:][index]
+    width = 8 * joints
 
-    def take(column: int, width: int, dtype) -> np.ndarray:
-        index = fields[:, column, None] + np.arange(width)
-        return body[index].copy().view(dtype)
+    def take(start: int, size: int, dtype) -> np.ndarray:
+        return np.ascontiguousarray(row[:, start:start + size]).view(dtype)
 
-    counts = np.concatenate([take(k, 4, '<u4') for k in range(4)], axis=1)
+    counts = take(0, 16, '<u4')
     if np.any(counts[:, :3] != joints) or np.any(counts[:, 3] != 0):
         raise _NotCanonical
     states = np.empty((horizon, 2 * joints))
     if joints:
-        states[:, :joints] = take(4, 8 * joints, '<f8')
-        states[:, joints:] = take(5, 8 * joints, '<f8')
-        actions = take(6, 8 * joints, '<f8')
+        states[:, :joints] = take(16, width, '<f8')
+        states[:, joints:] = take(16 + width, width, '<f8')
+        actions = take(16 + 2 * width, width, '<f8')
     else:
         actions = np.zeros((horizon, 0))
-    times = take(7, 8, '<u4').astype(np.int64)
+    times = take(16 + 3 * width, 8, '<u4').astype(np.int64)
     sec = times[:, 0].astype(np.int32).astype(np.int64)   # Duration.sec is signed
     elapsed = sec + 1e-9 * times[:, 1]
     # report the first point with a problem, checked in msg_to_demonstration's order
