@@ -157,7 +157,7 @@ def _point_fields(base: int, T: int, joints: int) -> tuple[np.ndarray, int]:
     return relative + starts[:, None], int(base + sizes.sum())
 
 
-@functools.lru_cache(maxsize=64)
+@functools.lru_cache(maxsize=16)
 def _point_bytes(base: int, T: int, joints: int) -> tuple[np.ndarray, int]:
     """
     Body offsets of every payload byte of the points.
@@ -166,7 +166,9 @@ def _point_bytes(base: int, T: int, joints: int) -> tuple[np.ndarray, int]:
     the positions, velocities and accelerations, then ``time_from_start``.
 
     :return: ``(T, 16 + 24 joints + 8)`` offsets relative to ``base``, and the body size.
-        Computed once per layout (the simulator writes thousands of equal-sized messages).
+        Computed once per layout (the simulator writes thousands of equal-sized messages);
+        16 layouts are kept, so hostile frame ids of many lengths cannot grow the cache
+        without bound (at T = 2000 with 7 joints an entry is about 3 MB).
     """
     fields, size = _point_fields(base, T, joints)
     fields = fields - base
