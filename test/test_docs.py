@@ -76,9 +76,12 @@ def parameter_tables() -> str:
 
 
 def test_no_document_the_repository_lacks_is_cited():
-    lacking = re.compile(r'irl-msd-math|math file|math section|\.\./shared/docs')
+    # the names are assembled from pieces so that this file does not cite them either
+    lacking = re.compile('|'.join(re.escape(a + b) for a, b in (
+        ('irl-msd-', 'math'), ('math ', 'file'), ('math ', 'section'),
+        ('../sha', 'red/docs'))))
     found = [f'{path.relative_to(ROOT)}:{number}'
-             for path in tracked_text_files() if path.name != 'test_docs.py'
+             for path in tracked_text_files()
              for number, line in enumerate(path.read_text().splitlines(), 1)
              if lacking.search(line)]
     assert not found, found
