@@ -28,6 +28,8 @@ from collections import Counter
 
 from irl_msd_ros.core.expert import make_expert, sample_demonstrations
 from irl_msd_ros.core.extraction import critical_steps, CRITICAL_Z, spread_profile
+from irl_msd_ros.core.inference import targets_from_states
+from irl_msd_ros.core.options import SolverConfig
 from irl_msd_ros.evaluation.suite import demonstration_seed
 from irl_msd_ros.evaluation.tasks import suite_tasks
 import numpy as np
@@ -50,8 +52,8 @@ def main(argv=None) -> int:
             states = sample_demonstrations(
                 expert, max(args.demos, 50), demonstration_seed(suite_task.name, seed)
             ).states[:args.demos]
-            cov = np.einsum('nti,ntj->tij', states - states.mean(0), states - states.mean(0))
-            cov /= args.demos - 1
+            # the targets the suite's solves (and so their critical steps) are built from
+            cov = targets_from_states(states, SolverConfig()).cov
             profiles.append((suite_task, spread_profile(cov, suite_task.task.projection)))
     for z in args.z:
         missed, total, wrong = Counter(), Counter(), Counter()
@@ -71,8 +73,10 @@ def main(argv=None) -> int:
                 offset = min((step - s for s in vias), key=abs)
                 wrong[offset if abs(offset) <= 2 else 'other'] += 1
         via_count = sum(total.values())
+        builtin = [(missed[k], total[k]) for k in total if k[0] == 'builtin']
+        builtin_recall = 1 - sum(m for m, _ in builtin) / sum(n for _, n in builtin)
         print(f'z = {z:g}, N = {args.demos}: precision {hits / max(detections, 1):.3f}, '
-              f'recall {hits / via_count:.3f}')
+              f'recall {hits / via_count:.3f}, built-in task recall {builtin_recall:.2f}')
         if z == CRITICAL_Z:
             print('  missed via points (task, step, weight / strongest, other via points '
                   'within 2 steps): missed / seeds')
