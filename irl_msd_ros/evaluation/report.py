@@ -160,7 +160,8 @@ def plot(by_count: list[dict], path: Path) -> bool:
             ax.grid(True, which='both', alpha=0.3)
             ax.set_ylabel(label)
         axes[1, column].set_xlabel('demonstrations N')
-    axes[0, 0].legend(fontsize=7)
+    for ax in axes[:, 0]:   # the goal-error legend says which lines have infinite points
+        ax.legend(fontsize=7)
     fig.tight_layout()
     fig.savefig(path, dpi=110)
     plt.close(fig)
