@@ -23,8 +23,13 @@ demonstrated means; the critical steps are exact with known statistics; and it b
 MaxCausalEnt-IRL on every solve.
 """
 
+from irl_msd_ros.core.expert import make_expert
+from irl_msd_ros.core.inference import solve, summarize
+from irl_msd_ros.core.options import SolverConfig
+from irl_msd_ros.core.results import hard_controller_scores, relative_gap
 from irl_msd_ros.evaluation.report import plot, QUICK_SPEC
 from irl_msd_ros.evaluation.suite import aggregate, check_targets, run
+from irl_msd_ros.evaluation.tasks import generated_task
 import numpy as np
 import pytest
 
@@ -95,3 +100,29 @@ def test_figure_is_written_when_an_error_is_infinite(records, tmp_path):
     pytest.importorskip('matplotlib')
     assert plot(by_count, tmp_path / 'suite.png')
     assert (tmp_path / 'suite.png').stat().st_size > 1000
+
+
+def test_bias_on_a_long_stretch_without_via_points_is_the_soft_policys_noise():
+    """docs/math.md section 3, "Noise of the soft policy" (gen-01, exact statistics)."""
+    task = generated_task(1).task
+    (via,) = task.via_points
+    expert = make_expert(task)
+    default = SolverConfig()
+    action_cost = default.alpha / (2 * default.sigma0_sq)
+    gaps, weight_before_via = [], []
+    for alpha in (default.alpha, 0.1 * default.alpha):
+        # the same action cost H = alpha / (2 sigma0^2), a 10x smaller noise bound sigma0^2
+        config = SolverConfig(alpha=alpha, sigma0_sq=alpha / (2 * action_cost))
+        result = solve(task, expert.marginals, config)
+        assert result.status == 'converged'
+        value = hard_controller_scores(task.dynamics(), result.policy, [task.true_reward()],
+                                       task.initial_mean, task.initial_cov)[0]
+        gaps.append(relative_gap(value, expert.expected_reward))
+        weights = summarize(task, expert.marginals, result, config).weight_trace
+        weight_before_via.append(weights[:via.step - 1].sum() / weights[via.step - 1])
+    # the default is biased here: the true reward has no weight before the via point, the
+    # learned one more than the via point's own
+    assert gaps[0] > 0.5 and weight_before_via[0] > 1.5
+    # less policy noise at the same action cost: less weight there and a smaller gap
+    assert gaps[1] < 0.5 * gaps[0]
+    assert weight_before_via[1] < 0.6 * weight_before_via[0]
