@@ -260,6 +260,12 @@ class _MsdProblem:
         self.influenced = np.ones((self.T, self.k))
         self.influenced[0] = 0.0
         self.transition = homogeneous_transition(dynamics)
+        # the kernels take writeable C-contiguous arrays; the dynamics' are read-only, so
+        # they are converted once here instead of copied in every iteration
+        self._forward_inputs = tuple(kernels.as_kernel_array(value) for value in (
+            dynamics.A, dynamics.B, dynamics.b, dynamics.noise))
+        self._initial = (kernels.as_kernel_array(initial_mean),
+                         kernels.as_kernel_array(initial_cov))
         self.clip_mode = kernels.SMOOTH if config.clip == 'smooth' else kernels.HARD
         self.clip_level = float(config.clip_level)
         # the thesis' floor: relative to the largest target precision of each step
@@ -279,9 +285,7 @@ class _MsdProblem:
 
     def forward(self, K: FloatArray, k: FloatArray, policy_cov: FloatArray):
         """Means, covariances and feedback power of ``p_t``."""
-        d = self.dynamics
-        return kernels.propagate(d.A, d.B, d.b, d.noise, K, k, policy_cov,
-                                 self.initial_mean, self.initial_cov)
+        return kernels.propagate(*self._forward_inputs, K, k, policy_cov, *self._initial)
 
     def covariance_terms(self, cov: FloatArray):
         """Clipped ``S_t`` and the pieces of ``KL(p~ || q~)`` (:mod:`kernels`)."""

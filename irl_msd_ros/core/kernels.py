@@ -469,14 +469,22 @@ def _psd_projection(S, tolerance):
     return out
 
 
-def _array(value):
-    # one specialisation per kernel: C-contiguous, writeable float64 arrays (numba would
-    # compile, and cache, another version for each layout or read-only flag it meets)
+def as_kernel_array(value):
+    """
+    Return ``value`` as the kernels take it: a C-contiguous, writeable float64 array.
+
+    Numba would compile, and cache, another specialisation for each layout or read-only
+    flag it meets.  An array that already qualifies is returned as it is, not copied, so
+    callers convert their constant inputs once.
+    """
     if type(value) is np.ndarray and value.dtype == np.float64:
         flags = value.flags
         if flags.c_contiguous and flags.writeable:
             return value
     return np.require(value, np.float64, ('C', 'W'))
+
+
+_array = as_kernel_array
 
 
 def riccati(reward_af, state_cost, linear, D, transition, m: int, alpha: float, soft: bool):
