@@ -70,6 +70,40 @@ def test_extract_goals_in_task_space_and_unreachable_steps():
                                np.diag([3.0, 5.0]), atol=1e-12)
 
 
+def test_a_weight_that_cancels_in_the_schur_complement_has_no_goal():
+    """A reward on ``x + dt v`` only has ``W = 0``: its rounding must not become goals."""
+    rng = np.random.default_rng(3)
+    T, joints, dt = 6, 2, 0.1
+    S = np.zeros((T, 4, 4))
+    lin = np.zeros((T, 4))
+    for t in range(T):
+        # -(c'(x + dt v) - b)^2 for a random direction c: nothing is left once v is free
+        c = rng.standard_normal(joints)
+        u = np.concatenate([c, dt * c])
+        scale = 10.0 ** rng.uniform(-3, 3)
+        S[t] = scale * np.outer(u, u)
+        lin[t] = 2.0 * scale * rng.uniform(1, 20) * u
+    W, _ = position_terms(S, lin, joints)
+    assert 0 < np.abs(W).max() < 1e-12 * np.abs(S).max()     # rounding, not zero
+    mean = rng.standard_normal((T, joints))
+    projection = np.eye(joints)
+    goals = extract_goals(S, lin, projection, mean, np.tile(np.eye(4), (T, 1, 1)))
+    assert np.all(np.isnan(goals.goals_task)) and np.all(goals.determined == 0)
+    # without the floor the relative threshold keeps the rounding directions, and the
+    # goals move off the mean by a ratio of two rounding errors
+    unfloored, count = goals_from_mean(*position_terms(S, lin, joints), mean, 1e-3)
+    kept = count > 0
+    assert kept.any() and np.all(np.abs(unfloored[kept] - mean[kept]).max(axis=1) > 1e-3)
+    # a step with a real weight beside them is still read, exactly
+    S[2] = 0.0
+    S[2, :2, :2] = np.diag([4.0, 2.0])
+    lin[2] = 0.0
+    lin[2, :2] = 2.0 * np.diag([4.0, 2.0]) @ np.array([10.0, -3.0])
+    goals = extract_goals(S, lin, projection, mean, np.tile(np.eye(4), (T, 1, 1)))
+    np.testing.assert_allclose(goals.goals_task[2], [10.0, -3.0])
+    assert np.all(np.isnan(np.delete(goals.goals_task, 2, axis=0)))
+
+
 def test_critical_steps_of_the_default_task_with_known_statistics(task, expert):
     profile = spread_profile(expert.marginals.cov, task.projection)
     assert critical_steps(profile) == (25, 50)

@@ -23,7 +23,8 @@ reward on the position.  The goal is measured from the demonstrated mean ``mu_t`
     g_t = mu_t + (2 W_t)^+_tau (w_t - 2 W_t mu_t)
 
 where the pseudo-inverse keeps only the eigen-directions of ``W_t`` whose weight is at
-least ``tau`` (``goal_threshold``) times the largest weight over all steps.  In every other
+least ``tau`` (``goal_threshold``) times the largest weight over all steps, and above the
+rounding error of the Schur complement (:func:`roundoff_floors`).  In every other
 direction the reward is too weak to locate a goal, which therefore stays at the
 demonstrated mean.  Where ``W_t`` is invertible and above the threshold this equals
 ``W_t^{-1} w_t / 2``; below the threshold ``g = R^+ r / 2`` would be amplified noise.  A step
@@ -89,13 +90,16 @@ def position_weights(S: FloatArray, joints: int, *, rcond: float = 1e-12) -> Flo
     return position_terms(S, np.zeros(S.shape[:2]), joints, rcond=rcond)[0]
 
 
-def goals_from_mean(W: FloatArray, w: FloatArray, mean: FloatArray,
-                    threshold: float) -> tuple[FloatArray, FloatArray]:
+def goals_from_mean(W: FloatArray, w: FloatArray, mean: FloatArray, threshold: float,
+                    floors: FloatArray | None = None) -> tuple[FloatArray, FloatArray]:
     """
     ``g_t = mu_t + (2 W_t)^+_tau (w_t - 2 W_t mu_t)`` (module docstring).
 
     :param W: ``(T, N_a, N_a)``; :param w: ``(T, N_a)``; :param mean: ``mu_t``, ``(T, N_a)``.
     :param threshold: ``tau``, relative to the largest eigenvalue of ``W`` over all steps.
+    :param floors: ``(T,)``: per step, the weight below which an eigenvalue of ``W_t`` is
+        rounding error (:func:`roundoff_floors`); such a direction is never kept, whatever
+        ``tau`` says.  None: no floor.
     :return: goals ``(T, N_a)`` (NaN rows where no direction is above the threshold) and
         the number of determined directions per step ``(T,)``.
     """
@@ -103,6 +107,8 @@ def goals_from_mean(W: FloatArray, w: FloatArray, mean: FloatArray,
     largest = float(values.max()) if values.size else 0.0
     keep = values >= threshold * largest if largest > 0 else np.zeros_like(values, bool)
     keep &= values > 0
+    if floors is not None:
+        keep &= values > np.asarray(floors)[:, None]
     inverse = np.where(keep, 1.0 / np.where(keep, 2.0 * values, 1.0), 0.0)
     residual = w - 2.0 * np.einsum('tij,tj->ti', W, mean)
     projected = np.einsum('tji,tj->ti', vectors, residual) * inverse
@@ -110,6 +116,28 @@ def goals_from_mean(W: FloatArray, w: FloatArray, mean: FloatArray,
     count = keep.sum(axis=1)
     goals[count == 0] = np.nan
     return goals, count
+
+
+SCHUR_ROUNDOFF = 1e-9
+"""An eigenvalue of ``W_t`` below this times ``|S_t|`` is rounding of the Schur complement."""
+
+
+def roundoff_floors(S: FloatArray) -> FloatArray:
+    """
+    Per step, the weight in ``W_t`` that rounding alone can produce: ``1e-9 |S_t|_2``.
+
+    ``W_t = S_xx - S_xv S_vv^+ S_vx`` subtracts two terms of the size of ``S_t``; where they
+    cancel (a reward that weighs only ``x + dt v`` and nothing else, as MSD-ACL learns with
+    full matching) what is left is rounding, about ``1e-16 cond(S_vv) |S_t|``.  The relative
+    threshold ``tau`` cannot tell: if every step cancels, the largest weight is itself
+    rounding, and ``tau`` times it keeps rounding directions, whose goals are then
+    numbers like 1e15.  ``1e-9`` leaves room for ``cond(S_vv)`` up to 1e7.
+
+    :param S: ``(T, n, n)``.
+    :return: ``(T,)``.
+    """
+    S = symmetrize(S)
+    return SCHUR_ROUNDOFF * np.abs(np.linalg.eigvalsh(S)).max(axis=1, initial=0.0)
 
 
 CRITICAL_Z = 3.0
@@ -197,7 +225,7 @@ def extract_goals(S: FloatArray, lin: FloatArray, projection: FloatArray,
         W = W * keep[:, None, None]
         w = w * keep[:, None]
     goals, determined = goals_from_mean(W, w, np.asarray(demonstrated_mean)[:, :joints],
-                                        threshold)
+                                        threshold, roundoff_floors(S))
     pinv = np.linalg.pinv(projection)
     weights_task = symmetrize(pinv.T @ W @ pinv)
     goals_task = goals @ projection.T
