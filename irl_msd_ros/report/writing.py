@@ -14,6 +14,7 @@
 """The report's README: the thesis' numbers beside ours, the claims checked, the reasons."""
 
 import json
+import math
 from pathlib import Path
 
 from irl_msd_ros.report.compute import (
@@ -28,6 +29,13 @@ def _fmt(value: float, precise: bool = False) -> str:
     if abs(value) >= 1e4:
         return f'{value:.1e}'
     return f'{value:.4f}' if precise else f'{value:.1f}'
+
+
+def _goal_text(value: float) -> str:
+    """Return a via-point goal as text, or why there is none."""
+    if value is None or not math.isfinite(value):
+        return 'none (no weight once the velocity is maximised out)'
+    return f'{value:.4f}'
 
 
 def _goal_cells(values, via_steps) -> str:
@@ -109,9 +117,12 @@ def claims(data: dict) -> list:
                 ', '.join(f'step {s}: {reg_goals[s - 1]:.4f} (true {truth[s]})' for s in truth),
                 all(e < 0.005 for e in errors.values())))
     maxent_goals = known['goals']['maxcausalent']['goal']
-    wrong = {s: abs(maxent_goals[s - 1] - v) / abs(v) for s, v in truth.items()}
+    # an undetermined goal (NaN: no weight left once the velocity is maximised out, not
+    # even above rounding) is a goal not recovered, as much as one 5% off
+    wrong = {s: abs(maxent_goals[s - 1] - v) / abs(v) if math.isfinite(maxent_goals[s - 1])
+             else math.inf for s, v in truth.items()}
     out.append(('MaxCausalEnt-IRL learns wrong goals at the critical steps (Table 5.1)',
-                ', '.join(f'step {s}: {maxent_goals[s - 1]:.4f}' for s in truth),
+                ', '.join(f'step {s}: {_goal_text(maxent_goals[s - 1])}' for s in truth),
                 any(e > 0.05 for e in wrong.values())))
     sp = head['sparsity']
     out.append(("MSD-REG's reward is sparser than MaxCausalEnt-IRL's (Fig. 5.6, 5.9)",
@@ -326,8 +337,11 @@ def write_readme(data: dict, out: Path, command: str) -> Path:
     ]
     for key in ('msd-reg positions', 'msd-reg full', 'maxcausalent'):
         goals = samples['goals'][key]
-        cells = ', '.join(f"step {s}: {goals['mean'][s - 1]:.3f} ± {goals['two_sd'][s - 1]:.3f}"
-                          for s in via)
+        cells = ', '.join(
+            f"step {s}: {goals['mean'][s - 1]:.3f} ± {goals['two_sd'][s - 1]:.3f}"
+            if math.isfinite(goals['mean'][s - 1]) else
+            f'step {s}: undetermined in at least one set (no weight once the velocity is '
+            'maximised out)' for s in via)
         lines.append(f'- {key}: {cells}')
     lines += [
         '',
