@@ -131,7 +131,9 @@ def roundoff_floors(S: FloatArray) -> FloatArray:
     full matching) what is left is rounding, about ``1e-16 cond(S_vv) |S_t|``.  The relative
     threshold ``tau`` cannot tell: if every step cancels, the largest weight is itself
     rounding, and ``tau`` times it keeps rounding directions, whose goals are then
-    numbers like 1e15.  ``1e-9`` leaves room for ``cond(S_vv)`` up to 1e7.
+    numbers like 1e15.  ``1e-9`` leaves room for ``cond(S_vv)`` up to 1e7; beyond that
+    rounding can pass the floor (MSD-ACL with full matching has steps at 1e9-1e15 on the
+    evaluation suite, docs/math.md section 8).
 
     :param S: ``(T, n, n)``.
     :return: ``(T,)``.
