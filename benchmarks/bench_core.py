@@ -161,7 +161,11 @@ def grid(sizes, iterations: int, rates: dict, log) -> list:
     for horizon, joints in sizes:
         task = make_task(horizon, joints)
         targets = make_expert(task).marginals
-        count = max(5, iterations * 50 // horizon)
+        # per_iteration_ms divides a whole solve, set-up included (targets, the exact mean
+        # solve, the final reward), by its iterations: at T = 1000 / N_a = 7, 5 iterations
+        # gave 31.6 ms and 30 give 20.6 (the set-up is about 55 ms), so no size runs fewer
+        # than 30
+        count = max(30, iterations * 50 // horizon)
         row = {'horizon': horizon, 'joints': joints, 'methods': {}}
         for method in METHODS:
             if method == 'maxcausalent' and horizon > 1000:
