@@ -132,7 +132,7 @@ def roundoff_floors(S: FloatArray) -> FloatArray:
     threshold ``tau`` cannot tell: if every step cancels, the largest weight is itself
     rounding, and ``tau`` times it keeps rounding directions, whose goals are then
     numbers like 1e15.  ``1e-9`` leaves room for ``cond(S_vv)`` up to 1e7; beyond that
-    rounding can pass the floor (MSD-ACL with full matching has steps at 1e9-1e15 on the
+    rounding can pass the floor (MSD-ACL with full matching has steps at 1e9 and more on the
     evaluation suite, docs/math.md section 8).
 
     :param S: ``(T, n, n)``.
