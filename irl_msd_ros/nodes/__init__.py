@@ -21,6 +21,7 @@ values with the same code at start-up and on ``ros2 param set``, and the ``main(
 skeleton (configuration errors: one line on stderr and exit status 2).
 """
 
+import gc
 import signal
 import sys
 import time
@@ -157,6 +158,7 @@ def run(name: str, make_node, args=None, *, executor=None, spin_node=None) -> in
             # a configuration error: one line, no traceback (the node never started)
             print(f'{name}: error: {error}', file=sys.stderr, flush=True)
             return CONFIGURATION_ERROR
+        settle_garbage_collector()
         spinner = executor() if executor is not None else None
         if spin_node is not None:
             spin_node(node)
@@ -177,6 +179,21 @@ def run(name: str, make_node, args=None, *, executor=None, spin_node=None) -> in
         finally:
             signal.signal(signal.SIGINT, previous)
     return status
+
+
+def settle_garbage_collector() -> None:
+    """
+    Exempt what is alive after start-up from Python's cyclic garbage collector.
+
+    The imports of a node (rclpy, numpy, scipy, numba's compiler) leave about 120,000
+    objects that every full collection walks, and a full collection stops every thread of
+    the process, the solver's included: ``benchmarks/soak.py`` measures these pauses.
+    The objects live as long as the process, so :func:`gc.freeze` moves them to the
+    permanent generation; what the node allocates afterwards is collected as before.
+    Called once, by :func:`run`, after the node is constructed (its kernels compiled).
+    """
+    gc.collect()
+    gc.freeze()
 
 
 def compile_kernels(node) -> None:
