@@ -20,7 +20,13 @@ on loopback; a probe publishes the demonstrations over DDS.
 
 Per window of demonstrations it reports the latency from a demonstration's publish to the
 first update whose statistics include it (the node's ``updates`` log: p50, p99, max), the
-number of solves, the resident set size and the demonstrations the node holds. At the end
+number of solves and their time inside the node (p50, and the slowest one's wall-clock
+and CPU time: a solve that waited shows a CPU time far below its wall-clock time), the full
+garbage collections
+and their longest pause (every thread stops for one), the resident set size and the
+demonstrations the node holds.  Like the node's ``main()``, the soak exempts what is alive
+after start-up from the garbage collector (``settle_garbage_collector``);
+``--keep-gc`` leaves the collector as Python starts it, to measure what that costs. At the end
 it checks that the node's last reward equals an offline solve over the last ``max_demos``
 demonstrations (the ring buffer's add/remove statistics have not drifted), and that memory
 after the first window stays within a bound. Exit status 1 if either check fails.
@@ -28,6 +34,7 @@ after the first window stays within a bound. Exit status 1 if either check fails
 
 import argparse
 from collections import deque
+import gc
 import json
 import os
 import time
@@ -37,6 +44,7 @@ from irl_msd_ros.core.expert import make_expert, sample_demonstrations
 from irl_msd_ros.core.inference import solve, targets_from_states
 from irl_msd_ros.core.task import DEFAULT_TASK
 from irl_msd_ros.graph import InProcessGraph
+from irl_msd_ros.nodes import settle_garbage_collector
 from irl_msd_ros.nodes.inference import InferenceNode
 from irl_msd_ros.qos import demonstrations_publisher
 import numpy as np
@@ -59,16 +67,60 @@ def demonstration_batches(total: int, batch: int, seed: int):
         yield sample_demonstrations(expert, min(batch, total - start), seed=seed + start)
 
 
+class CollectionPauses:
+    """Durations (s) of the full (oldest-generation) garbage collections, from ``gc.callbacks``."""
+
+    def __init__(self):
+        self.pauses = []
+        self._started = None
+
+    def __call__(self, phase, info):
+        if info['generation'] != 2:
+            return
+        if phase == 'start':
+            self._started = time.perf_counter()
+        elif self._started is not None:
+            self.pauses.append(time.perf_counter() - self._started)
+            self._started = None
+
+    def take(self) -> list:
+        """Return the pauses since the last call and forget them."""
+        taken, self.pauses = self.pauses, []
+        return taken
+
+
+def first_answers(sent_count: int, first: int, answered) -> list:
+    """
+    When each of ``sent_count`` demonstrations from number ``first`` on was first answered.
+
+    ``answered`` holds ``(time, received)`` in update order, ``received`` not decreasing,
+    so one pass serves the whole window (it runs in the process it measures).
+    Returns the answering update's publish time, or None, per demonstration.
+    """
+    hits, position = [], 0
+    for offset in range(sent_count):
+        needed = first + offset + 1
+        while position < len(answered) and answered[position][1] < needed:
+            position += 1
+        hits.append(answered[position][0] if position < len(answered) else None)
+    return hits
+
+
 def soak(total: int, rate_hz: float, max_demos: int, window: int, seed: int,
-         domain: int) -> dict:
+         domain: int, keep_gc: bool = False) -> dict:
     graph = InProcessGraph(domain)
     node = graph.add(InferenceNode, max_demos=max_demos)
+    if not keep_gc:
+        settle_garbage_collector()   # as the node's main() does once it is constructed
+    collections = CollectionPauses()
+    gc.callbacks.append(collections)
     probe = graph.probe('soak_probe')
     publisher = probe.create_publisher(JointTrajectory, 'demonstrations',
                                        demonstrations_publisher(1000))
     # (publish time, demonstrations received behind the update), from the node's public
     # update log, consumed per window
     arrivals = deque()
+    solve_times = deque()   # (received, wall, CPU seconds) of the updates not summarised yet
     seen = [0]   # number of the newest update already copied
 
     def collect():
@@ -80,6 +132,8 @@ def soak(total: int, rate_hz: float, max_demos: int, window: int, seed: int,
             new.append(update)
         if new:
             arrivals.extend((u.published_at, u.received) for u in reversed(new))
+            solve_times.extend((u.received, u.solve_seconds, u.solve_cpu_seconds)
+                               for u in reversed(new))
             seen[0] = new[0].number
     graph.wait(lambda: publisher.get_subscription_count() > 0, 30, 'matching')
 
@@ -99,12 +153,15 @@ def soak(total: int, rate_hz: float, max_demos: int, window: int, seed: int,
             answered = [(t, n) for t, n in arrivals if n >= first_unanswered + 1]
             if not final and (not answered or answered[-1][1] < last):
                 return
-            latency = []
-            for k in range(size):
-                hit = next((t for t, n in answered if n >= first_unanswered + k + 1), None)
-                if hit is not None:
-                    latency.append(hit - sent[k])
+            hits = first_answers(size, first_unanswered, answered)
+            latency = [hit - sent[k] for k, hit in enumerate(hits) if hit is not None]
             latency = 1e3 * np.array(latency) if latency else np.array([np.nan])
+            solves = [(wall, cpu) for n, wall, cpu in solve_times if n <= last]
+            solve_ms = 1e3 * np.array(solves) if solves else np.full((1, 2), np.nan)
+            slowest = int(np.argmax(solve_ms[:, 0])) if solves else 0
+            while solve_times and solve_times[0][0] <= last:
+                solve_times.popleft()
+            pauses = 1e3 * np.array(collections.take() or [0.0])
             windows.append({
                 'demonstrations': [first_unanswered + 1, last],
                 'answered': int(np.isfinite(latency).sum()),
@@ -112,13 +169,21 @@ def soak(total: int, rate_hz: float, max_demos: int, window: int, seed: int,
                 'p99_ms': float(np.percentile(latency, 99)),
                 'max_ms': float(np.max(latency)),
                 'solves': sum(1 for _, n in answered if n <= last),
+                'solve_p50_ms': float(np.median(solve_ms[:, 0])),
+                'solve_max_ms': float(solve_ms[slowest, 0]),
+                'solve_max_cpu_ms': float(solve_ms[slowest, 1]),
+                'full_collections': int(np.count_nonzero(pauses)),
+                'collection_max_ms': float(pauses.max()),
                 'rss_mib': resident_mib(),
                 'buffer': node.latest.demonstrations if node.latest else 0,
                 'elapsed_s': time.perf_counter() - started})
             row = windows[-1]
             print(f"  {row['demonstrations'][0]:6d}-{row['demonstrations'][1]:6d}: "
                   f"p50 {row['p50_ms']:6.1f} ms  p99 {row['p99_ms']:6.1f} ms  max "
-                  f"{row['max_ms']:6.1f} ms  solves {row['solves']:4d}  RSS "
+                  f"{row['max_ms']:6.1f} ms  solves {row['solves']:4d} (p50 "
+                  f"{row['solve_p50_ms']:5.1f}, max {row['solve_max_ms']:6.1f} ms with "
+                  f"{row['solve_max_cpu_ms']:5.1f} ms CPU)  full GCs "
+                  f"{row['full_collections']} (max {row['collection_max_ms']:5.1f} ms)  RSS "
                   f"{row['rss_mib']:6.1f} MiB  buffer {row['buffer']}", flush=True)
             # drop what the next windows cannot need
             while arrivals and arrivals[0][1] < last:
@@ -142,6 +207,7 @@ def soak(total: int, rate_hz: float, max_demos: int, window: int, seed: int,
     last = node.wait_for_update(received=total, timeout=120)
     close_windows(final=True)
     config = node.config
+    gc.callbacks.remove(collections)
     graph.close()
     offline = solve(DEFAULT_TASK, targets_from_states(np.stack(recent), config), config)
     online = last.result
@@ -151,7 +217,8 @@ def soak(total: int, rate_hz: float, max_demos: int, window: int, seed: int,
                'last_solved_received': last.received,
                'relative_difference_to_offline': difference}
     return {'demonstrations': total, 'rate_hz': rate_hz, 'max_demos': max_demos,
-            'window': window, 'windows': windows, 'summary': summary}
+            'window': window, 'garbage_collector': 'as started' if keep_gc else 'settled',
+            'windows': windows, 'summary': summary}
 
 
 def main(argv=None) -> int:
@@ -163,12 +230,16 @@ def main(argv=None) -> int:
     parser.add_argument('--seed', type=int, default=100)
     parser.add_argument('--rss-growth-mib', type=float, default=50.0,
                         help='allowed RSS growth after the first window')
+    parser.add_argument('--keep-gc', action='store_true',
+                        help="leave the garbage collector as Python starts it (the node's "
+                             'main() exempts the start-up objects)')
     parser.add_argument('--json', default='benchmarks/results_soak.json')
     args = parser.parse_args(argv)
     domain = int(os.environ.get('ROS_DOMAIN_ID', '42'))
     print(f'soak: {args.demos} demonstrations at {args.rate} Hz into an inference node '
           f'with max_demos {args.max_demos}')
-    result = soak(args.demos, args.rate, args.max_demos, args.window, args.seed, domain)
+    result = soak(args.demos, args.rate, args.max_demos, args.window, args.seed, domain,
+                  args.keep_gc)
     windows, summary = result['windows'], result['summary']
     growth = windows[-1]['rss_mib'] - windows[0]['rss_mib']
     result['rss_growth_after_first_window_mib'] = growth

@@ -107,8 +107,7 @@ def test_inference_handler_survives_fuzz(context):
         demos = sample_demonstrations(make_expert(DEFAULT_TASK), 5, seed=2)
         for s, a in zip(demos.states, demos.actions):
             node._on_demonstration(demonstration_to_msg(s, a, 0.1, 0))
-        node._solve()
-        latest = node.latest
+        latest = node.wait_for_update(received=5, timeout=60)   # the node's solver thread
         assert latest is not None and latest.demonstrations == 5
         assert np.all(np.isfinite(latest.result.reward.M))
         offline = solve(DEFAULT_TASK, targets_from_states(demos.states, node.config),

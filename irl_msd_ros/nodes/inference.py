@@ -22,11 +22,16 @@ dimension or text: ``learned_reward``, ``learned_goals``, ``goal_weights``
 MarkerArray``) and its state on ``/diagnostics`` (``diagnostic_msgs/msg/DiagnosticArray``).
 
 Each demonstration updates the per-step Gaussians incrementally (a ring buffer of
-``max_demos``) and triggers a guard condition; the solver, in its own callback group on a
-multi-threaded executor, runs warm-started to convergence, so demonstrations keep
-arriving while it works and those that arrive during a solve are merged into the next
-update.  Service ``~/reset`` (``std_srvs/srv/Trigger``) clears the buffer and publishes
-empty results ("no current reward").  The solver options are the ones of
+``max_demos``) and wakes the node's solver thread, which runs warm-started to
+convergence; demonstrations keep arriving while it works, and those that arrive during a
+solve are merged into the next update.  The solver runs on a thread of its own, not as an
+executor callback: rclpy 7.1's ``MultiThreadedExecutor`` re-submits a callback that waits
+in its thread pool over and over (ros2/rclpy#1452), a loop that holds the interpreter
+lock the solver needs.  Every callback left on the executor is short, so the node spins
+on the default single-threaded one.
+
+Service ``~/reset`` (``std_srvs/srv/Trigger``) clears the buffer and publishes empty
+results ("no current reward").  The solver options are the ones of
 :mod:`irl_msd_ros.core.options`, declared with their descriptions and ranges; a change is
 validated as a whole (a rejected set changes nothing) and triggers a new solve.
 """
@@ -51,8 +56,6 @@ from irl_msd_ros.nodes import (
 from irl_msd_ros.qos import demonstrations_subscription, DURABILITIES, latched
 import numpy as np
 from rcl_interfaces.msg import SetParametersResult
-from rclpy.callback_groups import MutuallyExclusiveCallbackGroup
-from rclpy.executors import MultiThreadedExecutor
 from rclpy.node import Node
 from std_msgs.msg import Float64MultiArray
 from std_srvs.srv import Trigger
@@ -95,6 +98,10 @@ class Update:
     result: SolverResult
     goals: Goals
     solve_seconds: float
+    """Wall-clock time of the solve."""
+    solve_cpu_seconds: float
+    """CPU time of the solver thread during the solve: far below ``solve_seconds`` when the
+    thread waited (for the CPU, or for the interpreter lock held by another thread)."""
     published_at: float
     """``time.perf_counter()`` right after the outputs were published."""
 
@@ -109,6 +116,7 @@ class UpdateRecord:
     iterations: int
     converged: bool
     solve_seconds: float
+    solve_cpu_seconds: float
     published_at: float
     """``time.perf_counter()`` right after the outputs were published."""
 
@@ -130,6 +138,8 @@ class InferenceNode(Node):
         self._settings = own
         self._lock = threading.Lock()
         self._updated = threading.Condition(self._lock)
+        self._work = threading.Condition(self._lock)
+        self._stopping = False
         self._estimator = TargetEstimator(self.task.horizon, self.task.n_state)
         self._buffer = deque()
         self._pending = False
@@ -137,28 +147,26 @@ class InferenceNode(Node):
         self._received = 0
         self._rejected = 0
         self._number = 0
+        self._resets = 0
         self._latest: Update | None = None
         self._log: deque[UpdateRecord] = deque(maxlen=UPDATE_LOG)
         self._status = ('warn', 'waiting for demonstrations')
-        receive_group = MutuallyExclusiveCallbackGroup()
-        solver_group = MutuallyExclusiveCallbackGroup()
         self.create_subscription(
             JointTrajectory, 'demonstrations', self._on_demonstration,
-            demonstrations_subscription(own['demonstrations_durability'], own['max_demos']),
-            callback_group=receive_group)
+            demonstrations_subscription(own['demonstrations_durability'], own['max_demos']))
         self._reward_pub = self.create_publisher(Float64MultiArray, 'learned_reward', latched())
         self._goals_pub = self.create_publisher(Float64MultiArray, 'learned_goals', latched())
         self._weights_pub = self.create_publisher(Float64MultiArray, 'goal_weights', latched())
         self._markers_pub = self.create_publisher(MarkerArray, 'goal_markers', latched())
         self._diagnostics_pub = self.create_publisher(DiagnosticArray, '/diagnostics', 10)
-        self.create_service(Trigger, '~/reset', self._on_reset, callback_group=receive_group)
-        self._solve_request = self.create_guard_condition(self._solve,
-                                                          callback_group=solver_group)
-        self.create_timer(own['diagnostics_period'], self._publish_diagnostics,
-                          callback_group=receive_group)
+        self.create_service(Trigger, '~/reset', self._on_reset)
+        self.create_timer(own['diagnostics_period'], self._publish_diagnostics)
         self.add_on_set_parameters_callback(self._validate_parameters)
         self.add_post_set_parameters_callback(self._apply_parameters)
         compile_kernels(self)
+        self._solver = threading.Thread(target=self._solver_loop, daemon=True,
+                                        name=f'{self.get_name()}-solver')
+        self._solver.start()
         self.get_logger().info(
             f'inference ready: T={self.task.horizon}, {self.task.joints} joints, method '
             f'{self.config.method} ({self.config.matching} matching, step '
@@ -240,8 +248,8 @@ class InferenceNode(Node):
             self.config, self._settings = config, own
             self._trim(own['max_demos'])
             self._pending = True
+            self._work.notify()
         self.get_logger().info(f'parameters changed: {", ".join(p.name for p in parameters)}')
-        self._solve_request.trigger()
 
     # --- demonstrations and reset --------------------------------------------------------
 
@@ -263,7 +271,7 @@ class InferenceNode(Node):
             self._trim(self._settings['max_demos'])
             self._received += 1
             self._pending = True
-        self._solve_request.trigger()
+            self._work.notify()
 
     def _on_reset(self, request, response):
         with self._updated:
@@ -272,6 +280,7 @@ class InferenceNode(Node):
             self._warm_start = None
             self._pending = False
             self._received = 0
+            self._resets += 1
             self._number += 1
             number = self._number
             self._latest = None
@@ -296,15 +305,43 @@ class InferenceNode(Node):
     def _now(self) -> int:
         return self.get_clock().now().nanoseconds
 
+    def _solvable(self) -> bool:
+        """Tell whether there is new work and enough demonstrations for it (hold the lock)."""
+        return self._pending and self._estimator.count >= self._settings['min_demos']
+
+    def _solver_loop(self) -> None:
+        """Run the solver thread: one update per wake-up while there is work, until stopped."""
+        while True:
+            with self._work:
+                self._work.wait_for(lambda: self._stopping or self._solvable())
+                if self._stopping:
+                    return
+            try:
+                self._solve()
+            except Exception as error:  # noqa: B902 - the thread must outlive one bad solve
+                self._status = ('error', f'update failed: {error!r}')
+                self.get_logger().error(f'update failed, keeping the previous outputs: '
+                                        f'{error!r}')
+
+    def destroy_node(self):
+        """Stop the solver thread (after the update it is computing, if any), then destroy."""
+        with self._work:
+            self._stopping = True
+            self._work.notify()
+        if self._solver is not threading.current_thread():
+            self._solver.join()
+        return super().destroy_node()
+
     def _solve(self) -> None:
+        """Compute and publish one update from the buffer's current statistics, if due."""
         with self._lock:
-            if not self._pending or self._estimator.count < self._settings['min_demos']:
+            if not self._solvable():
                 return
             self._pending = False
             count, received = self._estimator.count, self._received
-            config, warm = self.config, self._warm_start
+            config, warm, resets = self.config, self._warm_start, self._resets
             targets = self._estimator.targets(covariance=config.covariance)
-        started = time.perf_counter()
+        started, started_cpu = time.perf_counter(), time.thread_time()
         try:
             result = solve(self.task, targets, config, warm_start=warm)
         except ValueError as error:
@@ -312,6 +349,7 @@ class InferenceNode(Node):
             self.get_logger().error(f'solve failed ({count} demonstrations): {error}')
             return
         elapsed = time.perf_counter() - started
+        elapsed_cpu = time.thread_time() - started_cpu
         if result.reward is None:
             self._status = ('error', f'solve diverged after {result.iterations} iterations; '
                             'keeping the previous reward')
@@ -319,6 +357,10 @@ class InferenceNode(Node):
                                     'previous reward')
             return
         with self._lock:
+            if resets != self._resets:
+                # the buffer was cleared during the solve: its outputs would be stale
+                self.get_logger().info('update discarded: the buffer was reset during it')
+                return
             if config is self.config:
                 self._warm_start = result.warm_start
             self._number += 1
@@ -335,17 +377,16 @@ class InferenceNode(Node):
         level = 'ok' if result.converged else 'warn'
         text = 'converged' if result.converged else f'not converged ({result.status})'
         with self._updated:
-            self._latest = Update(number, count, received, result, goals, elapsed, published)
+            self._latest = Update(number, count, received, result, goals, elapsed,
+                                  elapsed_cpu, published)
             self._log.append(UpdateRecord(number, count, received, result.iterations,
-                                          result.converged, elapsed, published))
+                                          result.converged, elapsed, elapsed_cpu, published))
             self._status = (level, text)
             self._updated.notify_all()
         self._publish_diagnostics()
         self.get_logger().info(
             f'update {number}: {count} demonstrations, {result.iterations} iterations, '
             f'{text}, {1e3 * elapsed:.1f} ms, critical steps {list(goals.critical_steps)}')
-        if self._pending:
-            self._solve_request.trigger()
 
     def _publish_diagnostics(self) -> None:
         latest = self._latest
@@ -359,13 +400,14 @@ class InferenceNode(Node):
             values.update({'iterations': latest.result.iterations,
                            'converged': latest.result.converged,
                            'solve time ms': f'{1e3 * latest.solve_seconds:.1f}',
+                           'solve CPU time ms': f'{1e3 * latest.solve_cpu_seconds:.1f}',
                            'critical steps': list(latest.goals.critical_steps)})
         self._diagnostics_pub.publish(inference_diagnostics(
             self.get_fully_qualified_name(), self._now(), LEVELS[level], text, values))
 
 
 def main(args=None):
-    exit_with(run('inference', InferenceNode, args, executor=MultiThreadedExecutor))
+    exit_with(run('inference', InferenceNode, args))
 
 
 if __name__ == '__main__':

@@ -1,0 +1,109 @@
+# Copyright 2026 The irl_msd_ros authors
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+"""
+The inference node's solver thread, with the solve itself replaced (no DDS).
+
+The solver runs on a thread of its own, outside the executor.  These tests hold a solve
+inside :func:`irl_msd_ros.core.inference.solve` to place a reset or an error exactly
+where a race or a lost thread would show.
+"""
+
+import threading
+
+import numpy as np
+import pytest
+
+rclpy = pytest.importorskip('rclpy')
+from conftest import private_context  # noqa: E402,I100
+from irl_msd_ros.conversions import demonstration_to_msg  # noqa: E402
+from irl_msd_ros.core.expert import make_expert, sample_demonstrations  # noqa: E402
+from irl_msd_ros.core.task import DEFAULT_TASK  # noqa: E402
+import irl_msd_ros.nodes.inference as inference  # noqa: E402
+from std_srvs.srv import Trigger  # noqa: E402
+
+
+@pytest.fixture(scope='module')
+def context():
+    ctx = private_context(101)   # outside the ranges of the graph and colcon tests
+    yield ctx
+    ctx.try_shutdown()
+
+
+@pytest.fixture
+def node(context):
+    made = inference.InferenceNode(context=context)
+    yield made
+    made.destroy_node()
+
+
+def feed(node, count: int, seed: int) -> None:
+    demos = sample_demonstrations(make_expert(DEFAULT_TASK), count, seed=seed)
+    for s, a in zip(demos.states, demos.actions):
+        node._on_demonstration(demonstration_to_msg(s, a, DEFAULT_TASK.dt, 0))
+
+
+class HeldSolve:
+    """Replaces ``solve`` in the node's module: each call waits until released."""
+
+    def __init__(self, monkeypatch, fail_first: bool = False):
+        self.entered = threading.Event()
+        self.release = threading.Event()
+        self.fail_first = fail_first
+        self.calls = 0
+        self._solve = inference.solve
+        monkeypatch.setattr(inference, 'solve', self)
+
+    def __call__(self, *args, **kwargs):
+        self.calls += 1
+        self.entered.set()
+        assert self.release.wait(30), 'the test never released the solve'
+        if self.fail_first and self.calls == 1:
+            raise RuntimeError('injected solver failure')
+        return self._solve(*args, **kwargs)
+
+
+def test_a_reset_during_a_solve_discards_its_outputs(node, monkeypatch):
+    held = HeldSolve(monkeypatch)
+    feed(node, 3, seed=1)
+    assert held.entered.wait(30), 'the solver thread did not start a solve'
+    node._on_reset(Trigger.Request(), Trigger.Response())
+    held.release.set()
+    # the held solve finishes within milliseconds; its outputs must not appear
+    with pytest.raises(TimeoutError):
+        node.wait_for_update(timeout=3)
+    assert node.latest is None and not node.updates
+    feed(node, 4, seed=2)
+    latest = node.wait_for_update(received=4, timeout=60)
+    # only updates of the demonstrations after the reset: the held one was discarded
+    assert latest.demonstrations == 4
+    assert all(record.received <= 4 for record in node.updates)
+
+
+def test_the_solver_thread_survives_an_unexpected_error(node, monkeypatch):
+    held = HeldSolve(monkeypatch, fail_first=True)
+    feed(node, 3, seed=3)
+    assert held.entered.wait(30)
+    held.release.set()
+    feed(node, 2, seed=4)
+    latest = node.wait_for_update(received=5, timeout=60)
+    assert held.calls >= 2
+    assert latest.demonstrations == 5 and np.all(np.isfinite(latest.result.reward.M))
+
+
+def test_destroying_the_node_stops_its_solver_thread(context):
+    made = inference.InferenceNode(context=context)
+    thread = made._solver
+    assert thread.is_alive()
+    made.destroy_node()
+    assert not thread.is_alive()
