@@ -107,3 +107,16 @@ def test_destroying_the_node_stops_its_solver_thread(context):
     assert thread.is_alive()
     made.destroy_node()
     assert not thread.is_alive()
+
+
+def test_destroying_the_node_does_not_wait_for_a_long_solve(context, monkeypatch):
+    monkeypatch.setattr(inference, 'SOLVER_STOP_TIMEOUT', 0.2)
+    held = HeldSolve(monkeypatch)
+    made = inference.InferenceNode(context=context)
+    feed(made, 3, seed=5)
+    assert held.entered.wait(30)
+    made.destroy_node()   # returns after the timeout, the solve still held
+    assert made._solver.is_alive()
+    held.release.set()
+    made._solver.join(30)
+    assert not made._solver.is_alive() and made.latest is None

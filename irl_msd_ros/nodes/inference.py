@@ -81,6 +81,8 @@ NODE_PARAMETERS = (
 READ_ONLY = ('task_file', 'demonstrations_durability', 'diagnostics_period')
 UPDATE_LOG = 10000
 """Updates kept in :attr:`InferenceNode.updates`."""
+SOLVER_STOP_TIMEOUT = 10.0
+"""Seconds ``destroy_node`` waits for an update in progress before it goes on without it."""
 LEVELS = {'ok': DiagnosticStatus.OK, 'warn': DiagnosticStatus.WARN,
           'error': DiagnosticStatus.ERROR}
 
@@ -329,7 +331,12 @@ class InferenceNode(Node):
             self._stopping = True
             self._work.notify()
         if self._solver is not threading.current_thread():
-            self._solver.join()
+            self._solver.join(SOLVER_STOP_TIMEOUT)
+            if self._solver.is_alive():
+                # a long solve must not hold up shutdown; its outputs are dropped
+                self.get_logger().warning(
+                    f'solver still running after {SOLVER_STOP_TIMEOUT:.0f} s; shutting down '
+                    'without its update')
         return super().destroy_node()
 
     def _solve(self) -> None:
@@ -357,6 +364,8 @@ class InferenceNode(Node):
                                     'previous reward')
             return
         with self._lock:
+            if self._stopping:
+                return   # the node is being destroyed; its publishers may be gone
             if resets != self._resets:
                 # the buffer was cleared during the solve: its outputs would be stale
                 self.get_logger().info('update discarded: the buffer was reset during it')
