@@ -21,12 +21,15 @@ on loopback; a probe publishes the demonstrations over DDS.
 Per window of demonstrations it reports the latency from a demonstration's publish to the
 first update whose statistics include it (the node's ``updates`` log: p50, p99, max), the
 number of solves and their time inside the node (p50, and the slowest one's wall-clock
-and CPU time: a solve that waited shows a CPU time far below its wall-clock time), the full
-garbage collections
-and their longest pause (every thread stops for one), the resident set size and the
-demonstrations the node holds.  Like the node's ``main()``, the soak exempts what is alive
-after start-up from the garbage collector (``settle_garbage_collector``);
-``--keep-gc`` leaves the collector as Python starts it, to measure what that costs. At the end
+and CPU time: a solve that waited shows a CPU time far below its wall-clock time), the
+full garbage collections and their longest pause (every thread stops for one), the
+longest ``publish`` call of the probe, the resident set size and the demonstrations the
+node holds.  Like the node's ``main()``, the soak exempts what is alive after start-up
+from the garbage collector (``settle_garbage_collector``, which says how many objects);
+``--keep-gc`` leaves the collector as Python starts it, to measure what that costs, and
+``--switch-interval`` sets the interpreter's thread switch interval
+(:func:`sys.setswitchinterval`).  ``benchmarks/scheduling_delay.py``, run beside it in
+another process, tells whether the host withholds the CPU meanwhile.  At the end
 it checks that the node's last reward equals an offline solve over the last ``max_demos``
 demonstrations (the ring buffer's add/remove statistics have not drifted), and that memory
 after the first window stays within a bound. Exit status 1 if either check fails.
@@ -37,6 +40,7 @@ from collections import deque
 import gc
 import json
 import os
+import sys
 import time
 
 from irl_msd_ros.conversions import demonstration_to_msg
@@ -110,8 +114,10 @@ def soak(total: int, rate_hz: float, max_demos: int, window: int, seed: int,
          domain: int, keep_gc: bool = False) -> dict:
     graph = InProcessGraph(domain)
     node = graph.add(InferenceNode, max_demos=max_demos)
+    frozen = 0
     if not keep_gc:
-        settle_garbage_collector()   # as the node's main() does once it is constructed
+        frozen = settle_garbage_collector()   # as the node's main() does once constructed
+        print(f'garbage collector: {frozen} start-up objects exempt', flush=True)
     collections = CollectionPauses()
     gc.callbacks.append(collections)
     probe = graph.probe('soak_probe')
@@ -121,6 +127,7 @@ def soak(total: int, rate_hz: float, max_demos: int, window: int, seed: int,
     # update log, consumed per window
     arrivals = deque()
     solve_times = deque()   # (received, wall, CPU seconds) of the updates not summarised yet
+    publish_seconds = []    # the probe's publish calls of the current window
     seen = [0]   # number of the newest update already copied
 
     def collect():
@@ -162,6 +169,8 @@ def soak(total: int, rate_hz: float, max_demos: int, window: int, seed: int,
             while solve_times and solve_times[0][0] <= last:
                 solve_times.popleft()
             pauses = 1e3 * np.array(collections.take() or [0.0])
+            publish_max_ms = 1e3 * max(publish_seconds[:size], default=float('nan'))
+            del publish_seconds[:size]
             windows.append({
                 'demonstrations': [first_unanswered + 1, last],
                 'answered': int(np.isfinite(latency).sum()),
@@ -174,6 +183,7 @@ def soak(total: int, rate_hz: float, max_demos: int, window: int, seed: int,
                 'solve_max_cpu_ms': float(solve_ms[slowest, 1]),
                 'full_collections': int(np.count_nonzero(pauses)),
                 'collection_max_ms': float(pauses.max()),
+                'publish_max_ms': publish_max_ms,
                 'rss_mib': resident_mib(),
                 'buffer': node.latest.demonstrations if node.latest else 0,
                 'elapsed_s': time.perf_counter() - started})
@@ -183,7 +193,8 @@ def soak(total: int, rate_hz: float, max_demos: int, window: int, seed: int,
                   f"{row['max_ms']:6.1f} ms  solves {row['solves']:4d} (p50 "
                   f"{row['solve_p50_ms']:5.1f}, max {row['solve_max_ms']:6.1f} ms with "
                   f"{row['solve_max_cpu_ms']:5.1f} ms CPU)  full GCs "
-                  f"{row['full_collections']} (max {row['collection_max_ms']:5.1f} ms)  RSS "
+                  f"{row['full_collections']} (max {row['collection_max_ms']:5.1f} ms)  "
+                  f"publish max {row['publish_max_ms']:5.1f} ms  RSS "
                   f"{row['rss_mib']:6.1f} MiB  buffer {row['buffer']}", flush=True)
             # drop what the next windows cannot need
             while arrivals and arrivals[0][1] < last:
@@ -202,6 +213,7 @@ def soak(total: int, rate_hz: float, max_demos: int, window: int, seed: int,
             next_time += period
             sent.append(time.perf_counter())
             publisher.publish(message)
+            publish_seconds.append(time.perf_counter() - sent[-1])
             index += 1
             close_windows()
     last = node.wait_for_update(received=total, timeout=120)
@@ -218,6 +230,7 @@ def soak(total: int, rate_hz: float, max_demos: int, window: int, seed: int,
                'relative_difference_to_offline': difference}
     return {'demonstrations': total, 'rate_hz': rate_hz, 'max_demos': max_demos,
             'window': window, 'garbage_collector': 'as started' if keep_gc else 'settled',
+            'frozen_objects': frozen, 'switch_interval_s': sys.getswitchinterval(),
             'windows': windows, 'summary': summary}
 
 
@@ -233,8 +246,13 @@ def main(argv=None) -> int:
     parser.add_argument('--keep-gc', action='store_true',
                         help="leave the garbage collector as Python starts it (the node's "
                              'main() exempts the start-up objects)')
+    parser.add_argument('--switch-interval', type=float, default=None,
+                        help="the interpreter's thread switch interval in seconds "
+                             "(default: Python's, 0.005)")
     parser.add_argument('--json', default='benchmarks/results_soak.json')
     args = parser.parse_args(argv)
+    if args.switch_interval is not None:
+        sys.setswitchinterval(args.switch_interval)
     domain = int(os.environ.get('ROS_DOMAIN_ID', '42'))
     print(f'soak: {args.demos} demonstrations at {args.rate} Hz into an inference node '
           f'with max_demos {args.max_demos}')

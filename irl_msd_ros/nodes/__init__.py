@@ -181,19 +181,23 @@ def run(name: str, make_node, args=None, *, executor=None, spin_node=None) -> in
     return status
 
 
-def settle_garbage_collector() -> None:
+def settle_garbage_collector() -> int:
     """
     Exempt what is alive after start-up from Python's cyclic garbage collector.
 
-    The imports of a node (rclpy, numpy, scipy, numba's compiler) leave about 120,000
-    objects that every full collection walks, and a full collection stops every thread of
-    the process, the solver's included: ``benchmarks/soak.py`` measures these pauses.
-    The objects live as long as the process, so :func:`gc.freeze` moves them to the
-    permanent generation; what the node allocates afterwards is collected as before.
-    Called once, by :func:`run`, after the node is constructed (its kernels compiled).
+    The imports of a node (rclpy, numpy, scipy, numba's compiler) leave over a hundred
+    thousand objects that every full collection walks, and a full collection stops every
+    thread of the process, the solver's included: ``benchmarks/soak.py`` prints how many
+    and measures these pauses.  The objects live as long as the process, so
+    :func:`gc.freeze` moves them to the permanent generation; what the node allocates
+    afterwards is collected as before.  Called once, by :func:`run`, after the node is
+    constructed (its kernels compiled).
+
+    :return: the number of objects now exempt.
     """
     gc.collect()
     gc.freeze()
+    return gc.get_freeze_count()
 
 
 def compile_kernels(node) -> None:
