@@ -22,8 +22,15 @@ context starts).  An exception raised by a callback stops the spin and is re-rai
 callback fails fast instead of showing up as a timeout.
 
 Shutdown order (rclpy's executor does not wait for in-flight callbacks before it tears
-down its guard conditions): detach the nodes from the executor, shut the executor down
-and join the spinning thread, then destroy the nodes and shut the context down.
+down its guard conditions): detach the nodes from the executor, join the spinning thread,
+drain the executor's thread pool, shut the executor down, then destroy the nodes and
+shut the context down.  The drain is needed because rclpy 7.1.6's ``Executor.shutdown``
+never waits (it tests ``_is_shutdown`` right after setting it), and
+``MultiThreadedExecutor`` leaves callbacks queued in its pool, some submitted more than
+once (ros2/rclpy#1452), and ``irl-msd demo`` closes with such a queue.  A queued callback run
+after the shutdown (which destroys the executor's guard condition) or after its node is
+destroyed fails with "cannot use Destroyable" and prints "exception was never retrieved"
+when it is collected.
 """
 
 import os
@@ -132,6 +139,10 @@ class InProcessGraph:
         for node in list(self.nodes):
             self.executor.remove_node(node)
         self._thread.join(timeout=10)
+        # the pool is rclpy's private attribute: without it there is nothing to drain
+        pool = getattr(self.executor, '_executor', None)
+        if pool is not None:
+            pool.shutdown(wait=True)   # queued callbacks run while all they use exists
         self.executor.shutdown(timeout_sec=10)
         for node in self.nodes:
             node.destroy_node()
