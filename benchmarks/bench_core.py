@@ -116,8 +116,8 @@ def evaluation_cost(task, targets, rates: dict) -> dict:
     repeat = max(3, int(200 * 50 / task.horizon / max(task.joints, 1)))
     seconds = best_of(lambda: problem.evaluate(theta), repeat)
     clipped = int(problem.covariance_terms(evaluation.payload)[3].sum())
-    flops = kernel_reference.evaluation_flops(task.horizon, task.n_state, task.joints,
-                                              problem.k, clipped)
+    flops = kernel_reference.evaluation_flops(task.horizon, problem.transition,
+                                              task.dynamics().B, problem.D, clipped)
     size = theta.size
     flops['anderson'] = kernel_reference.anderson_flops(size, config.anderson_depth)
     numpy_seconds = numpy_evaluation_seconds(problem, theta, max(1, repeat // 20))

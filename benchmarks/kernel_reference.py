@@ -17,10 +17,11 @@ What one MSD evaluation costs: its counted floating-point operations, and numpy.
 :func:`evaluation_flops` counts the operations the compiled kernels of
 ``irl_msd_ros.core.kernels`` execute, from their loop nests (a multiply-add is 2 flops; a
 division, square root or logarithm 1), for the backward pass, the forward pass and the
-clipped state terms of one evaluation.  The one data-dependent part, the
-eigendecomposition of a clipped step (LAPACK ``dsyevd``), is counted as ``9 k^3`` (its
-textbook operation count, the only estimate here) times the number of steps that
-clipped.
+clipped state terms of one evaluation.  The kernels skip the zeros of the dynamics
+and of the matching matrix, so the count takes those matrices, not only their sizes.
+The one data-dependent part, the eigendecomposition of a clipped step (LAPACK
+``dsyevd``), is counted as ``9 k^3`` (its textbook operation count, the only estimate
+here) times the number of steps that clipped.
 
 :func:`numpy_evaluation` is the same evaluation written with numpy calls per time step,
 as the package did before the kernels: the benchmark times both in one run and checks
@@ -36,16 +37,23 @@ def _cholesky(size: int) -> int:
     return sum(2 * j + 1 + (size - 1 - j) * (2 * j + 1) for j in range(size))
 
 
-def backward_flops(T: int, n: int, m: int, k: int) -> int:
-    """``kernels.riccati`` with state terms on ``k`` matched coordinates."""
-    nh, size = n + 1, n + m + 1
-    state_terms = 2 * k * k * n + 2 * k * n * (n + 1) // 2 + 2 * k * n
-    per_step = (2 * nh * nh * size                       # W G
-                + 2 * nh * size * (size + 1) // 2          # G' (W G), upper triangle
-                + (state_terms if k else 0)
+def backward_flops(T: int, G: np.ndarray, m: int, D: np.ndarray) -> int:
+    """``kernels.riccati`` with the transition ``G`` and the matching matrix ``D`` (k x n)."""
+    nh, size = G.shape
+    k = D.shape[0]
+    n = nh - 1
+    g_rows, g_columns = np.nonzero(G)
+    d_rows, d_columns = np.nonzero(D)
+    # the products with G visit its nonzeros only, and D' S D the nonzeros of D
+    state_terms = (2 * k * k * n                                 # S D
+                   + 2 * int(np.sum(n - d_columns))              # D' (S D), upper triangle
+                   + 2 * k * n)                                  # D' l
+    per_step = (2 * nh * g_rows.size                             # W G
+                + 2 * int(np.sum(size - g_columns))               # G' (W G), upper triangle
+                + (state_terms + n * (n + 1) // 2 + n if k else 0)   # added to Q
                 + _cholesky(m)
                 + nh * (m * (m - 1) + 2 * m) * 2          # forward and back substitution
-                + 2 * m * nh * (nh + 1) // 2              # W = Q_ss - Y'Y
+                + 2 * m * nh * nh                         # W = Q_ss - Y'Y, whole rows
                 + m                                       # log-determinant
                 + sum(2 * (i - j) + 1 for j in range(m) for i in range(j, m))   # L^-1
                 + 2 * sum(m - j for i in range(m) for j in range(i, m)))        # inv' inv
@@ -53,21 +61,24 @@ def backward_flops(T: int, n: int, m: int, k: int) -> int:
     return (T - 1) * per_step + terminal
 
 
-def forward_flops(T: int, n: int, m: int) -> int:
-    """``kernels.propagate``."""
+def forward_flops(T: int, n: int, B: np.ndarray) -> int:
+    """``kernels.propagate`` with the control matrix ``B`` (n x m)."""
+    m = B.shape[1]
+    nonzero = int(np.count_nonzero(B))
     per_step = (2 * m * n * n + 2 * m * n            # K S, tr(K S K')
-                + 2 * n * n * m                      # A + B K
+                + 2 * nonzero * n                    # A + B K (B's nonzeros)
                 + 2 * n * (m + n)                    # the mean
                 + 2 * n * n * n                      # Acl S
-                + 2 * n * m * m                      # B Sigma_pi
-                + 2 * (n + m) * n * (n + 1) // 2)    # the covariance, upper triangle
+                + 2 * nonzero * m                    # B Sigma_pi (B's nonzeros)
+                + 2 * (n + m) * n * n)               # the covariance, whole rows
     return (T - 1) * per_step
 
 
-def state_terms_flops(T: int, n: int, k: int, clipped: int) -> int:
+def state_terms_flops(T: int, D: np.ndarray, clipped: int) -> int:
     """``kernels.covariance_state_terms`` with ``clipped`` steps eigendecomposed."""
+    k, n = D.shape
     tri = k * (k + 1) // 2
-    per_step = (2 * k * n * n + 2 * n * tri           # D Sigma, D Sigma D'
+    per_step = (2 * int(np.count_nonzero(D)) * n + 2 * n * tri   # D Sigma, D Sigma D'
                 + _cholesky(k) + k                   # L_p and log|Sigma_p~|
                 + sum(2 * (i - j + 1) for i in range(k) for j in range(i + 1))   # trace
                 + k * (k * (k - 1) + k)              # Y = L_p^{-1} L_q
@@ -78,10 +89,12 @@ def state_terms_flops(T: int, n: int, k: int, clipped: int) -> int:
     return T * per_step + clipped * per_clip
 
 
-def evaluation_flops(T: int, n: int, m: int, k: int, clipped: int) -> dict:
+def evaluation_flops(T: int, G: np.ndarray, B: np.ndarray, D: np.ndarray,
+                     clipped: int) -> dict:
     """Flops of one split-MSD evaluation, by kernel, and their total."""
-    parts = {'backward': backward_flops(T, n, m, k), 'forward': forward_flops(T, n, m),
-             'state_terms': state_terms_flops(T, n, k, clipped)}
+    m, n = B.shape[1], B.shape[0]
+    parts = {'backward': backward_flops(T, G, m, D), 'forward': forward_flops(T, n, B),
+             'state_terms': state_terms_flops(T, D, clipped)}
     parts['total'] = sum(parts.values())
     return parts
 

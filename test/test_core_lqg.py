@@ -32,6 +32,18 @@ def random_system(rng, n, m):
     return LinearGaussianDynamics(A, B, b, 0.01 * (X @ X.T) + 0.01 * np.eye(n))
 
 
+def double_integrator(rng, n, m):
+    """``n = 2m``: mostly zeros, which the kernels skip (positions, then velocities)."""
+    eye, zero = np.eye(m), np.zeros((m, m))
+    A = np.block([[eye, 0.1 * eye], [zero, eye]])
+    B = np.vstack([zero, 0.1 * eye])
+    X = rng.standard_normal((n, n))
+    return LinearGaussianDynamics(A, B, np.zeros(n), 0.01 * (X @ X.T) + 0.01 * np.eye(n))
+
+
+SYSTEMS = {'dense': random_system, 'double integrator': double_integrator}
+
+
 def random_reward(rng, T, n, m, cross=True):
     X = rng.standard_normal((T, n, n))
     R = X @ np.swapaxes(X, 1, 2) + 0.1 * np.eye(n)
@@ -44,10 +56,11 @@ def random_reward(rng, T, n, m, cross=True):
                                       c=rng.standard_normal(T))
 
 
+@pytest.mark.parametrize('system', SYSTEMS)
 @pytest.mark.parametrize('n,m', [(2, 1), (4, 2), (6, 3)])
-def test_long_horizon_gains_match_dare(n, m):
+def test_long_horizon_gains_match_dare(n, m, system):
     rng = np.random.default_rng(n)
-    dyn = random_system(rng, n, m)
+    dyn = SYSTEMS[system](rng, n, m)
     X = rng.standard_normal((n, n))
     Q = X @ X.T + np.eye(n)
     Rc = np.eye(m) * 0.5
@@ -102,9 +115,10 @@ def test_soft_value_is_expected_reward_plus_causal_entropy(alpha):
                                expected_value(hard, m1, S1), rtol=1e-10)
 
 
-def test_forward_pass_and_expected_reward_match_monte_carlo():
+@pytest.mark.parametrize('system', SYSTEMS)
+def test_forward_pass_and_expected_reward_match_monte_carlo(system):
     rng = np.random.default_rng(3)
-    dyn = random_system(rng, 4, 2)
+    dyn = SYSTEMS[system](rng, 4, 2)
     reward = random_reward(rng, 10, 4, 2)
     m1, S1 = np.array([1.0, -1.0, 0.5, 0.0]), 0.2 * np.eye(4)
     policy = soft_backward_pass(dyn, reward, 1.0).policy

@@ -59,6 +59,24 @@ def _cholesky_inplace(a, size):
 
 
 @numba.njit(**_JIT)
+def _nonzeros_by_row(X):
+    """Return the nonzeros of ``X`` row by row, columns ascending: ``(start, column, value)``."""
+    rows, columns = X.shape
+    start = np.zeros(rows + 1, dtype=np.int64)
+    column = np.empty(rows * columns, dtype=np.int64)
+    value = np.empty(rows * columns)
+    count = 0
+    for i in range(rows):
+        for j in range(columns):
+            if X[i, j] != 0.0:
+                column[count] = j
+                value[count] = X[i, j]
+                count += 1
+        start[i + 1] = count
+    return start, column, value
+
+
+@numba.njit(**_JIT)
 def _riccati(reward_af, state_cost, linear, D, transition, m, alpha, soft):
     """
     Backward pass in homogeneous, action-first coordinates ``z = [a; s; 1]``.
@@ -99,6 +117,11 @@ def _riccati(reward_af, state_cost, linear, D, transition, m, alpha, soft):
     SD = np.empty((k, n))
     extra = np.zeros((n, n))
     extra_linear = np.zeros(n)
+    # The products with G visit only its nonzeros (a double integrator's G is about 90%
+    # zeros), and the dense products run their innermost loop along whole rows, so they
+    # vectorise.  Each entry still sums the same nonzero terms in the same order as the
+    # textbook loop (a skipped term is an exact zero), so the results are the same numbers.
+    column_start, column_row, column_value = _nonzeros_by_row(transition.T)
     # terminal value: the state block of the last reward (no action at step T)
     for i in range(nh):
         for j in range(nh):
@@ -112,18 +135,23 @@ def _riccati(reward_af, state_cost, linear, D, transition, m, alpha, soft):
             W[T - 1, n, i] -= 0.5 * extra_linear[i]
     for t in range(T - 2, -1, -1):
         Wn = W[t + 1]
+        # W G: WG[i, j] = sum_c Wn[i, c] G[c, j] over the nonzeros of column j
         for i in range(nh):
             for j in range(size):
                 value = 0.0
-                for c in range(nh):
-                    value += Wn[i, c] * transition[c, j]
+                for p in range(column_start[j], column_start[j + 1]):
+                    value += Wn[i, column_row[p]] * column_value[p]
                 WG[i, j] = value
+        # Q = M_t + G' (W G), upper triangle: Q[i, j] = M[i, j] + sum_c G[c, i] WG[c, j]
+        Mt = reward_af[t]
         for i in range(size):
             for j in range(i, size):
-                value = reward_af[t, i, j]
-                for c in range(nh):
-                    value += transition[c, i] * WG[c, j]
-                Q[i, j] = value
+                Q[i, j] = Mt[i, j]
+            for p in range(column_start[i], column_start[i + 1]):
+                weight = column_value[p]
+                row = WG[column_row[p]]
+                for j in range(i, size):
+                    Q[i, j] += weight * row[j]
         if k:
             _state_terms(D, state_cost[t], linear[t], SD, extra, extra_linear)
             for i in range(n):
@@ -138,26 +166,39 @@ def _riccati(reward_af, state_cost, linear, D, transition, m, alpha, soft):
                 L[i, j] = Q[i, j]
         if not _cholesky_inplace(L, m):
             return solution, chol, policy_cov, logdet, W, t
-        # Y = L^{-1} Q_a[s;1]; solution = L^{-T} Y
-        for j in range(nh):
-            for i in range(m):
-                value = Q[i, m + j]
-                for c in range(i):
-                    value -= L[i, c] * Y[c, j]
-                Y[i, j] = value / L[i, i]
-            for i in range(m - 1, -1, -1):
-                value = Y[i, j]
-                for c in range(i + 1, m):
-                    value -= L[c, i] * solution[t, c, j]
-                solution[t, i, j] = value / L[i, i]
+        # Y = L^{-1} Q_a[s;1], then solution = L^{-T} Y: substitution row by row, all
+        # right-hand sides at once
+        for i in range(m):
+            for j in range(nh):
+                Y[i, j] = Q[i, m + j]
+            for c in range(i):
+                weight = L[i, c]
+                for j in range(nh):
+                    Y[i, j] -= weight * Y[c, j]
+            diagonal = L[i, i]
+            for j in range(nh):
+                Y[i, j] = Y[i, j] / diagonal
+        X = solution[t]
+        for i in range(m - 1, -1, -1):
+            for j in range(nh):
+                X[i, j] = Y[i, j]
+            for c in range(i + 1, m):
+                weight = L[c, i]
+                for j in range(nh):
+                    X[i, j] -= weight * X[c, j]
+            diagonal = L[i, i]
+            for j in range(nh):
+                X[i, j] = X[i, j] / diagonal
+        # W = Q_ss - Q_as' Q_aa^{-1} Q_as = Q_ss - Y'Y, whole rows: entry (j, i) sums the
+        # same products as (i, j) in the same order, so W is exactly symmetric
+        Wt = W[t]
         for i in range(nh):
-            for j in range(i, nh):
-                # W = Q_ss - Q_as' Q_aa^{-1} Q_as = Q_ss - Y'Y: symmetric by construction
-                value = Q[m + i, m + j]
-                for c in range(m):
-                    value -= Y[c, i] * Y[c, j]
-                W[t, i, j] = value
-                W[t, j, i] = value
+            for j in range(nh):
+                Wt[i, j] = Q[m + i, m + j]
+            for c in range(m):
+                weight = Y[c, i]
+                for j in range(nh):
+                    Wt[i, j] -= weight * Y[c, j]
         total = 0.0
         for i in range(m):
             total += math.log(L[i, i])
@@ -175,21 +216,24 @@ def _state_terms(D, S, lin, SD, extra, extra_linear):
     k, n = D.shape
     for a in range(k):
         for j in range(n):
-            value = 0.0
-            for c in range(k):
-                value += S[a, c] * D[c, j]
-            SD[a, j] = value
+            SD[a, j] = 0.0
+        for c in range(k):
+            weight = S[a, c]
+            for j in range(n):
+                SD[a, j] += weight * D[c, j]
     for i in range(n):
         for j in range(i, n):
-            value = 0.0
-            for a in range(k):
-                value += D[a, i] * SD[a, j]
-            extra[i, j] = value
-            extra[j, i] = value
+            extra[i, j] = 0.0
         value = 0.0
         for a in range(k):
-            value += D[a, i] * lin[a]
+            weight = D[a, i]
+            value += weight * lin[a]
+            if weight != 0.0:
+                for j in range(i, n):
+                    extra[i, j] += weight * SD[a, j]
         extra_linear[i] = value
+        for j in range(i + 1, n):
+            extra[j, i] = extra[i, j]
 
 
 @numba.njit(**_JIT)
@@ -232,29 +276,41 @@ def _propagate(A, B, b, noise, K, k, policy_cov, mean0, cov0):
     power = np.empty(T - 1)
     KS = np.empty((m, n))
     Acl = np.empty((n, n))
+    AclT = np.empty((n, n))
     AS = np.empty((n, n))
     BS = np.empty((n, m))
+    BT = np.ascontiguousarray(B.T)
     mean[0] = mean0
     for i in range(n):
         for j in range(n):
             cov[0, i, j] = 0.5 * (cov0[i, j] + cov0[j, i])
+    # Every product runs its innermost loop along whole rows (so it vectorises) and skips
+    # B's zeros; each entry sums the same terms in the same order as the textbook loop.
     for t in range(T - 1):
+        Kt = K[t]
+        St = cov[t]
+        for i in range(m):
+            for j in range(n):
+                KS[i, j] = 0.0
+            for c in range(n):
+                weight = Kt[i, c]
+                for j in range(n):
+                    KS[i, j] += weight * St[c, j]
         total = 0.0
         for i in range(m):
             for j in range(n):
-                value = 0.0
-                for c in range(n):
-                    value += K[t, i, c] * cov[t, c, j]
-                KS[i, j] = value
-            for j in range(n):
-                total += KS[i, j] * K[t, i, j]
+                total += KS[i, j] * Kt[i, j]
         power[t] = total
         for i in range(n):
             for j in range(n):
-                value = A[i, j]
-                for c in range(m):
-                    value += B[i, c] * K[t, c, j]
-                Acl[i, j] = value
+                Acl[i, j] = A[i, j]
+            for c in range(m):
+                weight = B[i, c]
+                if weight != 0.0:
+                    for j in range(n):
+                        Acl[i, j] += weight * Kt[c, j]
+            for j in range(n):
+                AclT[j, i] = Acl[i, j]
         for i in range(n):
             value = b[i]
             for c in range(m):
@@ -264,25 +320,36 @@ def _propagate(A, B, b, noise, K, k, policy_cov, mean0, cov0):
             mean[t + 1, i] = value
         for i in range(n):
             for j in range(n):
-                value = 0.0
-                for c in range(n):
-                    value += Acl[i, c] * cov[t, c, j]
-                AS[i, j] = value
+                AS[i, j] = 0.0
+            for c in range(n):
+                weight = Acl[i, c]
+                for j in range(n):
+                    AS[i, j] += weight * St[c, j]
         for i in range(n):
             for j in range(m):
-                value = 0.0
-                for c in range(m):
-                    value += B[i, c] * policy_cov[t, c, j]
-                BS[i, j] = value
+                BS[i, j] = 0.0
+            for c in range(m):
+                weight = B[i, c]
+                if weight != 0.0:
+                    for j in range(m):
+                        BS[i, j] += weight * policy_cov[t, c, j]
+        # S' = noise + AS Acl' + BS B' by whole rows (regular loops are faster than the
+        # triangle), then the upper triangle mirrored, as the textbook loop does
+        Sn = cov[t + 1]
         for i in range(n):
-            for j in range(i, n):
-                value = noise[i, j]
-                for c in range(n):
-                    value += AS[i, c] * Acl[j, c]
-                for c in range(m):
-                    value += BS[i, c] * B[j, c]
-                cov[t + 1, i, j] = value
-                cov[t + 1, j, i] = value
+            for j in range(n):
+                Sn[i, j] = noise[i, j]
+            for c in range(n):
+                weight = AS[i, c]
+                for j in range(n):
+                    Sn[i, j] += weight * AclT[c, j]
+            for c in range(m):
+                weight = BS[i, c]
+                for j in range(n):
+                    Sn[i, j] += weight * BT[c, j]
+        for i in range(n):
+            for j in range(i + 1, n):
+                Sn[j, i] = Sn[i, j]
     return mean, cov, power
 
 
@@ -344,12 +411,16 @@ def _covariance_state_terms(cov, D, chol_q, inv_chol_q, eps, floors, mode, influ
     Z = np.empty((k, k))
     values = np.empty(k)
     for t in range(T):
+        # D Sigma by whole rows, skipping D's zeros (the same sums in the same order)
+        St = cov[t]
         for i in range(k):
             for j in range(n):
-                value = 0.0
-                for c in range(n):
-                    value += D[i, c] * cov[t, c, j]
-                DS[i, j] = value
+                DS[i, j] = 0.0
+            for c in range(n):
+                weight = D[i, c]
+                if weight != 0.0:
+                    for j in range(n):
+                        DS[i, j] += weight * St[c, j]
         for i in range(k):
             for j in range(i, k):
                 value = 0.0
