@@ -21,10 +21,15 @@ on loopback; a probe publishes the demonstrations over DDS.
 Per window of demonstrations it reports the latency from a demonstration's publish to the
 first update whose statistics include it (the node's ``updates`` log: p50, p99, max), the
 number of solves and their time inside the node (p50, and the slowest one's wall-clock
-and CPU time: a solve that waited shows a CPU time far below its wall-clock time), the
-full garbage collections and their longest pause (every thread stops for one), the
-longest ``publish`` call of the probe, the resident set size and the demonstrations the
-node holds.  Like the node's ``main()``, the soak exempts what is alive after start-up
+and CPU time: a solve that waited shows a CPU time far below its wall-clock time, and
+of that wait, the CPU time the host withheld (steal) and the time the solver thread was
+runnable but had no CPU (run queue), from :class:`SchedulingSampler`), the host's steal
+over the window, the full garbage collections and their longest pause (every thread
+stops for one), the longest ``publish`` call of the probe, the resident set size and
+the demonstrations the node holds.  The demonstrations are sampled before the clock
+starts: the probe shares the node's interpreter lock, and sampling them on the way
+stalled the solver.  ``--keep-cpus-awake`` runs a lowest-priority busy process per CPU
+meanwhile (:func:`keep_cpus_awake`), a diagnostic of the host's wake-up latency.  Like the node's ``main()``, the soak exempts what is alive after start-up
 from the garbage collector (``settle_garbage_collector``, which says how many objects);
 ``--keep-gc`` leaves the collector as Python starts it, to measure what that costs, and
 ``--switch-interval`` sets the interpreter's thread switch interval
@@ -40,7 +45,9 @@ from collections import deque
 import gc
 import json
 import os
+import subprocess
 import sys
+import threading
 import time
 
 from irl_msd_ros.conversions import demonstration_to_msg
@@ -62,6 +69,87 @@ def resident_mib() -> float:
             if line.startswith('VmRSS:'):
                 return int(line.split()[1]) / 1024.0
     return float('nan')
+
+
+def host_steal_ns() -> int:
+    """
+    CPU time the hypervisor withheld from this machine's CPUs since boot (ns), or -1.
+
+    The ``steal`` column of ``/proc/stat`` (in clock ticks): time a virtual CPU had work but
+    the host ran something else.  A thread's CPU time (``time.thread_time``) excludes it,
+    so a solve on a CPU the host takes away is slow in wall-clock time only.
+    """
+    try:
+        with open('/proc/stat', encoding='ascii') as stat:
+            fields = stat.readline().split()
+    except OSError:
+        return -1
+    if fields[0] != 'cpu' or len(fields) < 9:
+        return -1
+    return int(fields[8]) * 1_000_000_000 // os.sysconf('SC_CLK_TCK')
+
+
+def thread_schedstat_ns(native_id: int) -> tuple[int, int]:
+    """``(on CPU, runnable but waiting for a CPU)`` of a thread of this process (ns)."""
+    try:
+        with open(f'/proc/self/task/{native_id}/schedstat', encoding='ascii') as stat:
+            running, waiting, _ = stat.read().split()
+    except (OSError, ValueError):
+        return -1, -1
+    return int(running), int(waiting)
+
+
+class SchedulingSampler(threading.Thread):
+    """
+    Every ``period`` seconds: the host's steal counter and a thread's schedstat.
+
+    Tells, for a solve that took far more wall-clock time than CPU time, how much of the
+    difference the host withheld (steal), how much the thread waited for a CPU of this
+    machine (run queue), and leaves the rest: waits inside the process (the interpreter
+    lock, locks).  The sampler itself takes the interpreter lock for a few microseconds
+    per sample.
+    """
+
+    def __init__(self, native_id: int, period: float = 0.005):
+        super().__init__(daemon=True, name='soak-scheduling-sampler')
+        self.watched, self.period = native_id, period
+        self.samples = deque(maxlen=200_000)   # (perf_counter, steal, waiting) in ns
+        self._stopping = threading.Event()
+
+    def run(self):
+        while not self._stopping.wait(self.period):
+            self.samples.append((time.perf_counter(), host_steal_ns(),
+                                 thread_schedstat_ns(self.watched)[1]))
+
+    def stop(self):
+        self._stopping.set()
+        self.join()
+
+    def between(self, start: float, end: float) -> tuple[float, float]:
+        """``(steal, run-queue wait)`` in ms over ``[start, end]`` (perf_counter seconds)."""
+        inside = [sample for sample in list(self.samples) if start <= sample[0] <= end]
+        before = [sample for sample in list(self.samples) if sample[0] < start][-1:]
+        window = before + inside
+        if len(window) < 2 or window[0][1] < 0:
+            return float('nan'), float('nan')
+        return ((window[-1][1] - window[0][1]) / 1e6, (window[-1][2] - window[0][2]) / 1e6)
+
+
+KEEP_AWAKE = 'import os\nos.nice(19)\nwhile True:\n    pass\n'
+"""A busy loop at the lowest priority: it runs only when a CPU would otherwise be idle."""
+
+
+def keep_cpus_awake() -> list:
+    """
+    Start one lowest-priority busy process per CPU, so that no CPU of the machine idles.
+
+    A diagnostic, not a setting: on a virtual machine a CPU that idles is halted, and a
+    thread woken on it waits until the host runs that CPU again.  If the latency tail
+    disappears with the CPUs kept busy, the tail was that wake-up latency, a property
+    of the host.  Returns the processes (terminate them when done).
+    """
+    return [subprocess.Popen([sys.executable, '-c', KEEP_AWAKE])
+            for _ in range(os.cpu_count() or 1)]
 
 
 def demonstration_batches(total: int, batch: int, seed: int):
@@ -120,13 +208,18 @@ def soak(total: int, rate_hz: float, max_demos: int, window: int, seed: int,
         print(f'garbage collector: {frozen} start-up objects exempt', flush=True)
     collections = CollectionPauses()
     gc.callbacks.append(collections)
+    solver = next(thread for thread in threading.enumerate()
+                  if thread.name == f'{node.get_name()}-solver')
+    sampler = SchedulingSampler(solver.native_id)
+    sampler.start()
     probe = graph.probe('soak_probe')
     publisher = probe.create_publisher(JointTrajectory, 'demonstrations',
                                        demonstrations_publisher(1000))
     # (publish time, demonstrations received behind the update), from the node's public
     # update log, consumed per window
     arrivals = deque()
-    solve_times = deque()   # (received, wall, CPU seconds) of the updates not summarised yet
+    # (received, wall, CPU seconds, published at) of the updates not summarised yet
+    solve_times = deque()
     publish_seconds = []    # the probe's publish calls of the current window
     seen = [0]   # number of the newest update already copied
 
@@ -139,8 +232,8 @@ def soak(total: int, rate_hz: float, max_demos: int, window: int, seed: int,
             new.append(update)
         if new:
             arrivals.extend((u.published_at, u.received) for u in reversed(new))
-            solve_times.extend((u.received, u.solve_seconds, u.solve_cpu_seconds)
-                               for u in reversed(new))
+            solve_times.extend((u.received, u.solve_seconds, u.solve_cpu_seconds,
+                                u.published_at) for u in reversed(new))
             seen[0] = new[0].number
     graph.wait(lambda: publisher.get_subscription_count() > 0, 30, 'matching')
 
@@ -163,9 +256,15 @@ def soak(total: int, rate_hz: float, max_demos: int, window: int, seed: int,
             hits = first_answers(size, first_unanswered, answered)
             latency = [hit - sent[k] for k, hit in enumerate(hits) if hit is not None]
             latency = 1e3 * np.array(latency) if latency else np.array([np.nan])
-            solves = [(wall, cpu) for n, wall, cpu in solve_times if n <= last]
+            solves = [(wall, cpu) for n, wall, cpu, _ in solve_times if n <= last]
             solve_ms = 1e3 * np.array(solves) if solves else np.full((1, 2), np.nan)
             slowest = int(np.argmax(solve_ms[:, 0])) if solves else 0
+            # the slowest solve ended shortly before its update was published
+            ends = [(at - wall, at) for n, wall, _, at in solve_times if n <= last]
+            stolen_ms, queued_ms = sampler.between(*ends[slowest]) if ends else (
+                float('nan'), float('nan'))
+            window_start = ends[0][0] if ends else started
+            window_steal_ms = sampler.between(window_start, time.perf_counter())[0]
             while solve_times and solve_times[0][0] <= last:
                 solve_times.popleft()
             pauses = 1e3 * np.array(collections.take() or [0.0])
@@ -181,6 +280,9 @@ def soak(total: int, rate_hz: float, max_demos: int, window: int, seed: int,
                 'solve_p50_ms': float(np.median(solve_ms[:, 0])),
                 'solve_max_ms': float(solve_ms[slowest, 0]),
                 'solve_max_cpu_ms': float(solve_ms[slowest, 1]),
+                'solve_max_steal_ms': stolen_ms,
+                'solve_max_run_queue_ms': queued_ms,
+                'host_steal_ms': window_steal_ms,
                 'full_collections': int(np.count_nonzero(pauses)),
                 'collection_max_ms': float(pauses.max()),
                 'publish_max_ms': publish_max_ms,
@@ -192,7 +294,9 @@ def soak(total: int, rate_hz: float, max_demos: int, window: int, seed: int,
                   f"p50 {row['p50_ms']:6.1f} ms  p99 {row['p99_ms']:6.1f} ms  max "
                   f"{row['max_ms']:6.1f} ms  solves {row['solves']:4d} (p50 "
                   f"{row['solve_p50_ms']:5.1f}, max {row['solve_max_ms']:6.1f} ms with "
-                  f"{row['solve_max_cpu_ms']:5.1f} ms CPU)  full GCs "
+                  f"{row['solve_max_cpu_ms']:5.1f} ms CPU, {row['solve_max_steal_ms']:5.1f} ms "
+                  f"stolen, {row['solve_max_run_queue_ms']:5.1f} ms run queue)  host steal "
+                  f"{row['host_steal_ms']:6.1f} ms  full GCs "
                   f"{row['full_collections']} (max {row['collection_max_ms']:5.1f} ms)  "
                   f"publish max {row['publish_max_ms']:5.1f} ms  RSS "
                   f"{row['rss_mib']:6.1f} MiB  buffer {row['buffer']}", flush=True)
@@ -202,8 +306,12 @@ def soak(total: int, rate_hz: float, max_demos: int, window: int, seed: int,
             del sent[:size]
             first_unanswered = last
 
+    # sampled before the clock starts: sampling a batch in the loop held the interpreter
+    # lock for 150-250 ms, which the node's solver (same process) waited for, and that
+    # wait was the soak's latency tail, not the node's
+    batches = list(demonstration_batches(total, 500, seed))
     next_time = time.perf_counter()
-    for batch in demonstration_batches(total, 500, seed):
+    for batch in batches:
         for s, a in zip(batch.states, batch.actions):
             message = demonstration_to_msg(s, a, DEFAULT_TASK.dt, index)
             recent.append(s)
@@ -218,6 +326,7 @@ def soak(total: int, rate_hz: float, max_demos: int, window: int, seed: int,
             close_windows()
     last = node.wait_for_update(received=total, timeout=120)
     close_windows(final=True)
+    sampler.stop()
     config = node.config
     gc.callbacks.remove(collections)
     graph.close()
@@ -249,6 +358,9 @@ def main(argv=None) -> int:
     parser.add_argument('--switch-interval', type=float, default=None,
                         help="the interpreter's thread switch interval in seconds "
                              "(default: Python's, 0.005)")
+    parser.add_argument('--keep-cpus-awake', action='store_true',
+                        help='run a lowest-priority busy process per CPU meanwhile (a '
+                             "diagnostic of the host's wake-up latency, not a setting)")
     parser.add_argument('--json', default='benchmarks/results_soak.json')
     args = parser.parse_args(argv)
     if args.switch_interval is not None:
@@ -256,8 +368,15 @@ def main(argv=None) -> int:
     domain = int(os.environ.get('ROS_DOMAIN_ID', '42'))
     print(f'soak: {args.demos} demonstrations at {args.rate} Hz into an inference node '
           f'with max_demos {args.max_demos}')
-    result = soak(args.demos, args.rate, args.max_demos, args.window, args.seed, domain,
-                  args.keep_gc)
+    spinners = keep_cpus_awake() if args.keep_cpus_awake else []
+    try:
+        result = soak(args.demos, args.rate, args.max_demos, args.window, args.seed, domain,
+                      args.keep_gc)
+    finally:
+        for spinner in spinners:
+            spinner.terminate()
+            spinner.wait()
+    result['cpus_kept_awake'] = bool(spinners)
     windows, summary = result['windows'], result['summary']
     growth = windows[-1]['rss_mib'] - windows[0]['rss_mib']
     result['rss_growth_after_first_window_mib'] = growth
