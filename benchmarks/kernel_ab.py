@@ -1,0 +1,91 @@
+# Copyright 2026 The irl_msd_ros authors
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+"""
+This tree's compiled kernels against another version's, in one process, interleaved.
+
+A host whose speed drifts (this project's hosts have changed speed by 2x between and
+within sessions) makes two ``make bench`` runs a poor measure of a kernel change.  This
+script loads a second ``kernels.py`` (e.g. from a worktree of the commit before the
+change), swaps its four kernels in and out of ``irl_msd_ros.core.kernels``, and times
+an MSD-REG solve of ``bench_core``'s task with known statistics (fixed iterations, no
+early stop) under each, alternating, ``--rounds`` times.  Prints the best ms per
+iteration of each and their ratio, and checks both give the same reward.
+
+    git worktree add /tmp/before HEAD~1
+    python benchmarks/kernel_ab.py /tmp/before/irl_msd_ros/core/kernels.py
+"""
+
+import argparse
+import importlib.util
+import time
+
+from bench_core import make_task, run_method
+from irl_msd_ros.core import kernels
+from irl_msd_ros.core.expert import make_expert
+import numpy as np
+
+KERNELS = ('_riccati', '_propagate', '_covariance_state_terms', '_psd_projection')
+
+
+def load_kernels(path: str) -> dict:
+    """Return the four kernels of the ``kernels.py`` at ``path``."""
+    spec = importlib.util.spec_from_file_location('other_kernels', path)
+    module = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(module)
+    return {name: getattr(module, name) for name in KERNELS}
+
+
+def use(chosen: dict) -> None:
+    for name, function in chosen.items():
+        setattr(kernels, name, function)
+
+
+def main(argv=None) -> int:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[1])
+    parser.add_argument('other', help='path of the other kernels.py')
+    parser.add_argument('--grid', default='50x3,1000x7',
+                        help='T x N_a pairs (default %(default)s)')
+    parser.add_argument('--rounds', type=int, default=5)
+    args = parser.parse_args(argv)
+    versions = {'other': load_kernels(args.other),
+                'this': {name: getattr(kernels, name) for name in KERNELS}}
+    for cell in args.grid.split(','):
+        horizon, joints = (int(value) for value in cell.split('x'))
+        iterations = max(30, int(400 * 50 / horizon / joints))
+        task = make_task(horizon, joints)
+        targets = make_expert(task).marginals
+        options = {'max_iterations': iterations, 'tolerance': 1e-300}
+        rewards, times = {}, {label: [] for label in versions}
+        for label, chosen in versions.items():     # compile or load, and the reward
+            use(chosen)
+            result, _ = run_method(task, targets, 'msd-reg', **options)
+            rewards[label] = result.reward.M
+        for _ in range(args.rounds):
+            for label, chosen in versions.items():
+                use(chosen)
+                started = time.perf_counter()
+                result, _ = run_method(task, targets, 'msd-reg', **options)
+                times[label].append(1e3 * (time.perf_counter() - started)
+                                    / max(result.iterations, 1))
+        use(versions['this'])
+        best = {label: min(values) for label, values in times.items()}
+        same = np.array_equal(rewards['this'], rewards['other'])
+        print(f'T = {horizon}, N_a = {joints}, {iterations} iterations, best of '
+              f'{args.rounds}: other {best["other"]:.3f} ms/it, this {best["this"]:.3f} '
+              f'ms/it, ratio {best["this"] / best["other"]:.2f}; same reward: {same}')
+    return 0
+
+
+if __name__ == '__main__':
+    raise SystemExit(main())
