@@ -29,12 +29,14 @@ stops for one), the longest ``publish`` call of the probe, the resident set size
 the demonstrations the node holds.  The demonstrations are sampled before the clock
 starts: the probe shares the node's interpreter lock, and sampling them on the way
 stalled the solver.  ``--keep-cpus-awake`` runs a lowest-priority busy process per CPU
-meanwhile (:func:`keep_cpus_awake`), a diagnostic of the host's wake-up latency.  Like the node's ``main()``, the soak exempts what is alive after start-up
-from the garbage collector (``settle_garbage_collector``, which says how many objects);
+meanwhile (:func:`keep_cpus_awake`), a diagnostic of the host's wake-up latency.
+Like the node's ``main()``, the soak exempts what is alive after start-up from the
+garbage collector (``settle_garbage_collector``, which says how many objects);
 ``--keep-gc`` leaves the collector as Python starts it, to measure what that costs, and
 ``--switch-interval`` sets the interpreter's thread switch interval
 (:func:`sys.setswitchinterval`).  ``benchmarks/scheduling_delay.py``, run beside it in
-another process, tells whether the host withholds the CPU meanwhile.  At the end
+another process, tells whether the host delays a sleeping process's wake-ups meanwhile
+(it did not see the idle-CPU wake-up latency that ``--keep-cpus-awake`` shows).  At the end
 it checks that the node's last reward equals an offline solve over the last ``max_demos``
 demonstrations (the ring buffer's add/remove statistics have not drifted), and that memory
 after the first window stays within a bound. Exit status 1 if either check fails.
