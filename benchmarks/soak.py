@@ -137,8 +137,10 @@ class SchedulingSampler(threading.Thread):
         return ((window[-1][1] - window[0][1]) / 1e6, (window[-1][2] - window[0][2]) / 1e6)
 
 
-KEEP_AWAKE = 'import os\nos.nice(19)\nwhile True:\n    pass\n'
-"""A busy loop at the lowest priority: it runs only when a CPU would otherwise be idle."""
+KEEP_AWAKE = ('import os\nos.nice(19)\nparent = os.getppid()\n'
+              'while os.getppid() == parent:\n    for _ in range(100000):\n        pass\n')
+"""A busy loop at the lowest priority: it runs only when a CPU would otherwise be idle,
+and ends with the soak's process, however that ends."""
 
 
 def keep_cpus_awake() -> list:
