@@ -56,6 +56,16 @@ def private_context(domain_id: int):
     return context
 
 
+def module_context(domain_id: int):
+    """Return a module-scope fixture: a :func:`private_context`, shut down after the module."""
+    @pytest.fixture(scope='module')
+    def context():
+        made = private_context(domain_id)
+        yield made
+        made.try_shutdown()
+    return context
+
+
 @pytest.fixture(scope='session', autouse=True)
 def _loopback_only():
     from irl_msd_ros.graph import assert_loopback_only

@@ -25,7 +25,7 @@ import numpy as np
 import pytest
 
 rclpy = pytest.importorskip('rclpy')
-from conftest import private_context  # noqa: E402,I100
+from conftest import module_context  # noqa: E402,I100
 from irl_msd_ros.bag_metadata import dump_profiles, QosProfile  # noqa: E402
 from irl_msd_ros.conversions import demonstration_to_msg, reward_to_msg  # noqa: E402
 from irl_msd_ros.core.expert import make_expert, sample_demonstrations  # noqa: E402
@@ -42,11 +42,8 @@ values = st.one_of(st.floats(allow_nan=True, allow_infinity=True, width=64),
                    st.sampled_from([0.0, 1e308, -1e308, 1e-308]))
 
 
-@pytest.fixture(scope='module')
-def context():
-    ctx = private_context(100)   # outside the ranges of the graph and colcon tests
-    yield ctx
-    ctx.try_shutdown()
+# a DDS domain outside the ranges of the graph and colcon tests
+context = module_context(100)
 
 
 @st.composite

@@ -25,7 +25,7 @@ import numpy as np
 import pytest
 
 rclpy = pytest.importorskip('rclpy')
-from conftest import private_context  # noqa: E402,I100
+from conftest import module_context  # noqa: E402,I100
 from irl_msd_ros.conversions import demonstration_to_msg  # noqa: E402
 from irl_msd_ros.core.expert import make_expert, sample_demonstrations  # noqa: E402
 from irl_msd_ros.core.task import DEFAULT_TASK  # noqa: E402
@@ -33,11 +33,8 @@ import irl_msd_ros.nodes.inference as inference  # noqa: E402
 from std_srvs.srv import Trigger  # noqa: E402
 
 
-@pytest.fixture(scope='module')
-def context():
-    ctx = private_context(101)   # outside the ranges of the graph and colcon tests
-    yield ctx
-    ctx.try_shutdown()
+# a DDS domain outside the ranges of the graph and colcon tests
+context = module_context(101)
 
 
 @pytest.fixture
