@@ -29,14 +29,7 @@ import importlib
 import os
 import sys
 
-
-def resident_mib() -> float:
-    """Resident set size of this process (MiB), from /proc."""
-    with open('/proc/self/status', encoding='ascii') as status:
-        for line in status:
-            if line.startswith('VmRSS:'):
-                return int(line.split()[1]) / 1024.0
-    return float('nan')
+from procfs import resident_mib
 
 
 def main() -> int:

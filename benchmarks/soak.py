@@ -61,44 +61,8 @@ from irl_msd_ros.nodes import settle_garbage_collector
 from irl_msd_ros.nodes.inference import InferenceNode
 from irl_msd_ros.qos import demonstrations_publisher
 import numpy as np
+from procfs import host_steal_ns, resident_mib, thread_schedstat_ns
 from trajectory_msgs.msg import JointTrajectory
-
-
-def resident_mib() -> float:
-    """Resident set size of this process (MiB), from /proc."""
-    with open('/proc/self/status', encoding='ascii') as status:
-        for line in status:
-            if line.startswith('VmRSS:'):
-                return int(line.split()[1]) / 1024.0
-    return float('nan')
-
-
-def host_steal_ns() -> int:
-    """
-    CPU time the hypervisor withheld from this machine's CPUs since boot (ns), or -1.
-
-    The ``steal`` column of ``/proc/stat`` (in clock ticks): time a virtual CPU had work but
-    the host ran something else.  A thread's CPU time (``time.thread_time``) excludes it,
-    so a solve on a CPU the host takes away is slow in wall-clock time only.
-    """
-    try:
-        with open('/proc/stat', encoding='ascii') as stat:
-            fields = stat.readline().split()
-    except OSError:
-        return -1
-    if fields[0] != 'cpu' or len(fields) < 9:
-        return -1
-    return int(fields[8]) * 1_000_000_000 // os.sysconf('SC_CLK_TCK')
-
-
-def thread_schedstat_ns(native_id: int) -> tuple[int, int]:
-    """``(on CPU, runnable but waiting for a CPU)`` of a thread of this process (ns)."""
-    try:
-        with open(f'/proc/self/task/{native_id}/schedstat', encoding='ascii') as stat:
-            running, waiting, _ = stat.read().split()
-    except (OSError, ValueError):
-        return -1, -1
-    return int(running), int(waiting)
 
 
 class SchedulingSampler(threading.Thread):
@@ -129,9 +93,10 @@ class SchedulingSampler(threading.Thread):
 
     def between(self, start: float, end: float) -> tuple[float, float]:
         """``(steal, run-queue wait)`` in ms over ``[start, end]`` (perf_counter seconds)."""
-        inside = [sample for sample in list(self.samples) if start <= sample[0] <= end]
-        before = [sample for sample in list(self.samples) if sample[0] < start][-1:]
-        window = before + inside
+        samples = list(self.samples)   # one snapshot: the sampler thread appends
+        first = next((i for i, sample in enumerate(samples) if sample[0] >= start),
+                     len(samples))
+        window = [sample for sample in samples[max(first - 1, 0):] if sample[0] <= end]
         if len(window) < 2 or window[0][1] < 0:
             return float('nan'), float('nan')
         return ((window[-1][1] - window[0][1]) / 1e6, (window[-1][2] - window[0][2]) / 1e6)
