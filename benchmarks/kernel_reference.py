@@ -50,7 +50,7 @@ def backward_flops(T: int, G: np.ndarray, m: int, D: np.ndarray) -> int:
                    + 2 * k * n)                                  # D' l
     per_step = (2 * nh * g_rows.size                             # W G
                 + 2 * int(np.sum(size - g_columns))               # G' (W G), upper triangle
-                + (state_terms + n * (n + 1) // 2 + n if k else 0)   # added to Q
+                + (state_terms + n * (n + 1) // 2 + 2 * n if k else 0)   # added to Q
                 + _cholesky(m)
                 + nh * (m * (m - 1) + 2 * m) * 2          # forward and back substitution
                 + 2 * m * nh * nh                         # W = Q_ss - Y'Y, whole rows
