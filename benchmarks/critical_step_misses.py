@@ -18,9 +18,14 @@ The rule (``extraction.critical_steps``, docs/math.md section 9) reads only the
 demonstrations, so this needs no solve: for every suite task and seed it draws the
 suite's demonstrations, applies the rule, and prints per via point its relative weight,
 its neighbours and how often it was missed, then the false detections and the
-precision and recall for each ``z``.  About a minute.
+precision and recall for each ``z``, and the rule's recall on the exact expert statistics
+(what no amount of demonstrations improves).  About half a minute.
+
+``--generated 100 130`` runs generated tasks the suite does not hold (seeds 100-129)
+instead: the check that a rule chosen on the suite holds on tasks it was not chosen on.
 
     python benchmarks/critical_step_misses.py --demos 20
+    python benchmarks/critical_step_misses.py --demos 20 --generated 100 130
 """
 
 import argparse
@@ -31,7 +36,7 @@ from irl_msd_ros.core.extraction import critical_steps, CRITICAL_Z, spread_profi
 from irl_msd_ros.core.inference import targets_from_states
 from irl_msd_ros.core.options import SolverConfig
 from irl_msd_ros.evaluation.suite import demonstration_seed
-from irl_msd_ros.evaluation.tasks import suite_tasks
+from irl_msd_ros.evaluation.tasks import generated_task, suite_tasks
 import numpy as np
 
 
@@ -43,11 +48,22 @@ def main(argv=None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[1])
     parser.add_argument('--demos', type=int, default=20)
     parser.add_argument('--seeds', type=int, default=10)
-    parser.add_argument('--z', type=float, nargs='*', default=[2.0, 2.5, CRITICAL_Z, 3.5])
+    parser.add_argument('--z', type=float, nargs='*', default=[2.0, CRITICAL_Z, 3.0, 3.5])
+    parser.add_argument('--generated', type=int, nargs=2, metavar=('FIRST', 'STOP'),
+                        help='generated tasks of seeds FIRST..STOP-1 instead of the suite')
     args = parser.parse_args(argv)
+    tasks = [generated_task(seed) for seed in range(*args.generated)] if args.generated \
+        else suite_tasks()
     profiles = []
-    for suite_task in suite_tasks():
+    exact_hits = exact_found = exact_total = 0
+    for suite_task in tasks:
         expert = make_expert(suite_task.task)
+        exact = set(critical_steps(spread_profile(expert.marginals.cov,
+                                                  suite_task.task.projection)))
+        truth = {via.step for via in suite_task.task.via_points}
+        exact_hits += len(exact & truth)
+        exact_found += len(exact)
+        exact_total += len(truth)
         for seed in range(args.seeds):
             states = sample_demonstrations(
                 expert, max(args.demos, 50), demonstration_seed(suite_task.name, seed)
@@ -74,9 +90,11 @@ def main(argv=None) -> int:
                 wrong[offset if abs(offset) <= 2 else 'other'] += 1
         via_count = sum(total.values())
         builtin = [(missed[k], total[k]) for k in total if k[0] == 'builtin']
-        builtin_recall = 1 - sum(m for m, _ in builtin) / sum(n for _, n in builtin)
+        builtin_recall = (f', built-in task recall '
+                          f'{1 - sum(m for m, _ in builtin) / sum(n for _, n in builtin):.2f}'
+                          if builtin else '')
         print(f'z = {z:g}, N = {args.demos}: precision {hits / max(detections, 1):.3f}, '
-              f'recall {hits / via_count:.3f}, built-in task recall {builtin_recall:.2f}')
+              f'recall {hits / via_count:.3f}{builtin_recall}')
         if z == CRITICAL_Z:
             print('  missed via points (task, step, weight / strongest, other via points '
                   'within 2 steps): missed / seeds')

@@ -67,7 +67,7 @@ def main(argv=None) -> int:
     norm_S = np.abs(np.linalg.eigvalsh(S)).max(axis=1)
     norm_S[norm_S == 0] = np.nan
     largest_W = np.linalg.eigvalsh(W).max(axis=1)
-    floors = roundoff_floors(S)
+    floors = roundoff_floors(S, joints)
     reachable = np.arange(task.horizon) >= 2        # steps 1 and 2: no action reaches x
     print(f'{args.task}, N = {args.count or "known"}, seed {args.seed}, {args.method}, '
           f'{args.matching}: {result.status} after {result.iterations} iterations')

@@ -15,7 +15,8 @@
 
 from irl_msd_ros.core.expert import make_expert, sample_demonstrations
 from irl_msd_ros.core.extraction import (
-    critical_steps, extract_goals, goals_from_mean, position_terms, spread_profile)
+    critical_steps, extract_goals, goals_from_mean, position_terms, roundoff_floors,
+    spread_profile)
 from irl_msd_ros.core.targets import estimate_targets
 from irl_msd_ros.core.task import DEFAULT_TASK_DICT, task_from_dict
 import numpy as np
@@ -104,6 +105,48 @@ def test_a_weight_that_cancels_in_the_schur_complement_has_no_goal():
     assert np.all(np.isnan(np.delete(goals.goals_task, 2, axis=0)))
 
 
+def test_rounding_of_an_ill_conditioned_velocity_solve_has_no_goal():
+    """Cancellation through ``cond(S_vv) = 1e9``: rounding exceeds ``1e-9 |S_t|`` there."""
+    rng = np.random.default_rng(7)
+    T, joints, dt = 8, 2, 0.1
+    S = np.zeros((T, 4, 4))
+    lin = np.zeros((T, 4))
+    for t in range(T):
+        # all position weight on c'(x + dt v), so W = 0 exactly; a sliver of velocity
+        # weight across c makes S_vv invertible with cond(S_vv) = 1e9 (as MSD-ACL with
+        # full matching learns on the suite)
+        c = rng.standard_normal(joints)
+        across = np.array([-c[1], c[0]]) / np.linalg.norm(c)
+        u = np.concatenate([c, dt * c])
+        S[t] = np.outer(u, u)
+        S[t, 2:, 2:] += 1e-9 * dt ** 2 * (c @ c) * np.outer(across, across)
+        lin[t] = 2.0 * rng.uniform(1, 20) * u
+    mean = np.zeros((T, joints))
+    W, w = position_terms(S, lin, joints)
+    largest = np.linalg.eigvalsh(W).max(axis=1)
+    assert np.all(largest < roundoff_floors(S, joints))
+    goals = extract_goals(S, lin, np.eye(joints), mean, np.tile(np.eye(4), (T, 1, 1)))
+    assert np.all(np.isnan(goals.goals_task))
+    # the subtraction's floor alone would read goals off the rounding
+    assert np.any(largest > roundoff_floors(S))
+    assert goals_from_mean(W, w, mean, 1e-3, roundoff_floors(S))[1].sum() > 0
+
+
+def test_a_position_weight_beside_an_ill_conditioned_velocity_weight_is_kept():
+    """No coupling (``S_xv = 0``): nothing rounds, whatever ``cond(S_vv)`` is."""
+    T, joints = 3, 2
+    goal = np.array([0.4, -1.5])
+    S = np.zeros((T, 4, 4))
+    lin = np.zeros((T, 4))
+    S[:, :2, :2] = np.diag([2e-6, 1e-6])                    # tiny against S_vv
+    S[:, 2:, 2:] = np.diag([1.0, 1e-11])                   # cond(S_vv) = 1e11
+    lin[:, :2] = 2.0 * np.diag([2e-6, 1e-6]) @ goal
+    np.testing.assert_array_equal(roundoff_floors(S, joints), roundoff_floors(S))
+    goals = extract_goals(S, lin, np.eye(joints), np.zeros((T, joints)),
+                          np.tile(np.eye(4), (T, 1, 1)))
+    np.testing.assert_allclose(goals.goals_task, np.tile(goal, (T, 1)), rtol=1e-12)
+
+
 def test_critical_steps_of_the_default_task_with_known_statistics(task, expert):
     profile = spread_profile(expert.marginals.cov, task.projection)
     assert critical_steps(profile) == (25, 50)
@@ -118,6 +161,29 @@ def test_adjacent_via_points_form_a_plateau():
     expert = make_expert(task)
     found = critical_steps(spread_profile(expert.marginals.cov, task.projection))
     assert {30, 31, 60} <= set(found)
+
+
+def test_three_adjacent_via_points_form_a_flat_run():
+    task = task_from_dict({
+        **DEFAULT_TASK_DICT, 'horizon': 60,
+        'via_points': [{'step': 30, 'goal': [5, 0, 2], 'weight': 1e4},
+                       {'step': 31, 'goal': [5.2, 0, 2], 'weight': 1e4},
+                       {'step': 32, 'goal': [5.4, 0, 2], 'weight': 1e4},
+                       {'step': 60, 'goal': [0, 4, 1], 'weight': 1e4}]})
+    expert = make_expert(task)
+    profile = spread_profile(expert.marginals.cov, task.projection)
+    assert {30, 31, 32, 60} <= set(critical_steps(profile))
+    # a run of two cannot hold it: the pair rule alone misses the middle of the funnel
+    assert not {30, 31, 32} <= set(critical_steps(profile, longest=2))
+
+
+def test_a_flat_run_must_be_flat_and_below_both_sides():
+    noise = 0.01 * np.sin(np.arange(20) * 1.7)       # a noise level for the threshold
+    v = np.linspace(0.0, 3.0, 20) + noise
+    v[9:12] = -2.0 + noise[9:12]                      # a flat run of three at steps 10-12
+    assert set(critical_steps(v)) == {10, 11, 12}
+    v[10] = -1.0                                      # no longer flat: the middle sticks up
+    assert not {10, 11, 12} <= set(critical_steps(v))
 
 
 def test_critical_steps_from_samples_ignore_the_first_two_steps(task, expert):

@@ -121,29 +121,52 @@ def goals_from_mean(W: FloatArray, w: FloatArray, mean: FloatArray, threshold: f
 SCHUR_ROUNDOFF = 1e-9
 """An eigenvalue of ``W_t`` below this times ``|S_t|`` is rounding of the Schur complement."""
 
+SOLVE_ROUNDOFF = 16.0 * np.finfo(np.float64).eps
+"""Relative rounding of ``S_vv^+ S_vx`` per unit of ``cond(S_vv)``, with a margin of 16."""
 
-def roundoff_floors(S: FloatArray) -> FloatArray:
+
+def roundoff_floors(S: FloatArray, joints: int | None = None, *,
+                    rcond: float = 1e-12) -> FloatArray:
     """
-    Per step, the weight in ``W_t`` that rounding alone can produce: ``1e-9 |S_t|_2``.
+    Per step, the weight in ``W_t`` that rounding alone can produce.
 
     ``W_t = S_xx - S_xv S_vv^+ S_vx`` subtracts two terms of the size of ``S_t``; where they
     cancel (a reward that weighs only ``x + dt v`` and nothing else, as MSD-ACL learns with
-    full matching) what is left is rounding, about ``1e-16 cond(S_vv) |S_t|``.  The relative
-    threshold ``tau`` cannot tell: if every step cancels, the largest weight is itself
-    rounding, and ``tau`` times it keeps rounding directions, whose goals are then
-    numbers like 1e15.  ``1e-9`` leaves room for ``cond(S_vv)`` up to 1e7; beyond that
-    rounding can pass the floor (MSD-ACL with full matching has steps at 1e9 and more on the
-    evaluation suite, docs/math.md section 8).
+    full matching) what is left is rounding.  The relative threshold ``tau`` cannot tell:
+    if every step cancels, the largest weight is itself rounding, and ``tau`` times it
+    keeps rounding directions, whose goals are then numbers like 1e15.  Two bounds, the
+    larger counts: ``1e-9 |S_t|_2`` for the subtraction, and, for the solve with ``S_vv``
+    (relative error ``eps cond(S_vv)``, ``cond`` as ``pinv`` sees it, at most ``1/rcond``),
+    ``16 eps cond(S_vv) |S_xv|_2 |S_xv S_vv^+|_2``.  The second one is zero where the
+    velocities do not couple to the positions, so a weight on the positions alone is
+    kept however ill-conditioned ``S_vv`` is (docs/math.md section 8).
 
     :param S: ``(T, n, n)``.
+    :param joints: ``N_a`` when ``n = 2 N_a``; ``None`` (or ``n = N_a``): the first bound only.
     :return: ``(T,)``.
     """
     S = symmetrize(S)
-    return SCHUR_ROUNDOFF * np.abs(np.linalg.eigvalsh(S)).max(axis=1, initial=0.0)
+    floors = SCHUR_ROUNDOFF * np.abs(np.linalg.eigvalsh(S)).max(axis=1, initial=0.0)
+    if joints is None or S.shape[1] == joints:
+        return floors
+    Sxv, Svv = S[:, :joints, joints:], S[:, joints:, joints:]
+    values = np.abs(np.linalg.eigvalsh(Svv))
+    largest = values.max(axis=1)
+    kept = values > rcond * largest[:, None]
+    smallest = np.where(kept, values, np.inf).min(axis=1)
+    smallest = np.where(np.isfinite(smallest), smallest, 1.0)   # S_vv = 0: no solve at all
+    condition = np.where(largest > 0, largest / smallest, 0.0)
+    gain = Sxv @ np.linalg.pinv(Svv, rcond=rcond, hermitian=True)
+    solve = SOLVE_ROUNDOFF * condition * np.linalg.norm(Sxv, 2, axis=(1, 2)) * \
+        np.linalg.norm(gain, 2, axis=(1, 2))
+    return np.maximum(floors, solve)
 
 
-CRITICAL_Z = 3.0
+CRITICAL_Z = 2.5
 """A funnel must be deeper than this many noise levels to make a step critical."""
+
+CRITICAL_RUN = 4
+"""The longest run of adjacent steps one funnel may hold flat (adjacent via points)."""
 
 
 def spread_profile(cov: FloatArray, projection: FloatArray) -> FloatArray:
@@ -165,20 +188,25 @@ def spread_profile(cov: FloatArray, projection: FloatArray) -> FloatArray:
     return logdet / rank
 
 
-def critical_steps(profile: FloatArray, *, z: float = CRITICAL_Z) -> tuple[int, ...]:
+def critical_steps(profile: FloatArray, *, z: float = CRITICAL_Z,
+                   longest: int = CRITICAL_RUN) -> tuple[int, ...]:
     """
     1-based steps where the demonstrated task-space spread has a significant funnel.
 
     A via point is where the demonstrator narrows the spread of its task-space positions
     and lets it widen again right after, so the spread ``v_t`` (:func:`spread_profile`) has
     a local minimum over time there; between via points it only grows or only shrinks.
-    Step ``t >= 3`` is critical when ``min(v_{t-1}, v_{t+1}) - v_t`` exceeds ``z`` noise
-    levels, or when ``t, t+1`` form a two-step plateau (adjacent via points) below both
-    outer neighbours by that much.  The noise level is estimated from the data: the
+    Adjacent via points hold the spread flat over their run of steps instead.  A run of
+    ``L <= longest`` steps ``t .. t+L-1`` (``L = 1``: a single step) is critical when it is
+    flat (its values lie within ``z`` noise levels of each other, ``L > 1``), lies below
+    both outer neighbours, and its first and last steps lie more than ``z`` noise levels
+    below the neighbour on their side.  The noise level is estimated from the data: the
     robust spread (1.4826 MAD) of the second differences of ``v`` over all steps, which
-    sampling noise dominates and the few via points do not move.  Steps 1 and 2 are never
+    sampling noise dominates and the few via points do not move.  The last step has no
+    right neighbour; the left one alone decides there.  Steps 1 and 2 are never
     critical: no action reaches the positions there.  Measured precision and recall per
-    number of demonstrations: README, "Evaluation suite".
+    number of demonstrations, on the suite's and on unseen generated tasks: README,
+    "Evaluation suite" (``benchmarks/critical_step_misses.py``).
     """
     v = np.asarray(profile, dtype=np.float64)
     T = v.size
@@ -187,16 +215,21 @@ def critical_steps(profile: FloatArray, *, z: float = CRITICAL_Z) -> tuple[int, 
     second = v[3:] - 2.0 * v[2:-1] + v[1:-2]
     noise = 1.4826 * float(np.median(np.abs(second - np.median(second))))
     threshold = z * max(noise, 1e-12 * max(float(np.abs(v[1:]).max()), 1.0))
-    below = np.full(T + 3, np.inf)
+    # padded so that below[i] is v at 1-based step i, +inf past the last step
+    below = np.full(T + longest + 2, np.inf)
     below[1:T + 1] = v
     found = set()
-    for t in range(2, T):          # 0-based index of step t + 1 >= 3
-        prev, nxt, after = below[t], below[t + 2], below[t + 3]
-        if min(prev, nxt) - v[t] > threshold:
-            found.add(t + 1)
-        elif t + 1 < T and prev - v[t] > threshold and after - v[t + 1] > threshold and \
-                abs(v[t] - v[t + 1]) < threshold:
-            found.update((t + 1, t + 2))
+    for t in range(2, T):          # 0-based index of the run's first step, t + 1 >= 3
+        for length in range(1, min(longest, T - t) + 1):
+            run = v[t:t + length]
+            top = float(run.max())
+            if length > 1 and top - float(run.min()) >= threshold:
+                break              # not flat: no longer run starting here is either
+            prev, after = below[t], below[t + length + 1]
+            if prev - run[0] > threshold and after - run[-1] > threshold and \
+                    min(prev, after) > top:
+                found.update(range(t + 1, t + length + 1))
+                break
     return tuple(sorted(found))
 
 
@@ -227,7 +260,7 @@ def extract_goals(S: FloatArray, lin: FloatArray, projection: FloatArray,
         W = W * keep[:, None, None]
         w = w * keep[:, None]
     goals, determined = goals_from_mean(W, w, np.asarray(demonstrated_mean)[:, :joints],
-                                        threshold, roundoff_floors(S))
+                                        threshold, roundoff_floors(S, joints))
     pinv = np.linalg.pinv(projection)
     weights_task = symmetrize(pinv.T @ W @ pinv)
     goals_task = goals @ projection.T
