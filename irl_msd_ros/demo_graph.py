@@ -27,6 +27,10 @@ import tempfile
 
 import numpy as np
 
+STEP_TIMEOUT = 120.0
+"""Seconds each stage of the demo may take: generous, since a loaded host (the test suite
+beside a benchmark) has made the recorder alone take longer than 30 s."""
+
 
 def run_demo(out: str | None, demos: int, seed: int, period: float) -> int:
     """Run the demo; return 0 on success."""
@@ -51,20 +55,21 @@ def run_demo(out: str | None, demos: int, seed: int, period: float) -> int:
         inference = graph.add(InferenceNode, demonstrations_durability='transient_local')
         controller = graph.add(ControllerNode, rate=0.0)
         graph.add(DemonstratorNode, num_demos=demos, period=period, seed=seed)
-        update = inference.wait_for_update(received=demos, timeout=120)
+        update = inference.wait_for_update(received=demos, timeout=STEP_TIMEOUT)
         live = update.result.reward.M
         graph.wait(lambda: controller.last_reward_matrices is not None and
-                   np.array_equal(controller.last_reward_matrices, live), 30,
+                   np.array_equal(controller.last_reward_matrices, live), STEP_TIMEOUT,
                    'the controller to plan on the last reward')
-        graph.wait(lambda: controller.episodes >= 1, 30, 'an executed episode')
-        graph.wait(lambda: recorder.writer.topic_count('/demonstrations') == demos, 30,
-                   'the recorder')
+        graph.wait(lambda: controller.episodes >= 1, STEP_TIMEOUT, 'an executed episode')
+        graph.wait(lambda: recorder.writer.topic_count('/demonstrations') == demos,
+                   STEP_TIMEOUT, f'the recorder to hold {demos} demonstrations')
         marginals, policy = controller.planned_marginals, controller.policy
     with InProcessGraph(domain + 1) as graph:
         fresh = graph.add(InferenceNode, demonstrations_durability='transient_local')
         player = graph.add(PlayerNode, bag=bag, rate=0.0, topics=['/demonstrations'])
-        replayed = fresh.wait_for_update(received=demos, timeout=120).result.reward.M
-        graph.wait(lambda: player.done, 30, 'the player')
+        replayed = fresh.wait_for_update(received=demos,
+                                         timeout=STEP_TIMEOUT).result.reward.M
+        graph.wait(lambda: player.done, STEP_TIMEOUT, 'the player')
     task = DEFAULT_TASK
     goals = update.goals
     expert = make_expert(task)
