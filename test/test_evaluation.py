@@ -23,11 +23,13 @@ demonstrated means; the critical steps are exact with known statistics; and it b
 MaxCausalEnt-IRL on every solve.
 """
 
+import json
+
 from irl_msd_ros.core.expert import make_expert
 from irl_msd_ros.core.inference import solve, summarize
 from irl_msd_ros.core.options import SolverConfig
 from irl_msd_ros.core.results import hard_controller_scores, relative_gap
-from irl_msd_ros.evaluation.report import plot, QUICK_SPEC
+from irl_msd_ros.evaluation.report import plot, QUICK_SPEC, targets_table, write_report
 from irl_msd_ros.evaluation.suite import aggregate, check_targets, run
 from irl_msd_ros.evaluation.tasks import generated_task
 import numpy as np
@@ -89,6 +91,30 @@ def test_targets_table_is_computed_from_the_records(records):
     largest = rows['largest goal / largest true goal, every cell']
     assert largest['met'] and largest['measured'] == max(r.get('goal_ratio', 0)
                                                          for r in records)
+
+
+def test_targets_table_prints_each_measurement_in_its_wants_unit():
+    rows = [{'target': 'gap, >= 20 demonstrations (worst seed)', 'want': '<= 10%',
+             'measured': 1.431, 'met': False, 'note': 'oracle floor worst 26.4%'},
+            {'target': 'largest goal / largest true goal', 'want': '<= 100',
+             'measured': 5.7e9, 'met': False, 'note': ''},
+            {'target': 'finite', 'want': 'finite', 'measured': True, 'met': True,
+             'note': ''}]
+    lines = targets_table(rows).splitlines()[2:]
+    # "demonstrations" holds the letters "ratio": the unit comes from the want, not a name
+    assert '| <= 10% | 143.1% | **no** |' in lines[0]
+    assert '| <= 100 | 5.7e+09 | **no** |' in lines[1]
+    assert '| finite | True | yes |' in lines[2]
+
+
+def test_report_files_are_written_from_the_records(records, tmp_path):
+    table = write_report(tmp_path, QUICK_SPEC, records, 90.0, 'irl-msd evaluate --quick')
+    data = json.loads((tmp_path / 'results.json').read_text())
+    assert len(data['records']) == len(records) and data['wall_time_s'] == 90.0
+    text = (tmp_path / 'README.md').read_text()
+    assert '`irl-msd evaluate --quick` in 1.5 min' in text and table in text
+    gap = next(row for row in data['targets'] if row['target'].startswith('gap, '))
+    assert f"{100 * gap['measured']:.1f}%" in table
 
 
 def test_figure_is_written_when_an_error_is_infinite(records, tmp_path):

@@ -97,10 +97,10 @@ def targets_table(targets: list[dict]) -> str:
             shown = str(measured)
         elif measured is None:
             shown = '-'
-        elif 'ratio' in row['target'] or 'largest goal' in row['target']:
-            shown = f'{measured:.2f}'
-        else:
+        elif '%' in row['want']:           # the want's unit is the measured one's
             shown = _percent(measured)
+        else:
+            shown = f'{measured:.3g}'
         lines.append(f"| {row['target']} | {row['want']} | {shown} | "
                      f"{'yes' if row['met'] else '**no**'} | {row['note']} |")
     return '\n'.join(lines)
@@ -184,11 +184,24 @@ def evaluate(out, *, quick: bool = False, seeds: int | None = None, jobs: int | 
     if overrides:
         SolverConfig.from_mapping(overrides)
         spec = replace(spec, overrides=tuple(sorted(overrides.items())))
-    out = Path(out)
-    out.mkdir(parents=True, exist_ok=True)
     started = time.monotonic()
     records = run(spec, jobs=jobs, log=log)
     elapsed = time.monotonic() - started
+    command = 'irl-msd evaluate' + (' --quick' if quick else '') + ''.join(
+        f' --set {name}={value}' for name, value in spec.overrides) + f' --out {out}'
+    return write_report(out, spec, records, elapsed, command, log=log)
+
+
+def write_report(out, spec: SuiteSpec, records: list[dict], elapsed: float, command: str,
+                 *, log=None) -> str:
+    """
+    Write ``results.json``, ``suite.png`` and ``README.md`` of a suite run into ``out``.
+
+    :param elapsed: the run's wall time, seconds.  :param command: what produced it.
+    :return: the targets table (markdown).
+    """
+    out = Path(out)
+    out.mkdir(parents=True, exist_ok=True)
     summary = aggregate(records)
     targets = check_targets(records, spec.tasks)
     descriptions = {t.name: t.description for t in spec.tasks}
@@ -207,8 +220,6 @@ def evaluate(out, *, quick: bool = False, seeds: int | None = None, jobs: int | 
         figure = False
         if log is not None:
             log(f'evaluate: the figure could not be drawn ({error}); README and JSON written')
-    command = 'irl-msd evaluate' + (' --quick' if quick else '') + ''.join(
-        f' --set {name}={value}' for name, value in spec.overrides) + f' --out {out}'
     overridden = ''.join(f', {name} = {value}' for name, value in spec.overrides)
     text = [f'# Evaluation suite\n\nWritten by `{command}` in {elapsed / 60:.1f} min '
             f'({len(records)} solves, {spec.seeds} seeds per cell, Python '
