@@ -26,13 +26,15 @@ instead: the check that a rule chosen on the suite holds on tasks it was not cho
 
     python benchmarks/critical_step_misses.py --demos 20
     python benchmarks/critical_step_misses.py --demos 20 --generated 100 130
+    python benchmarks/critical_step_misses.py --demos 20 --generated 100 130 --longest 2
 """
 
 import argparse
 from collections import Counter
 
 from irl_msd_ros.core.expert import make_expert, sample_demonstrations
-from irl_msd_ros.core.extraction import critical_steps, CRITICAL_Z, spread_profile
+from irl_msd_ros.core.extraction import (
+    CRITICAL_RUN, critical_steps, CRITICAL_Z, spread_profile)
 from irl_msd_ros.core.inference import targets_from_states
 from irl_msd_ros.core.options import SolverConfig
 from irl_msd_ros.evaluation.suite import demonstration_seed
@@ -49,6 +51,9 @@ def main(argv=None) -> int:
     parser.add_argument('--demos', type=int, default=20)
     parser.add_argument('--seeds', type=int, default=10)
     parser.add_argument('--z', type=float, nargs='*', default=[2.0, CRITICAL_Z, 3.0, 3.5])
+    parser.add_argument('--longest', type=int, default=CRITICAL_RUN,
+                        help='longest flat run of adjacent steps (default %(default)s; the '
+                        'rule before c645b1d: 2, with z = 3)')
     parser.add_argument('--generated', type=int, nargs=2, metavar=('FIRST', 'STOP'),
                         help='generated tasks of seeds FIRST..STOP-1 instead of the suite')
     args = parser.parse_args(argv)
@@ -59,7 +64,8 @@ def main(argv=None) -> int:
     for suite_task in tasks:
         expert = make_expert(suite_task.task)
         exact = set(critical_steps(spread_profile(expert.marginals.cov,
-                                                  suite_task.task.projection)))
+                                                  suite_task.task.projection),
+                                   longest=args.longest))
         truth = {via.step for via in suite_task.task.via_points}
         exact_hits += len(exact & truth)
         exact_found += len(exact)
@@ -76,7 +82,7 @@ def main(argv=None) -> int:
         hits = detections = 0
         for suite_task, profile in profiles:
             vias = {via.step: via for via in suite_task.task.via_points}
-            found = set(critical_steps(profile, z=z))
+            found = set(critical_steps(profile, z=z, longest=args.longest))
             hits += len(found & set(vias))
             detections += len(found)
             strongest = max(weight_of(v) for v in vias.values())
@@ -105,6 +111,9 @@ def main(argv=None) -> int:
                           f'{missed[key]} / {total[key]}')
             print('  false detections by offset from the nearest via point:',
                   dict(sorted(wrong.items(), key=str)))
+    print(f'exact statistics, z = {CRITICAL_Z:g}, runs up to {args.longest}: precision '
+          f'{exact_hits / max(exact_found, 1):.3f}, recall {exact_hits / exact_total:.3f} '
+          f'({exact_total} via points on {len(tasks)} tasks)')
     return 0
 
 
