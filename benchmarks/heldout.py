@@ -12,7 +12,7 @@
 # See the License for the specific language governing permissions and
 # limitations under the License.
 """
-The defaults on generated tasks the suite does not hold: were they chosen on the suite only?
+The defaults on generated tasks the suite does not hold, which they were not chosen on.
 
 Every default (``SolverConfig``, the critical-step rule) was chosen on the evaluation
 suite's 14 tasks.  This runs the suite's own generator on other seeds (default
@@ -33,7 +33,7 @@ import time
 
 from irl_msd_ros.evaluation.report import summary_table, targets_table, task_table
 from irl_msd_ros.evaluation.suite import aggregate, check_targets, run, SuiteSpec
-from irl_msd_ros.evaluation.tasks import generated_task, GENERATED_SEEDS
+from irl_msd_ros.evaluation.tasks import GENERATED_SEEDS, generated_task
 
 OUT = Path(__file__).resolve().parent / 'results_heldout.json'
 

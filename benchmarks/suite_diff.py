@@ -41,7 +41,7 @@ def _key(record: dict) -> tuple:
 
 
 def relative_difference(a, b) -> float:
-    """``|a - b| / max(|a|, |b|)``; 0 for equal values (infinities and NaNs included)."""
+    """Return ``|a - b| / max(|a|, |b|)``: 0 for equal values (infinities and NaNs too)."""
     if a == b or (isinstance(a, float) and isinstance(b, float) and math.isnan(a) and
                   math.isnan(b)):
         return 0.0
@@ -53,8 +53,13 @@ def relative_difference(a, b) -> float:
 
 
 def compare(before: list[dict], after: list[dict], threshold: float) -> dict:
-    """Per (method, field): records compared, records differing by more than ``threshold``
-    (relative), the largest difference and one example key."""
+    """
+    Compare the paired records, per (method, field).
+
+    :return: ``fields``: per ``(method, field)`` the records compared, those differing by
+        more than ``threshold`` (relative), the largest difference and one example;
+        ``unpaired``: the keys only one run has.
+    """
     old = {_key(r): r for r in before}
     table = defaultdict(lambda: {'compared': 0, 'differing': 0, 'largest': 0.0,
                                  'example': None})
