@@ -39,7 +39,7 @@ import time
 
 from irl_msd_ros.core.expert import make_expert, sample_demonstrations
 from irl_msd_ros.core.inference import solve, summarize, targets_from_states
-from irl_msd_ros.core.options import BY_NAME, PARAMETERS, SolverConfig
+from irl_msd_ros.core.options import BY_NAME, MATCHINGS, METHODS, PARAMETERS, SolverConfig
 from irl_msd_ros.core.results import relative_gap
 from irl_msd_ros.core.task import resolve_task
 import numpy as np
@@ -167,6 +167,13 @@ def build_parser() -> argparse.ArgumentParser:
                           help='seeded demonstration sets per cell (default 10; 2 quick)')
     evaluate.add_argument('--jobs', type=_count, default=0,
                           help='worker processes (default: one per core)')
+    evaluate.add_argument('--methods', nargs='+', choices=METHODS, default=None,
+                          metavar='METHOD', help='only these methods (default: all of '
+                          f'{", ".join(METHODS)}; a part of the suite, for a change that '
+                          'touches only them)')
+    evaluate.add_argument('--matchings', nargs='+', choices=MATCHINGS, default=None,
+                          metavar='MATCHING', help='only these matchings (default: all of '
+                          f'{", ".join(MATCHINGS)})')
     evaluate.add_argument('--set', action='append', default=[], metavar='NAME=VALUE',
                           dest='overrides', help='a solver option for every solve (an '
                           'experiment against the defaults; repeatable), e.g. '
@@ -504,7 +511,8 @@ def command_evaluate(args) -> int:
     log = (lambda message: print(message, file=sys.stderr, flush=True))
     overrides = parse_overrides(args.overrides)
     summary = report.evaluate(args.out, quick=args.quick, seeds=args.seeds,
-                              jobs=args.jobs or None, overrides=overrides, log=log)
+                              jobs=args.jobs or None, overrides=overrides, log=log,
+                              methods=args.methods, matchings=args.matchings)
     print(summary)
     return 0
 

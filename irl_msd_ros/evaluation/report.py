@@ -169,18 +169,23 @@ def plot(by_count: list[dict], path: Path) -> bool:
 
 
 def evaluate(out, *, quick: bool = False, seeds: int | None = None, jobs: int | None = None,
-             overrides: dict | None = None, log=None) -> str:
+             overrides: dict | None = None, log=None, methods=None, matchings=None) -> str:
     """
     Run the suite (or its quick subset) and write the three files into ``out``.
 
     :param overrides: solver options applied to every solve (an experiment against the
         defaults); validated before anything runs.
+    :param methods: only these methods (default: the spec's); :param matchings: likewise.
     :return: the targets table (markdown).
     :raises ValueError: on an unknown or invalid override.
     """
     spec = QUICK_SPEC if quick else SuiteSpec()
     if seeds:
         spec = replace(spec, seeds=seeds)
+    if methods:
+        spec = replace(spec, methods=tuple(m for m in spec.methods if m in methods))
+    if matchings:
+        spec = replace(spec, matchings=tuple(m for m in spec.matchings if m in matchings))
     if overrides:
         SolverConfig.from_mapping(overrides)
         spec = replace(spec, overrides=tuple(sorted(overrides.items())))
@@ -188,7 +193,12 @@ def evaluate(out, *, quick: bool = False, seeds: int | None = None, jobs: int | 
     records = run(spec, jobs=jobs, log=log)
     elapsed = time.monotonic() - started
     command = 'irl-msd evaluate' + (' --quick' if quick else '') + ''.join(
-        f' --set {name}={value}' for name, value in spec.overrides) + f' --out {out}'
+        f' --set {name}={value}' for name, value in spec.overrides)
+    if methods:
+        command += ' --methods ' + ' '.join(spec.methods)
+    if matchings:
+        command += ' --matchings ' + ' '.join(spec.matchings)
+    command += f' --out {out}'
     return write_report(out, spec, records, elapsed, command, log=log)
 
 
@@ -226,12 +236,16 @@ def write_report(out, spec: SuiteSpec, records: list[dict], elapsed: float, comm
             f'{platform.python_version()}).  Every solve uses the default options except '
             f'the method and the matching{overridden}; MaxCausalEnt-IRL runs '
             f'{spec.maxent_iterations} iterations and MSD-ACL {spec.acl_iterations}.  '
+            f'Methods: {", ".join(spec.methods)}; matchings: {", ".join(spec.matchings)}.  '
             'N = known: the exact expert statistics.\n',
             '## Targets\n', targets_table(targets), '',
             '## By number of demonstrations\n', summary_table(summary['by_count']), '']
+    # per task: the default method and matching, if this run has them
+    method = 'msd-reg' if 'msd-reg' in spec.methods else spec.methods[0]
+    matching = 'task' if 'task' in spec.matchings else spec.matchings[0]
     for count in sorted({c['count'] for c in summary['cells'] if c['count'] > 0}):
-        text += [f'## Per task: msd-reg, task matching, N = {count}\n',
-                 task_table(summary['cells'], descriptions, 'msd-reg', 'task', count), '']
+        text += [f'## Per task: {method}, {matching} matching, N = {count}\n',
+                 task_table(summary['cells'], descriptions, method, matching, count), '']
     if figure:
         text.append('![gap and goal error against N](suite.png)\n')
     (out / 'README.md').write_text('\n'.join(text) + '\n')
