@@ -122,12 +122,26 @@ def test_other_methods(capsys, method):
     (['evaluate', '--quick', '--set', 'tolerance=-1'], 'tolerance'),
     (['evaluate', '--quick', '--set', 'tolerance'], 'NAME=VALUE'),
     (['evaluate', '--quick', '--set', 'exact_mean=maybe'], 'exact_mean'),
+    (['evaluate', '--quick', '--methods', 'msd-magic'], 'invalid choice'),
 ])
 def test_user_errors_exit_2(capsys, argv, message):
     status, _, err = run(capsys, *argv)
     assert status == 2
     assert message in err
     assert 'Traceback' not in err
+
+
+def test_evaluate_a_part_of_the_suite(capsys, tmp_path):
+    status, out, err = run(capsys, 'evaluate', '--quick', '--methods', 'msd-reg',
+                           '--matchings', 'task', '--jobs', '1', '--out', str(tmp_path))
+    assert status == 0, err
+    records = json.loads((tmp_path / 'results.json').read_text())['records']
+    assert records and {(r['method'], r['matching']) for r in records} == {
+        ('msd-reg', 'task')}
+    text = (tmp_path / 'README.md').read_text()
+    assert '--methods msd-reg --matchings task' in text
+    assert 'Methods: msd-reg; matchings: task.' in text
+    assert '| critical steps, 20 demonstrations: recall |' in out
 
 
 def test_cli_flags_are_the_options():
