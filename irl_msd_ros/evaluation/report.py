@@ -27,6 +27,7 @@ import time
 
 from irl_msd_ros.core.options import SolverConfig
 from irl_msd_ros.evaluation.suite import aggregate, check_targets, run, SuiteSpec
+from irl_msd_ros.evaluation.suite import format_percent as _percent
 from irl_msd_ros.evaluation.tasks import arm7_task, builtin_task, generated_task
 import numpy as np
 
@@ -36,12 +37,6 @@ QUICK_SPEC = SuiteSpec(
     methods=('msd-reg', 'maxcausalent'), matchings=('task', 'positions'), seeds=2,
     maxent_iterations=300)
 """The subset ``make test`` runs (``test/test_evaluation.py`` asserts its targets)."""
-
-
-def _percent(value, digits: int = 1) -> str:
-    if value is None or not np.isfinite(value):
-        return '-' if value is None else ('inf' if value > 0 else 'n/a')
-    return f'{100 * value:.{digits}f}%'
 
 
 def _ratio(value) -> str:

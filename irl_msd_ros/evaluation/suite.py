@@ -212,8 +212,11 @@ def aggregate(records: list[dict]) -> dict:
     }
 
 
-def _percent(value) -> str:
-    return '-' if value is None else f'{100 * value:.1f}%'
+def format_percent(value, digits: int = 1) -> str:
+    """Return a fraction as a percentage: ``'-'`` for None, ``inf``/``n/a`` if not finite."""
+    if value is None or not np.isfinite(value):
+        return '-' if value is None else ('inf' if value > 0 else 'n/a')
+    return f'{100 * value:.{digits}f}%'
 
 
 def _select(records, **conditions):
@@ -239,27 +242,27 @@ def check_targets(records: list[dict], tasks: tuple[SuiteTask, ...]) -> list[dic
             worst_goal = summary['goal_error_worst']
             target(f'gap, >= 20 demonstrations, {label} (worst seed)', '<= 10%',
                    summary['gap_worst'], summary['gap_worst'] <= 0.10,
-                   f"oracle floor worst {_percent(summary['oracle_gap_worst'])}")
+                   f"oracle floor worst {format_percent(summary['oracle_gap_worst'])}")
             target(f'goal error, >= 20 demonstrations, {label} (worst)', '<= 5%',
                    worst_goal, worst_goal is not None and worst_goal <= 0.05,
                    f"demonstrated mean's own error worst "
-                   f"{_percent(summary['mean_error_worst'])}")
+                   f"{format_percent(summary['mean_error_worst'])}")
         arm = _select(reg, task='arm7', count=30)
         if arm:
             summary = summarize_records(arm)
             target(f'arm7, 30 demonstrations, {label}: gap (worst seed)', '<= 7%',
                    summary['gap_worst'], summary['gap_worst'] <= 0.07,
-                   f"oracle floor worst {_percent(summary['oracle_gap_worst'])}")
+                   f"oracle floor worst {format_percent(summary['oracle_gap_worst'])}")
             target(f'arm7, 30 demonstrations, {label}: goal error (worst)', '<= 2%',
                    summary['goal_error_worst'], (summary['goal_error_worst'] or 0) <= 0.02,
                    f"demonstrated mean's own error worst "
-                   f"{_percent(summary['mean_error_worst'])}")
+                   f"{format_percent(summary['mean_error_worst'])}")
         few = _select(reg, count=FEW, task=lambda name: joints.get(name, 99) <= FEW_JOINTS)
         if few:
             summary = summarize_records(few)
             target(f'stretch: 7 demonstrations, <= 4 joints, {label}: gap (worst seed)',
                    '<= 20%', summary['gap_worst'], summary['gap_worst'] <= 0.20,
-                   f"oracle floor worst {_percent(summary['oracle_gap_worst'])}")
+                   f"oracle floor worst {format_percent(summary['oracle_gap_worst'])}")
     reg = _select(records, method='msd-reg', matching='task')
     twenty = _select(reg, count=20)
     if twenty:
@@ -280,5 +283,5 @@ def check_targets(records: list[dict], tasks: tuple[SuiteTask, ...]) -> list[dic
     if maxent:
         summary = summarize_records(maxent)
         target('maxcausalent, 20 demonstrations: finite', 'finite', summary['finite'],
-               summary['finite'], f"gap mean {_percent(summary['gap_mean'])}")
+               summary['finite'], f"gap mean {format_percent(summary['gap_mean'])}")
     return rows
