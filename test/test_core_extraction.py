@@ -71,19 +71,31 @@ def test_extract_goals_in_task_space_and_unreachable_steps():
                                np.diag([3.0, 5.0]), atol=1e-12)
 
 
+def _rewards_on_the_predicted_position(rng, T: int, joints: int, *, dt: float = 0.1,
+                                       scaled: bool = False):
+    """
+    Return ``S`` ``(T, 2N, 2N)``, ``l`` and ``c`` of ``-scale (c'(x + dt v) - b)^2`` per step.
+
+    ``c`` is a random direction; nothing of such a reward is left once ``v`` is free.
+    """
+    S = np.zeros((T, 2 * joints, 2 * joints))
+    lin = np.zeros((T, 2 * joints))
+    directions = []
+    for t in range(T):
+        c = rng.standard_normal(joints)
+        u = np.concatenate([c, dt * c])
+        scale = 10.0 ** rng.uniform(-3, 3) if scaled else 1.0
+        S[t] = scale * np.outer(u, u)
+        lin[t] = 2.0 * scale * rng.uniform(1, 20) * u
+        directions.append(c)
+    return S, lin, directions
+
+
 def test_a_weight_that_cancels_in_the_schur_complement_has_no_goal():
     """A reward on ``x + dt v`` only has ``W = 0``: its rounding must not become goals."""
     rng = np.random.default_rng(3)
-    T, joints, dt = 6, 2, 0.1
-    S = np.zeros((T, 4, 4))
-    lin = np.zeros((T, 4))
-    for t in range(T):
-        # -(c'(x + dt v) - b)^2 for a random direction c: nothing is left once v is free
-        c = rng.standard_normal(joints)
-        u = np.concatenate([c, dt * c])
-        scale = 10.0 ** rng.uniform(-3, 3)
-        S[t] = scale * np.outer(u, u)
-        lin[t] = 2.0 * scale * rng.uniform(1, 20) * u
+    T, joints = 6, 2
+    S, lin, _ = _rewards_on_the_predicted_position(rng, T, joints, scaled=True)
     W, _ = position_terms(S, lin, joints)
     assert 0 < np.abs(W).max() < 1e-12 * np.abs(S).max()     # rounding, not zero
     mean = rng.standard_normal((T, joints))
@@ -109,18 +121,12 @@ def test_rounding_of_an_ill_conditioned_velocity_solve_has_no_goal():
     """Cancellation through ``cond(S_vv) = 1e9``: rounding exceeds ``1e-9 |S_t|`` there."""
     rng = np.random.default_rng(7)
     T, joints, dt = 8, 2, 0.1
-    S = np.zeros((T, 4, 4))
-    lin = np.zeros((T, 4))
-    for t in range(T):
-        # all position weight on c'(x + dt v), so W = 0 exactly; a sliver of velocity
-        # weight across c makes S_vv invertible with cond(S_vv) = 1e9 (as MSD-ACL with
-        # full matching learns on the suite)
-        c = rng.standard_normal(joints)
+    S, lin, directions = _rewards_on_the_predicted_position(rng, T, joints, dt=dt)
+    for t, c in enumerate(directions):
+        # W = 0 exactly; a sliver of velocity weight across c makes S_vv invertible with
+        # cond(S_vv) = 1e9 (as MSD-ACL with full matching learns on the suite)
         across = np.array([-c[1], c[0]]) / np.linalg.norm(c)
-        u = np.concatenate([c, dt * c])
-        S[t] = np.outer(u, u)
         S[t, 2:, 2:] += 1e-9 * dt ** 2 * (c @ c) * np.outer(across, across)
-        lin[t] = 2.0 * rng.uniform(1, 20) * u
     mean = np.zeros((T, joints))
     W, w = position_terms(S, lin, joints)
     largest = np.linalg.eigvalsh(W).max(axis=1)
