@@ -30,11 +30,11 @@ import json
 from pathlib import Path
 import sys
 
-from irl_msd_ros.evaluation.suite import run_job, SuiteSpec
+from irl_msd_ros.evaluation.suite import record_key, run_job, SuiteSpec
 
 
 def resolve(key: tuple) -> dict:
-    """Re-run one solve ``(task, count, seed, method, matching)`` of the suite."""
+    """Re-run one solve of the suite, given its ``record_key``."""
     name, count, seed, method, matching = key
     base = SuiteSpec()
     spec = SuiteSpec(tasks=tuple(t for t in base.tasks if t.name == name),
@@ -51,7 +51,7 @@ def main(argv=None) -> int:
     args = parser.parse_args(argv)
     records = json.loads(args.results.read_text())['records']
     large = [r for r in records if (r.get('goal_ratio') or 0.0) > args.bound]
-    keys = [(r['task'], r['count'], r['seed'], r['method'], r['matching']) for r in large]
+    keys = [record_key(r) for r in large]
     with ProcessPoolExecutor(max_workers=args.jobs or None) as pool:
         fresh = list(pool.map(resolve, keys))
     print(f'{len(large)} of {len(records)} solves had a goal above {args.bound:g}x the '

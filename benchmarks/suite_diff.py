@@ -33,11 +33,9 @@ import math
 from pathlib import Path
 import sys
 
-IGNORED = {'task', 'count', 'seed', 'method', 'matching', 'wall_time'}
+from irl_msd_ros.evaluation.suite import RECORD_KEY, record_key
 
-
-def _key(record: dict) -> tuple:
-    return tuple(record[name] for name in ('task', 'count', 'seed', 'method', 'matching'))
+IGNORED = set(RECORD_KEY) | {'wall_time'}
 
 
 def relative_difference(a, b) -> float:
@@ -60,12 +58,12 @@ def compare(before: list[dict], after: list[dict], threshold: float) -> dict:
         more than ``threshold`` (relative), the largest difference and one example;
         ``unpaired``: the keys only one run has.
     """
-    old = {_key(r): r for r in before}
+    old = {record_key(r): r for r in before}
     table = defaultdict(lambda: {'compared': 0, 'differing': 0, 'largest': 0.0,
                                  'example': None})
-    unpaired = sorted(old.keys() ^ {_key(r) for r in after})
+    unpaired = sorted(old.keys() ^ {record_key(r) for r in after})
     for record in after:
-        stored = old.get(_key(record))
+        stored = old.get(record_key(record))
         if stored is None:
             continue
         for field in sorted((set(record) | set(stored)) - IGNORED):
@@ -75,7 +73,8 @@ def compare(before: list[dict], after: list[dict], threshold: float) -> dict:
             if difference > threshold:
                 entry['differing'] += 1
                 if difference >= entry['largest']:
-                    entry['example'] = (_key(record), stored.get(field), record.get(field))
+                    entry['example'] = (record_key(record), stored.get(field),
+                                        record.get(field))
             entry['largest'] = max(entry['largest'], difference)
     return {'fields': dict(table), 'unpaired': unpaired}
 

@@ -40,7 +40,7 @@ from pathlib import Path
 import sys
 import time
 
-from irl_msd_ros.evaluation.suite import run_job, SuiteSpec
+from irl_msd_ros.evaluation.suite import record_key, run_job, SuiteSpec
 
 IGNORED = {'wall_time'}
 """Fields that differ between runs of the same code."""
@@ -57,11 +57,6 @@ def differences(stored: dict, fresh: dict) -> list[str]:
     keys = (set(stored) | set(fresh)) - IGNORED
     return [f'{key}: {stored.get(key)!r} -> {fresh.get(key)!r}' for key in sorted(keys)
             if not _same(stored.get(key), fresh.get(key))]
-
-
-def _key(record: dict) -> tuple:
-    return (record['task'], record['count'], record['seed'], record['method'],
-            record['matching'])
 
 
 def _normalised(record: dict) -> dict:
@@ -102,13 +97,13 @@ def main(argv=None) -> int:
     if (before['every'], before['offset']) != (args.every, args.offset):
         parser.error(f'{args.against} has --every {before["every"]} --offset '
                      f'{before["offset"]}; run with the same')
-    stored = {_key(record): record for record in before['records']}
+    stored = {record_key(record): record for record in before['records']}
     differing = []
     for record in records:
-        old = stored.pop(_key(record), None)
+        old = stored.pop(record_key(record), None)
         found = ['not in the earlier run'] if old is None else differences(old, record)
         if found:
-            differing.append((_key(record), found))
+            differing.append((record_key(record), found))
     differing += [(key, ['only in the earlier run']) for key in stored]
     print(f'{described}, against {args.against}: {len(differing)} records differ')
     for key, found in differing[:20]:

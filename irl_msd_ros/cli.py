@@ -510,9 +510,14 @@ def command_evaluate(args) -> int:
     from irl_msd_ros.evaluation import report
     log = (lambda message: print(message, file=sys.stderr, flush=True))
     overrides = parse_overrides(args.overrides)
-    summary = report.evaluate(args.out, quick=args.quick, seeds=args.seeds,
-                              jobs=args.jobs or None, overrides=overrides, log=log,
-                              methods=args.methods, matchings=args.matchings)
+    try:
+        # evaluate validates its arguments before it runs anything (a failed solve is a
+        # record, not an exception)
+        summary = report.evaluate(args.out, quick=args.quick, seeds=args.seeds,
+                                  jobs=args.jobs or None, overrides=overrides, log=log,
+                                  methods=args.methods, matchings=args.matchings)
+    except ValueError as error:
+        raise UserError(str(error)) from None
     print(summary)
     return 0
 

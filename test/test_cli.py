@@ -123,6 +123,7 @@ def test_other_methods(capsys, method):
     (['evaluate', '--quick', '--set', 'tolerance'], 'NAME=VALUE'),
     (['evaluate', '--quick', '--set', 'exact_mean=maybe'], 'exact_mean'),
     (['evaluate', '--quick', '--methods', 'msd-magic'], 'invalid choice'),
+    (['evaluate', '--quick', '--methods', 'msd-acl'], 'methods: msd-acl not in'),
 ])
 def test_user_errors_exit_2(capsys, argv, message):
     status, _, err = run(capsys, *argv)

@@ -172,23 +172,27 @@ def evaluate(out, *, quick: bool = False, seeds: int | None = None, jobs: int | 
         defaults); validated before anything runs.
     :param methods: only these methods (default: the spec's); :param matchings: likewise.
     :return: the targets table (markdown).
-    :raises ValueError: on an unknown or invalid override.
+    :raises ValueError: on an unknown or invalid override, method or matching.
     """
     spec = QUICK_SPEC if quick else SuiteSpec()
     if seeds:
         spec = replace(spec, seeds=seeds)
-    if methods:
-        spec = replace(spec, methods=tuple(m for m in spec.methods if m in methods))
-    if matchings:
-        spec = replace(spec, matchings=tuple(m for m in spec.matchings if m in matchings))
+    for name, chosen in (('methods', methods), ('matchings', matchings)):
+        if chosen:
+            known = getattr(spec, name)
+            unknown = sorted(set(chosen) - set(known))
+            if unknown:
+                raise ValueError(f'{name}: {", ".join(unknown)} not in {", ".join(known)}')
+            spec = replace(spec, **{name: tuple(m for m in known if m in chosen)})
     if overrides:
         SolverConfig.from_mapping(overrides)
         spec = replace(spec, overrides=tuple(sorted(overrides.items())))
     started = time.monotonic()
     records = run(spec, jobs=jobs, log=log)
     elapsed = time.monotonic() - started
-    command = 'irl-msd evaluate' + (' --quick' if quick else '') + ''.join(
-        f' --set {name}={value}' for name, value in spec.overrides)
+    command = 'irl-msd evaluate' + (' --quick' if quick else '') + \
+        (f' --seeds {seeds}' if seeds else '') + ''.join(
+            f' --set {name}={value}' for name, value in spec.overrides)
     if methods:
         command += ' --methods ' + ' '.join(spec.methods)
     if matchings:

@@ -94,6 +94,15 @@ class SuiteSpec:
         return SolverConfig.from_mapping(values)
 
 
+RECORD_KEY = ('task', 'count', 'seed', 'method', 'matching')
+"""The fields that identify a solve of the suite (one record per key)."""
+
+
+def record_key(record: dict) -> tuple:
+    """Return the record's ``RECORD_KEY`` values: which solve it is."""
+    return tuple(record[name] for name in RECORD_KEY)
+
+
 def demonstration_seed(task_name: str, seed: int) -> int:
     """Return the sampling seed of seed ``seed`` on a task (stable across processes)."""
     return zlib.crc32(f'{task_name}/{seed}'.encode())
