@@ -19,7 +19,8 @@ demonstrations, so this needs no solve: for every suite task and seed it draws t
 suite's demonstrations, applies the rule, and prints per via point its relative weight,
 its neighbours and how often it was missed, then the false detections and the
 precision and recall for each ``z``, and the rule's recall on the exact expert statistics
-(what no amount of demonstrations improves).  About half a minute.
+(what no amount of demonstrations improves).  33 s for the suite's tasks, 51 s for
+``--generated 100 130`` (while a test run shared the machine).
 
 ``--generated 100 130`` runs generated tasks the suite does not hold (seeds 100-129)
 instead: the check that a rule chosen on the suite holds on tasks it was not chosen on.

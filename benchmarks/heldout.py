@@ -20,7 +20,8 @@ suite's 14 tasks.  This runs the suite's own generator on other seeds (default
 demonstration counts (7 on tasks with up to 4 joints; 20 and 50; and the exact
 statistics), and prints the issue's targets, the per-count table and the per-task table
 at 20 demonstrations in the suite's format, so that the two can be read side by side.
-Writes ``benchmarks/results_heldout.json``.  About 5 minutes on 2 cores.
+Writes ``benchmarks/results_heldout.json``.  0.9 min for the defaults with ``--jobs 1``,
+beside a running suite.
 
     python benchmarks/heldout.py
     python benchmarks/heldout.py --first 200 --stop 230 --seeds 3

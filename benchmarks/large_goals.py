@@ -19,7 +19,8 @@ every solve of ``results.json`` whose largest goal was more than ``--bound`` tim
 largest true goal (``goal_ratio``) is run again exactly as the suite ran it (its task,
 demonstration set, method and matching) and scored again.  Prints the old and new ratio
 per solve and the largest new one.  A floor only ever drops directions, so the solves
-below the bound before are not re-run.  About 4 minutes for the 49 of the c1f99b9 run.
+below the bound before are not re-run.  The 49 of the c1f99b9 run took 7 min with
+``--jobs 1``, beside another run.
 
     python benchmarks/large_goals.py docs/evaluation/results.json
 """
