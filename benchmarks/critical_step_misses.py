@@ -60,17 +60,11 @@ def main(argv=None) -> int:
     args = parser.parse_args(argv)
     tasks = [generated_task(seed) for seed in range(*args.generated)] if args.generated \
         else suite_tasks()
-    profiles = []
-    exact_hits = exact_found = exact_total = 0
+    profiles, exact_profiles = [], []
     for suite_task in tasks:
         expert = make_expert(suite_task.task)
-        exact = set(critical_steps(spread_profile(expert.marginals.cov,
-                                                  suite_task.task.projection),
-                                   longest=args.longest))
-        truth = {via.step for via in suite_task.task.via_points}
-        exact_hits += len(exact & truth)
-        exact_found += len(exact)
-        exact_total += len(truth)
+        exact_profiles.append((suite_task, spread_profile(expert.marginals.cov,
+                                                          suite_task.task.projection)))
         for seed in range(args.seeds):
             states = sample_demonstrations(
                 expert, max(args.demos, 50), demonstration_seed(suite_task.name, seed)
@@ -100,8 +94,16 @@ def main(argv=None) -> int:
         builtin_recall = (f', built-in task recall '
                           f'{1 - sum(m for m, _ in builtin) / sum(n for _, n in builtin):.2f}'
                           if builtin else '')
+        exact_hits = exact_found = exact_total = 0
+        for suite_task, profile in exact_profiles:
+            found = set(critical_steps(profile, z=z, longest=args.longest))
+            truth = {via.step for via in suite_task.task.via_points}
+            exact_hits += len(found & truth)
+            exact_found += len(found)
+            exact_total += len(truth)
         print(f'z = {z:g}, N = {args.demos}: precision {hits / max(detections, 1):.3f}, '
-              f'recall {hits / via_count:.3f}{builtin_recall}')
+              f'recall {hits / via_count:.3f}{builtin_recall}; exact statistics: precision '
+              f'{exact_hits / max(exact_found, 1):.3f}, recall {exact_hits / exact_total:.3f}')
         if z == CRITICAL_Z:
             print('  missed via points (task, step, weight / strongest, other via points '
                   'within 2 steps): missed / seeds')
@@ -112,9 +114,6 @@ def main(argv=None) -> int:
                           f'{missed[key]} / {total[key]}')
             print('  false detections by offset from the nearest via point:',
                   dict(sorted(wrong.items(), key=str)))
-    print(f'exact statistics, z = {CRITICAL_Z:g}, runs up to {args.longest}: precision '
-          f'{exact_hits / max(exact_found, 1):.3f}, recall {exact_hits / exact_total:.3f} '
-          f'({exact_total} via points on {len(tasks)} tasks)')
     return 0
 
 
