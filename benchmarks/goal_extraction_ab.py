@@ -29,9 +29,9 @@ stay at ``v_bar``; only the others are maximised out:
 
 (``tau = 0`` gives the product's ``W`` and ``g`` exactly).  Every selected solve of the
 suite is run once, exactly as the suite runs it, and scored with both extractions.
-Prints, per method, how many solves keep their scores, how many via-point goal errors
-get better or worse (by more than a point), how many are finite and within 5%, and the
-largest goal over the largest true goal.
+Prints, per method, how many solves keep their via-point goal error (to 0.1 point),
+how many get better or worse (by more than a point), how many are finite and within 5%,
+and the largest goal over the largest true goal.
 
 Not adopted (README, "What the numbers say"): a velocity direction is judged weak
 against the strongest velocity weight anywhere, but the position weight it uncovers is
@@ -140,14 +140,16 @@ def tally(rows: list[dict], method: str) -> str:
     before = np.array([r['goal_error'][0] for r in mine], dtype=float)
     after = np.array([r['goal_error'][1] for r in mine], dtype=float)
     ratio = np.array([r['goal_ratio'] for r in mine], dtype=float)
-    same = np.sum((before == after) | (np.isnan(before) & np.isnan(after)))
+    same = np.sum((np.abs(after - before) <= 1e-3) | (before == after) |
+                  (np.isnan(before) & np.isnan(after)))
     better = np.sum(after < before - 0.01)
     worse = np.sum(after > before + 0.01)
 
     def count(values, test):
         return int(np.sum(test(values[np.isfinite(values)])))
 
-    return (f'{method}: {len(mine)} solves; via-point goal error unchanged {same}, better '
+    return (f'{method}: {len(mine)} solves; via-point goal error unchanged (0.1 point) '
+            f'{same}, better '
             f'{better}, worse {worse}; finite {count(before, lambda v: v >= 0)} -> '
             f'{count(after, lambda v: v >= 0)}, within 5% {count(before, lambda v: v <= 0.05)}'
             f' -> {count(after, lambda v: v <= 0.05)}; largest goal '
