@@ -23,8 +23,9 @@ the suite's seeded sets) for each ``alpha`` at a fixed action cost ``H = alpha /
 sigma0^2)``, as ``policy_noise_bias.py`` does, builds ``dF/dS`` at the solution by
 forward differences on the symmetric entries of ``S_2..S_T`` (one evaluation per
 entry), and prints its most negative and its largest real eigenvalue, that damping
-limit and the iterations the default rule (Anderson) needed.  A few seconds for the
-built-in task; gen-10 (T = 114, 678 entries) about 30 s per ``alpha``.
+limit and the iterations the default rule (Anderson) needed.  Measured: 4 s for the
+built-in task and three values of ``alpha``; 11 s for gen-10 with 20 demonstrations and
+positions matching (678 entries).
 
     python benchmarks/map_spectrum.py --task gen-10 --demos 20 --seed 2 --alpha 1 0.1
 """
