@@ -27,8 +27,9 @@ stay at ``v_bar``; only the others are maximised out:
     W = S_xx - S_xv (S_vv)^+_tau S_vx,    w~ = l~_x - S_xv (S_vv)^+_tau l~_v,
     l~ = l - 2 S s_bar,                   g = x_bar + (2 W)^+_tau w~
 
-(``tau = 0`` gives the product's ``W`` and ``g`` exactly).  Every selected solve of the
-suite is run once, exactly as the suite runs it, and scored with both extractions.
+(where no velocity direction is below ``tau`` this is the product's ``W`` and ``g`` up to
+rounding; tested).  Every selected solve of the suite is run once, exactly as the suite
+runs it, and scored with both extractions.
 Prints, per method, how many solves keep their via-point goal error (to 0.1 point),
 how many get better or worse (by more than a point), how many are finite and within 5%,
 and the largest goal over the largest true goal.
