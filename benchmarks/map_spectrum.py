@@ -51,7 +51,6 @@ RELATIVE_STEP = 1e-7
 class Spectrum:
     """The linearised map at a solve's last iterate."""
 
-    config: SolverConfig
     status: str
     iterations: int
     residual: float            # |F(S) - S| / |F(S)| at the point
@@ -120,20 +119,24 @@ def targets_of(suite_task, demos: int, seed: int, config: SolverConfig):
     return targets_from_states(states, config)
 
 
-def spectrum(suite_task, config: SolverConfig, demos: int = 0, seed: int = 0) -> Spectrum:
-    """Solve with ``config`` and linearise the map at the last iterate."""
-    task = suite_task.task
-    targets = targets_of(suite_task, demos, seed, config)
+def solved_problem(task, targets, config: SolverConfig):
+    """Solve; return the result, its MSD-REG problem and the last iterate ``theta``."""
     result = solve(task, targets, config)
     dynamics = task.dynamics()
     problem = make_problem(dynamics, task.initial_mean, task.initial_cov,
                            reachable_targets(targets, dynamics), config,
                            projection=task.projection)
-    theta = problem.initial_theta(result.warm_start)
+    return result, problem, problem.initial_theta(result.warm_start)
+
+
+def spectrum(suite_task, config: SolverConfig, demos: int = 0, seed: int = 0) -> Spectrum:
+    """Solve with ``config`` and linearise the map at the last iterate."""
+    targets = targets_of(suite_task, demos, seed, config)
+    result, problem, theta = solved_problem(suite_task.task, targets, config)
     residual = problem.residual(problem.evaluate(theta))
     jacobian, _ = linearised_map(problem, theta)
     values = np.linalg.eigvals(jacobian)
-    return Spectrum(config, result.status, result.iterations, residual,
+    return Spectrum(result.status, result.iterations, residual,
                     values[np.argsort(values.real)])
 
 

@@ -19,9 +19,7 @@ import sys
 sys.path.insert(0, str(Path(__file__).resolve().parents[1] / 'benchmarks'))
 from irl_msd_ros.core.expert import make_expert  # noqa: E402
 from irl_msd_ros.core.inference import solve  # noqa: E402
-from irl_msd_ros.core.irl_msd import make_problem  # noqa: E402
 from irl_msd_ros.core.options import SolverConfig  # noqa: E402
-from irl_msd_ros.core.targets import reachable_targets  # noqa: E402
 from irl_msd_ros.evaluation.tasks import suite_tasks  # noqa: E402
 import map_spectrum  # noqa: E402
 import numpy as np  # noqa: E402
@@ -41,14 +39,8 @@ def solved(builtin):
 
 
 def test_the_jacobian_predicts_the_map(builtin):
-    task = builtin.task
-    targets = make_expert(task).marginals
-    result = solve(task, targets, CONFIG)
-    dynamics = task.dynamics()
-    problem = make_problem(dynamics, task.initial_mean, task.initial_cov,
-                           reachable_targets(targets, dynamics), CONFIG,
-                           projection=task.projection)
-    theta = problem.initial_theta(result.warm_start)
+    targets = make_expert(builtin.task).marginals
+    _, problem, theta = map_spectrum.solved_problem(builtin.task, targets, CONFIG)
     jacobian, coords = map_spectrum.linearised_map(problem, theta)
     x = coords.vector(theta)
     image = coords.vector(problem.evaluate(theta).proposal)
