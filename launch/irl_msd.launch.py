@@ -58,9 +58,11 @@ def generate_launch_description():
         Node(package='irl_msd_ros', executable='demonstrator', name='demonstrator',
              parameters=[params, task],
              condition=IfCondition(EqualsSubstitution(config['bag'], ''))),
-        # a bag stores absolute names: play its /demonstrations into the namespace
+        # a bag stores absolute names: play its /demonstrations into the namespace; wait
+        # for the inference node, which may come up after a short bag has played
         Node(package='irl_msd_ros', executable='player', name='player',
-             parameters=[params, {'bag': config['bag'], 'topics': ['/demonstrations']}],
+             parameters=[params, {'bag': config['bag'], 'topics': ['/demonstrations'],
+                                  'wait_for_subscribers': True}],
              remappings=[('/demonstrations', 'demonstrations')],
              condition=IfCondition(NotEqualsSubstitution(config['bag'], ''))),
         Node(package='irl_msd_ros', executable='inference', name='inference',

@@ -23,11 +23,13 @@
       <param from="$(var params_file)"/>
       <param name="task_file" value="$(var task_file)"/>
     </node>
-    <!-- a bag stores absolute names: play its /demonstrations into the namespace -->
+    <!-- a bag stores absolute names: play its /demonstrations into the namespace; wait
+         for the inference node, which may come up after a short bag has played -->
     <node pkg="irl_msd_ros" exec="player" name="player" if="$(eval &quot;'$(var bag)' != ''&quot;)">
       <param from="$(var params_file)"/>
       <param name="bag" value="$(var bag)"/>
       <param name="topics" value="['/demonstrations']"/>
+      <param name="wait_for_subscribers" value="true"/>
       <remap from="/demonstrations" to="demonstrations"/>
     </node>
     <node pkg="irl_msd_ros" exec="inference" name="inference">

@@ -35,6 +35,8 @@ from irl_msd_ros.graph import InProcessGraph  # noqa: E402
 from irl_msd_ros.qos import latched  # noqa: E402
 from rclpy.parameter import Parameter  # noqa: E402
 
+from conftest import ROOT  # noqa: E402,I100
+
 TRUE_GOALS = {25: np.array([10.0, -5.0, 3.0]), 50: np.array([20.0, 5.0, -4.0])}
 # DDS domains 20-99 belong to this file (test_ros2_run.py uses 150-170)
 _domains = itertools.count(int(os.environ.get('ROS_DOMAIN_ID', '44')))
@@ -154,6 +156,20 @@ def test_record_then_replay_gives_the_same_reward(tmp_path):
         assert player.wait_done(30)
         update = fresh.wait_for_update(received=10)
         assert_same_reward(update.result, live_update.result)
+
+
+def test_player_waits_for_a_subscriber_that_starts_after_it():
+    """What the launch files rely on: a volatile subscriber added later still gets all."""
+    from irl_msd_ros.nodes.inference import InferenceNode
+    from irl_msd_ros.nodes.player import PlayerNode
+    bag = ROOT / 'bags' / 'demonstrations_7'
+    with new_graph() as replay:
+        player = replay.add(PlayerNode, bag=str(bag), rate=0.0, wait_for_subscribers=True)
+        # without a subscriber nothing is published, however long it waits
+        assert not player.wait_done(1.0) and player.published == 0
+        late = replay.add(InferenceNode, demonstrations_durability='volatile')
+        assert player.wait_done(30) and player.published == 7
+        assert late.wait_for_update(received=7).demonstrations == 7
 
 
 def test_reset_service_and_parameter_validation(graph):

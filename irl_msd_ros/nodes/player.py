@@ -17,6 +17,11 @@ Player node: republishes a bag's messages on their topics, types and recorded Qo
 ``rate`` scales the recorded timing (1.0 = real time, 0 = as fast as possible); with
 ``loop`` the bag starts over, otherwise the node reports ``done`` and ``main`` exits
 after ``linger`` seconds (so that late subscribers of transient_local topics are served).
+With ``wait_for_subscribers`` playback starts only once every played topic has at least
+one matched subscriber (``rosbag play --wait-for-subscribers`` of ROS 1): a launch file
+that starts the player beside its subscribers needs it, because a subscriber that is
+still starting when the player has finished and exited receives nothing, transient_local
+or not.
 Messages are published from a thread of the node that sleeps until each one is due (no
 polling timer).
 
@@ -50,6 +55,8 @@ PARAMETERS = (
     Parameter('loop', False, 'Start over at the end'),
     Parameter('linger', 1.0, 'Seconds to stay up after the last message', low=0.0,
               high=86400.0),
+    Parameter('wait_for_subscribers', False,
+              'Start playing only when every played topic has a matched subscriber'),
 )
 
 
@@ -80,6 +87,7 @@ class PlayerNode(Node):
             description='Topics to play (empty = all)', read_only=True)).value
         bag = values['bag']
         self.rate, self.loop, self.linger = values['rate'], values['loop'], values['linger']
+        self.wait_for_subscribers = values['wait_for_subscribers']
         if not bag:
             raise ConfigurationError('parameter bag is required (-p bag:=PATH)')
         wanted = {t for t in topics if t} or None
@@ -153,7 +161,27 @@ class PlayerNode(Node):
                     f'{message.log_time_ns} ns ({type(error).__name__}: {error})')
             return False
 
+    def _unsubscribed_topics(self) -> list[str]:
+        return [topic for topic, publisher in self._topic_publishers.items()
+                if publisher.get_subscription_count() == 0]
+
+    def _await_subscribers(self) -> bool:
+        """Block until every played topic has a subscriber; ``False`` when stopped first."""
+        waiting = self._unsubscribed_topics()
+        if not waiting:
+            return True
+        self.get_logger().info(f'waiting for a subscriber on {", ".join(sorted(waiting))}')
+        start = time.monotonic()
+        while waiting:
+            if self._stop.wait(0.05):
+                return False
+            waiting = self._unsubscribed_topics()
+        self.get_logger().info(f'subscribers matched after {time.monotonic() - start:.1f} s')
+        return True
+
     def _play(self) -> None:
+        if self.wait_for_subscribers and not self._await_subscribers():
+            return
         while not self._stop.is_set():
             first = self.messages[0].log_time_ns if self.messages else 0
             start = time.monotonic()
