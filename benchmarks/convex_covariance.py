@@ -1,0 +1,259 @@
+# Copyright 2026 The irl_msd_ros authors
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+"""
+MSD-REG's covariance part as a convex program, solved by an interior-point solver.
+
+With the mean part solved exactly (the split formulation, docs/math.md section 5) what
+MSD-REG still minimises over the feedback gains ``K_t`` and the policy noise
+``Sigma_pi,t`` is
+
+    J_cov = sum_{t>=2} 1/2 [tr(Sigma_q~^{-1} D Sigma_t D') - log|D Sigma_t D'|]
+          + alpha/2 sum_{t<T} [(tr Sigma_pi,t + tr K_t Sigma_t K_t') / sigma0^2 - log|Sigma_pi,t|]
+
+subject to ``Sigma_{t+1} = (A + B K_t) Sigma_t (A + B K_t)' + B Sigma_pi,t B' + Sigma_dyn``.
+In ``U_t = K_t Sigma_t`` and ``Y_t >= U_t Sigma_t^{-1} U_t'`` (an LMI: ``[[Y, U], [U', Sigma]]``
+positive semi-definite) the dynamics are linear,
+``Sigma_{t+1} = A Sigma A' + A U' B' + B U A' + B (Y + Sigma_pi) B' + Sigma_dyn``, and the
+objective is linear plus ``-log det`` terms, so the program is convex.  The relaxation is
+tight: a slack ``Y - U Sigma^{-1} U'`` acts as extra policy noise of the same action power
+and less entropy, so at the optimum ``K = U Sigma^{-1}`` is a policy and no policy does
+better.  The fixed-point iteration's answer must therefore be this program's optimum.
+
+The program is written in scaled variables (``Sigma_t = C_t Sigma^_t C_t'`` with ``C_t`` the
+Cholesky factor of the demonstrated state covariance, actions in units of ``sigma0``):
+unscaled, the covariances span ten orders of magnitude and the solvers stop at
+objectives 0.3% (Clarabel) to 8% (SCS) above the fixed point's.
+
+This is a reference, not a solver of the product: cvxpy builds the program in a few
+seconds and Clarabel's generic interior-point method solves it in about as long, against
+milliseconds for the fixed point, and it fails or is inaccurate on some sampled problems.
+Beside it the script runs the ascent on the program's concave dual in the state cost
+(:mod:`irl_msd_ros.core.covariance_dual`, L-BFGS), which needs one backward and one
+forward pass per trial.  What it measures is whether the fixed point finds the optimum,
+and what a solver that does not slow down as ``alpha`` falls (the map's stiffness,
+``benchmarks/map_spectrum.py``) would give.  Prints, per ``alpha`` (with ``sigma0^2`` so
+that the action cost ``alpha / (2 sigma0^2)`` stays at the default's) and per answer
+(fixed point, dual ascent, program): status, iterations, seconds, ``J_cov``, the hard
+controller's gap to the expert, the relative distance of the gains from the fixed
+point's and, for the dual, the smallest eigenvalue of its state cost (negative: the
+unconstrained optimum is indefinite where the product clips).
+
+    python benchmarks/convex_covariance.py --task builtin --alpha 1 0.1 0.01
+    python benchmarks/convex_covariance.py --task gen-01 --demos 20 --seed 0 --alpha 1 0.1
+    python benchmarks/convex_covariance.py --task gen-10 --demos 20 --no-program --alpha 0.1
+"""
+
+import argparse
+from dataclasses import dataclass
+import time
+
+import cvxpy as cp
+from irl_msd_ros.core.containers import LinearGaussianPolicy
+from irl_msd_ros.core.covariance_dual import covariance_objective, maximise_covariance_dual
+from irl_msd_ros.core.expert import make_expert, sample_demonstrations
+from irl_msd_ros.core.inference import solve, targets_from_states
+from irl_msd_ros.core.irl_msd import make_problem, SplitMsd
+from irl_msd_ros.core.options import BY_NAME, MATCHINGS, SolverConfig
+from irl_msd_ros.core.results import hard_controller_scores, relative_gap
+from irl_msd_ros.evaluation.suite import demonstration_seed
+from irl_msd_ros.evaluation.tasks import suite_tasks
+import numpy as np
+
+DEFAULT_ACTION_COST = BY_NAME['alpha'].default / (2.0 * BY_NAME['sigma0_sq'].default)
+
+
+@dataclass(frozen=True)
+class ConvexAnswer:
+    """The program's optimum as a policy."""
+
+    K: np.ndarray
+    """Feedback gains ``U_t Sigma_t^{-1}``, ``(T-1, m, n)``."""
+    k: np.ndarray
+    """Offsets that keep the mean on the exact mean part's path, ``(T-1, m)``."""
+    policy_cov: np.ndarray
+    """``Sigma_pi,t``, ``(T-1, m, m)``."""
+    status: str
+    seconds: float
+    """Building and solving the program."""
+
+
+def solve_program(problem: SplitMsd, scale_cov: np.ndarray,
+                  solver: str = 'CLARABEL') -> ConvexAnswer:
+    """
+    Solve the covariance program (module docstring) of a split MSD-REG problem.
+
+    :param scale_cov: per-step state covariances ``(T, n, n)`` that set the scale of
+        ``Sigma_t`` (the demonstrated ones); step 1 is the fixed initial covariance.
+    """
+    started = time.perf_counter()
+    dynamics = problem.dynamics
+    A, B, noise = dynamics.A, dynamics.B, dynamics.noise
+    T, n, m, D = problem.T, problem.n, problem.m, problem.D
+    unit = np.sqrt(problem.sigma0_sq)
+    scales = [np.eye(n)] + [
+        np.linalg.cholesky(0.5 * (c + c.T) + 1e-12 * np.trace(c) * np.eye(n))
+        for c in scale_cov[1:]]
+    inverses = [np.linalg.inv(c) for c in scales]
+    cov = [cp.Constant(problem.initial_cov)] + [
+        cp.Variable((n, n), symmetric=True) for _ in range(T - 1)]
+    U = [cp.Variable((m, n)) for _ in range(T - 1)]
+    Y = [cp.Variable((m, m), symmetric=True) for _ in range(T - 1)]
+    noise_pi = [cp.Variable((m, m), symmetric=True) for _ in range(T - 1)]
+    constraints, objective = [], 0
+    for t in range(T - 1):
+        A_s = inverses[t + 1] @ A @ scales[t]
+        B_s = unit * inverses[t + 1] @ B
+        noise_s = inverses[t + 1] @ noise @ inverses[t + 1].T
+        constraints.append(cov[t + 1] == A_s @ cov[t] @ A_s.T + A_s @ U[t].T @ B_s.T +
+                           B_s @ U[t] @ A_s.T + B_s @ (Y[t] + noise_pi[t]) @ B_s.T +
+                           0.5 * (noise_s + noise_s.T))
+        constraints.append(cp.bmat([[Y[t], U[t]], [U[t].T, cov[t]]]) >> 0)
+        # in units of sigma0 the action cost is tr(.) and log|Sigma_pi| shifts by a constant
+        objective += 0.5 * problem.alpha * (cp.trace(noise_pi[t]) + cp.trace(Y[t]) -
+                                            cp.log_det(noise_pi[t]))
+    for t in range(1, T):
+        M = D @ scales[t]
+        matched = M @ cov[t] @ M.T
+        objective += 0.5 * (cp.trace(problem.targets.precision[t] @ matched) -
+                            cp.log_det(0.5 * (matched + matched.T)))
+    program = cp.Problem(cp.Minimize(objective), constraints)
+    program.solve(solver=solver)
+    covariances = [problem.initial_cov] + [scales[t] @ cov[t].value @ scales[t].T
+                                           for t in range(1, T)]
+    K = np.array([unit * U[t].value @ scales[t].T @ np.linalg.pinv(covariances[t])
+                  for t in range(T - 1)])
+    policy_cov = np.array([problem.sigma0_sq * 0.5 * (v.value + v.value.T) for v in noise_pi])
+    k = problem.mean_actions - np.einsum('tij,tj->ti', K, problem.mean_path[:-1])
+    return ConvexAnswer(K, k, policy_cov, program.status, time.perf_counter() - started)
+
+
+def policy_of_state_cost(problem: SplitMsd, S: np.ndarray) -> LinearGaussianPolicy:
+    """Return the soft policy of the state cost ``S``, its mean on the exact mean part's path."""
+    policy, error = problem.soft_policy(problem.reference_af, S, problem.zero_linear)
+    if policy is None:
+        raise ValueError(error)
+    K = policy[0][:, :, :problem.n]
+    k = problem.mean_actions - np.einsum('tij,tj->ti', K, problem.mean_path[:-1])
+    return LinearGaussianPolicy(K, k, policy[1])
+
+
+def compare(task, targets, config: SolverConfig, *, program: bool = True) -> dict:
+    """
+    Solve one problem three ways: the product's fixed point, the dual ascent, the program.
+
+    Returns, per answer, its ``J_cov``, the hard controller's gap to the expert, the
+    seconds taken and its status (the program's ``None`` without ``program``).
+    """
+    expert = make_expert(task)
+    problem = make_problem(task.dynamics(), task.initial_mean, task.initial_cov, targets,
+                           config, None, task.projection)
+    if not isinstance(problem, SplitMsd):
+        raise ValueError('the program is the split formulation: MSD-REG with exact_mean')
+
+    def scored(policy: LinearGaussianPolicy, status: str, seconds: float, **extra) -> dict:
+        value = hard_controller_scores(task.dynamics(), policy, [task.true_reward()],
+                                       task.initial_mean, task.initial_cov)[0]
+        return dict(extra, status=status, seconds=seconds,
+                    objective=covariance_objective(problem, np.asarray(policy.K),
+                                                   np.asarray(policy.cov)),
+                    gap=relative_gap(value, expert.expected_reward),
+                    K=np.asarray(policy.K))
+
+    started = time.perf_counter()
+    result = solve(task, targets, config)
+    row = {'alpha': config.alpha,
+           'fixed': scored(result.policy, result.status, time.perf_counter() - started,
+                           iterations=result.iterations)}
+    started = time.perf_counter()
+    ascent = maximise_covariance_dual(problem, tolerance=config.tolerance,
+                                      max_iterations=config.iteration_limit)
+    seconds = time.perf_counter() - started
+    row['dual'] = scored(policy_of_state_cost(problem, ascent.S), ascent.status, seconds,
+                         iterations=ascent.iterations, evaluations=ascent.evaluations,
+                         value=ascent.value,
+                         smallest=float(np.linalg.eigvalsh(ascent.S[1:]).min()))
+    row['program'] = None
+    if program:
+        try:
+            answer = solve_program(problem, targets.cov)
+            row['program'] = scored(LinearGaussianPolicy(answer.K, answer.k,
+                                                         answer.policy_cov),
+                                    answer.status, answer.seconds)
+        except cp.error.SolverError as error:
+            # Clarabel gives up on some sampled problems (gen-09, arm7 from 20 samples)
+            row['program'] = {'status': f'failed ({error})'}
+    return row
+
+
+def describe(name: str, answer: dict | None, reference: np.ndarray) -> str:
+    """One answer of :func:`compare` as text."""
+    if answer is None:
+        return f'{name}: not run'
+    if 'objective' not in answer:
+        return f"{name}: {answer['status']}"
+    work = ''
+    if 'iterations' in answer:
+        work = f", {answer['iterations']} iterations"
+    if 'evaluations' in answer:
+        work += f" ({answer['evaluations']} passes)"
+    text = (f"{name}: {answer['status']}{work}, {answer['seconds']:.2f} s, J_cov "
+            f"{answer['objective']:.6f}, gap {100 * answer['gap']:.2f}%")
+    if answer['K'] is not reference:
+        difference = np.linalg.norm(answer['K'] - reference) / np.linalg.norm(reference)
+        text += f", gains {difference:.1e} from the fixed point's"
+    if 'smallest' in answer:
+        text += f", smallest eigenvalue of S {answer['smallest']:.1e}"
+    return text
+
+
+def main(argv=None) -> int:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[1])
+    parser.add_argument('--task', default='builtin', help='a suite task name')
+    parser.add_argument('--alpha', type=float, nargs='+', default=[1.0, 0.1])
+    parser.add_argument('--action-cost', type=float, default=DEFAULT_ACTION_COST)
+    parser.add_argument('--matching', choices=MATCHINGS, default=BY_NAME['matching'].default)
+    parser.add_argument('--demos', type=int, default=0, help='0 = exact statistics')
+    parser.add_argument('--seed', type=int, default=0, help="the suite's seed of the set")
+    parser.add_argument('--max-iterations', type=int, default=3000,
+                        help='of the fixed point and of the dual ascent')
+    parser.add_argument('--no-program', action='store_true',
+                        help='skip the cvxpy program (seconds to minutes per solve)')
+    args = parser.parse_args(argv)
+    tasks = {suite_task.name: suite_task for suite_task in suite_tasks()}
+    if args.task not in tasks:
+        parser.error(f'unknown task {args.task}; the suite has {", ".join(tasks)}')
+    task = tasks[args.task].task
+    expert = make_expert(task)
+    states = None if args.demos == 0 else sample_demonstrations(
+        expert, args.demos, demonstration_seed(args.task, args.seed)).states
+    data = 'exact statistics' if states is None else \
+        f'{args.demos} demonstrations, seed {args.seed}'
+    print(f'{args.task}, {data}, {args.matching} matching, action cost {args.action_cost:g}')
+    for alpha in args.alpha:
+        config = SolverConfig.from_mapping({
+            'matching': args.matching, 'alpha': alpha,
+            'sigma0_sq': alpha / (2.0 * args.action_cost),
+            'max_iterations': args.max_iterations})
+        targets = expert.marginals if states is None else targets_from_states(states, config)
+        row = compare(task, targets, config, program=not args.no_program)
+        reference = row['fixed']['K']
+        print(f'alpha {alpha:g}:')
+        for name in ('fixed', 'dual', 'program'):
+            print('  ' + describe({'fixed': 'fixed point', 'dual': 'dual ascent',
+                                   'program': 'program'}[name], row[name], reference))
+    return 0
+
+
+if __name__ == '__main__':
+    raise SystemExit(main())
