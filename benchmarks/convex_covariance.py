@@ -51,10 +51,12 @@ unconstrained optimum is indefinite where the product clips).
 
     python benchmarks/convex_covariance.py --task builtin --alpha 1 0.1 0.01
     python benchmarks/convex_covariance.py --task gen-01 --demos 20 --seed 0 --alpha 1 0.1
-    python benchmarks/convex_covariance.py --task gen-10 --demos 20 --no-program --alpha 0.1
+    python benchmarks/convex_covariance.py --task all --demos 20 --seed 0 1 2 3 --jobs 2
+        --matching positions --alpha 1 0.1 0.01 --no-program       (one command line)
 """
 
 import argparse
+from concurrent.futures import ProcessPoolExecutor
 from dataclasses import dataclass
 import time
 
@@ -217,29 +219,20 @@ def describe(name: str, answer: dict | None, reference: np.ndarray) -> str:
     return text
 
 
-def main(argv=None) -> int:
-    parser = argparse.ArgumentParser(description=__doc__.splitlines()[1])
-    parser.add_argument('--task', default='builtin', help='a suite task name')
-    parser.add_argument('--alpha', type=float, nargs='+', default=[1.0, 0.1])
-    parser.add_argument('--action-cost', type=float, default=DEFAULT_ACTION_COST)
-    parser.add_argument('--matching', choices=MATCHINGS, default=BY_NAME['matching'].default)
-    parser.add_argument('--demos', type=int, default=0, help='0 = exact statistics')
-    parser.add_argument('--seed', type=int, default=0, help="the suite's seed of the set")
-    parser.add_argument('--max-iterations', type=int, default=3000,
-                        help='of the fixed point and of the dual ascent')
-    parser.add_argument('--no-program', action='store_true',
-                        help='skip the cvxpy program (seconds to minutes per solve)')
-    args = parser.parse_args(argv)
-    tasks = {suite_task.name: suite_task for suite_task in suite_tasks()}
-    if args.task not in tasks:
-        parser.error(f'unknown task {args.task}; the suite has {", ".join(tasks)}')
-    task = tasks[args.task].task
+NAMES = {'fixed': 'fixed point', 'dual': 'dual ascent', 'program': 'program'}
+
+
+def solves_of_set(task_name: str, seed: int, args) -> tuple[str, list[str], list[dict]]:
+    """Every ``alpha`` on one task and set: the printed lines and the rows (no gains)."""
+    task = {s.name: s for s in suite_tasks()}[task_name].task
     expert = make_expert(task)
     states = None if args.demos == 0 else sample_demonstrations(
-        expert, args.demos, demonstration_seed(args.task, args.seed)).states
+        expert, args.demos, demonstration_seed(task_name, seed)).states
     data = 'exact statistics' if states is None else \
-        f'{args.demos} demonstrations, seed {args.seed}'
-    print(f'{args.task}, {data}, {args.matching} matching, action cost {args.action_cost:g}')
+        f'{args.demos} demonstrations, seed {seed}'
+    lines = [f'{task_name}, {data}, {args.matching} matching, action cost '
+             f'{args.action_cost:g}']
+    rows = []
     for alpha in args.alpha:
         config = SolverConfig.from_mapping({
             'matching': args.matching, 'alpha': alpha,
@@ -248,10 +241,68 @@ def main(argv=None) -> int:
         targets = expert.marginals if states is None else targets_from_states(states, config)
         row = compare(task, targets, config, program=not args.no_program)
         reference = row['fixed']['K']
-        print(f'alpha {alpha:g}:')
-        for name in ('fixed', 'dual', 'program'):
-            print('  ' + describe({'fixed': 'fixed point', 'dual': 'dual ascent',
-                                   'program': 'program'}[name], row[name], reference))
+        lines.append(f'alpha {alpha:g}:')
+        lines.extend('  ' + describe(NAMES[name], row[name], reference) for name in NAMES)
+        for answer in (row['fixed'], row['dual'], row['program']):
+            if answer is not None:
+                answer.pop('K', None)
+        rows.append(row)
+    return task_name, lines, rows
+
+
+def summary(results: list, alphas) -> str:
+    """Markdown: per task and ``alpha``, worst gap and iteration range of both methods."""
+    out = ['| task | alpha | fixed point: worst gap | iterations | not converged | '
+           'dual ascent: worst gap | iterations | not converged | dual J_cov lower |',
+           '|---|---|---|---|---|---|---|---|---|']
+    by_task = {}
+    for task_name, _, rows in results:
+        by_task.setdefault(task_name, []).append(rows)
+    for task_name, sets in by_task.items():
+        for index, alpha in enumerate(alphas):
+            cells = []
+            for name in ('fixed', 'dual'):
+                answers = [rows[index][name] for rows in sets]
+                iterations = [a['iterations'] for a in answers]
+                cells += [f"{100 * max(a['gap'] for a in answers):.1f}%",
+                          f'{min(iterations)}-{max(iterations)}',
+                          str(sum(a['status'] != 'converged' for a in answers))]
+            lower = sum(rows[index]['dual']['objective'] < rows[index]['fixed']['objective']
+                        for rows in sets)
+            out.append(f'| {task_name} | {alpha:g} | ' + ' | '.join(cells) +
+                       f' | {lower}/{len(sets)} |')
+    return '\n'.join(out)
+
+
+def main(argv=None) -> int:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[1])
+    parser.add_argument('--task', nargs='+', default=['builtin'],
+                        help="suite task names ('all': every one)")
+    parser.add_argument('--alpha', type=float, nargs='+', default=[1.0, 0.1])
+    parser.add_argument('--action-cost', type=float, default=DEFAULT_ACTION_COST)
+    parser.add_argument('--matching', choices=MATCHINGS, default=BY_NAME['matching'].default)
+    parser.add_argument('--demos', type=int, default=0, help='0 = exact statistics')
+    parser.add_argument('--seed', type=int, nargs='+', default=[0],
+                        help="the suite's seeds of the sets")
+    parser.add_argument('--max-iterations', type=int, default=3000,
+                        help='of the fixed point and of the dual ascent')
+    parser.add_argument('--no-program', action='store_true',
+                        help='skip the cvxpy program (seconds to minutes per solve)')
+    parser.add_argument('--jobs', type=int, default=1)
+    args = parser.parse_args(argv)
+    names = [s.name for s in suite_tasks()]
+    wanted = names if args.task == ['all'] else args.task
+    unknown = sorted(set(wanted) - set(names))
+    if unknown:
+        parser.error(f'unknown task(s) {", ".join(unknown)}; the suite has {", ".join(names)}')
+    jobs = [(name, seed) for name in wanted for seed in args.seed]
+    with ProcessPoolExecutor(max_workers=max(args.jobs, 1)) as pool:
+        results = list(pool.map(solves_of_set, *zip(*jobs), [args] * len(jobs)))
+    for _, lines, _ in results:
+        print('\n'.join(lines))
+    if len(jobs) > 1:
+        print()
+        print(summary(results, args.alpha))
     return 0
 
 

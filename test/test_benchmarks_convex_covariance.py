@@ -74,3 +74,16 @@ def test_a_fixed_point_stopped_early_is_worse_than_the_optimum(program):
     early, result = objective_of(problem, targets, max_iterations=2)
     assert result.status == 'max_iterations'
     assert early - optimum > 1e-4 * abs(optimum), (early, optimum)
+
+
+def test_the_summary_takes_the_worst_gap_and_counts_what_did_not_converge():
+    def answer(gap, iterations, status='converged', objective=0.0):
+        return {'gap': gap, 'iterations': iterations, 'status': status,
+                'objective': objective}
+
+    first = {'fixed': answer(0.5, 20), 'dual': answer(0.4, 60, 'stalled', -1.0)}
+    second = {'fixed': answer(1.2, 30, 'max_iterations'), 'dual': answer(1.3, 50)}
+    sets = [('gen-01', [], [first]), ('gen-01', [], [second])]
+    table = convex_covariance.summary(sets, [0.1])
+    assert table.splitlines()[-1] == \
+        '| gen-01 | 0.1 | 120.0% | 20-30 | 1 | 130.0% | 50-60 | 1 | 1/2 |'
