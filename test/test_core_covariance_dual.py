@@ -125,3 +125,25 @@ def test_the_ascent_certifies_its_optimum_where_the_fixed_point_is_slow():
     fixed = covariance_objective(problem, np.asarray(result.policy.K),
                                  np.asarray(result.policy.cov))
     assert primal <= fixed + 1e-12 * abs(fixed)
+
+
+def test_the_line_search_judges_by_the_slope_where_g_is_rounding(monkeypatch):
+    # a suite set on which the ascent stalled before the residual reached 1e-6 while it
+    # judged steps by the value of g alone
+    from irl_msd_ros.core import covariance_dual as module
+    from irl_msd_ros.core.expert import sample_demonstrations
+    from irl_msd_ros.core.inference import targets_from_states
+    from irl_msd_ros.evaluation.suite import demonstration_seed
+    from irl_msd_ros.evaluation.tasks import suite_tasks
+    task = {s.name: s for s in suite_tasks()}['gen-00'].task
+    config = SolverConfig.from_mapping({'matching': 'positions', 'alpha': 0.1,
+                                        'sigma0_sq': 1e4})
+    states = sample_demonstrations(make_expert(task), 20,
+                                   demonstration_seed('gen-00', 0)).states
+    problem = make_problem(task.dynamics(), task.initial_mean, task.initial_cov,
+                           targets_from_states(states, config), config, None,
+                           task.projection)
+    ascent = maximise_covariance_dual(problem)
+    assert ascent.status == 'converged' and ascent.residual < 1e-6
+    monkeypatch.setattr(module, 'ROUNDING', 0.0)
+    assert maximise_covariance_dual(problem).status == 'stalled'

@@ -52,6 +52,9 @@ LINE_SEARCH_FLOOR = 1e-12
 """The line search gives up (status ``'stalled'``) below this step: rounding of ``g``."""
 ARMIJO = 1e-4
 """Sufficient increase of the line search, relative to the slope."""
+ROUNDING = 1e-10
+"""A change of ``g`` below this, relative to ``|g| + 1``, is taken for rounding: the line
+search then accepts a step that reduces the slope along its direction by 10%."""
 
 
 @dataclass(frozen=True)
@@ -189,7 +192,14 @@ def maximise_covariance_dual(problem, X0: FloatArray | None = None, *,
             trial = X + step * direction.reshape(shape)
             trial_value, trial_gradient, trial_proposal = covariance_dual(problem, trial)
             evaluations += 1
-            if trial_gradient is not None and trial_value >= value + ARMIJO * step * slope:
+            if trial_gradient is None:
+                pass
+            elif trial_value >= value + ARMIJO * step * slope:
+                break
+            elif abs(trial_value - value) <= ROUNDING * (abs(value) + 1.0) and \
+                    abs(float(direction @ trial_gradient.ravel())) <= 0.9 * slope:
+                # g's change is below its rounding: judge the step by the slope instead
+                # (the approximate Wolfe condition of Hager and Zhang)
                 break
             step *= 0.5
             if step < LINE_SEARCH_FLOOR:
