@@ -91,6 +91,15 @@ def test_gradient_against_central_differences(default):
     assert numeric == pytest.approx(float(np.sum(gradient * direction)), rel=1e-5)
 
 
+def test_only_the_split_formulation_has_this_dual():
+    config = SolverConfig.from_mapping({'exact_mean': False})
+    targets = make_expert(TASK).marginals
+    problem = make_problem(TASK.dynamics(), TASK.initial_mean, TASK.initial_cov, targets,
+                           config, None, TASK.projection)
+    with pytest.raises(ValueError, match='split formulation'):
+        maximise_covariance_dual(problem)
+
+
 def test_outside_the_domain_is_minus_infinity(default):
     _, problem, X = default
     value, gradient, proposal = covariance_dual(problem, np.broadcast_to(

@@ -81,6 +81,7 @@ def covariance_objective(problem, K: FloatArray, policy_cov: FloatArray) -> floa
     :param problem: a :class:`~irl_msd_ros.core.irl_msd.SplitMsd`.
     :param K: gains ``(T-1, m, n)``; :param policy_cov: ``Sigma_pi``, ``(T-1, m, m)``.
     """
+    _split(problem)
     _, cov, power = problem.forward(kernels.as_kernel_array(K), problem.zero_k,
                                     kernels.as_kernel_array(policy_cov))
     policy_logdet = np.linalg.slogdet(policy_cov)[1]
@@ -116,7 +117,7 @@ def covariance_dual(problem, X: FloatArray):
         whitened ``F(S) = 1/2 (I - L_q' Sigma_p~^{-1} L_q)``; ``(-inf, None, None)`` outside
         the domain (``I - 2X`` or the soft policy's ``Q_aa`` not positive definite).
     """
-    p = problem
+    p = _split(problem)
     k, n, alpha = p.k, p.n, p.alpha
     eye = np.eye(k)
     try:
@@ -144,6 +145,14 @@ def covariance_dual(problem, X: FloatArray):
     proposal = 0.5 * (eye - np.linalg.inv(white_p))
     return phi + conjugates, 0.5 * (gradient + np.swapaxes(gradient, 1, 2)), \
         0.5 * (proposal + np.swapaxes(proposal, 1, 2))
+
+
+def _split(problem):
+    """Return ``problem`` if it is the split formulation, else raise ``ValueError``."""
+    if getattr(problem, 'formulation', None) != 'split':
+        raise ValueError('the covariance dual is that of the split formulation (MSD-REG '
+                         'with exact_mean)')
+    return problem
 
 
 def _residual(problem, X: FloatArray, proposal: FloatArray) -> float:
