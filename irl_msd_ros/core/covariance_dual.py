@@ -168,10 +168,11 @@ def maximise_covariance_dual(problem, X0: FloatArray | None = None, *,
     """
     Maximise ``g`` by L-BFGS (two-loop recursion) with an Armijo backtracking line search.
 
-    A step that leaves the domain counts as a failed trial and is halved.  Stops when the
-    fixed-point residual of the unclipped map is below ``tolerance`` (the product's rule),
-    or when no step of at least :data:`LINE_SEARCH_FLOOR` increases ``g`` (``'stalled'``:
-    ``g``'s rounding at the optimum).
+    A step that leaves the domain counts as a failed trial and is halved; where ``g``'s
+    change is below its rounding (:data:`ROUNDING`) a step is judged by the slope along
+    its direction instead.  Stops when the fixed-point residual of the unclipped map is
+    below ``tolerance`` (the product's rule), or when the line search accepts no step of at
+    least :data:`LINE_SEARCH_FLOOR` (``'stalled'``).
 
     :param problem: a :class:`~irl_msd_ros.core.irl_msd.SplitMsd`.
     :param X0: the whitened start ``(T-1, k, k)``; zero when ``None`` (inside the domain).
