@@ -68,6 +68,7 @@ from irl_msd_ros.core.inference import solve, targets_from_states
 from irl_msd_ros.core.irl_msd import make_problem, SplitMsd
 from irl_msd_ros.core.options import BY_NAME, MATCHINGS, SolverConfig
 from irl_msd_ros.core.results import hard_controller_scores, relative_gap
+from irl_msd_ros.core.targets import reachable_targets
 from irl_msd_ros.evaluation.suite import demonstration_seed
 from irl_msd_ros.evaluation.tasks import suite_tasks
 import numpy as np
@@ -158,6 +159,8 @@ def compare(task, targets, config: SolverConfig, *, program: bool = True) -> dic
     seconds taken and its status (the program's ``None`` without ``program``).
     """
     expert = make_expert(task)
+    # the targets the product's solve works on (it raises covariances below the noise)
+    targets = reachable_targets(targets, task.dynamics())
     problem = make_problem(task.dynamics(), task.initial_mean, task.initial_cov, targets,
                            config, None, task.projection)
     if not isinstance(problem, SplitMsd):

@@ -33,13 +33,14 @@ from irl_msd_ros.core.expert import make_expert  # noqa: E402,I100
 from irl_msd_ros.core.inference import solve  # noqa: E402
 from irl_msd_ros.core.irl_msd import make_problem  # noqa: E402
 from irl_msd_ros.core.options import SolverConfig  # noqa: E402
+from irl_msd_ros.core.targets import reachable_targets  # noqa: E402
 from irl_msd_ros.core.task import DEFAULT_TASK  # noqa: E402
 
 
 @pytest.fixture(scope='module')
 def program():
     config = SolverConfig()
-    targets = make_expert(DEFAULT_TASK).marginals
+    targets = reachable_targets(make_expert(DEFAULT_TASK).marginals, DEFAULT_TASK.dynamics())
     problem = make_problem(DEFAULT_TASK.dynamics(), DEFAULT_TASK.initial_mean,
                            DEFAULT_TASK.initial_cov, targets, config, None,
                            DEFAULT_TASK.projection)

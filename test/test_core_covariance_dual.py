@@ -19,6 +19,7 @@ from irl_msd_ros.core.expert import make_expert
 from irl_msd_ros.core.inference import solve
 from irl_msd_ros.core.irl_msd import make_problem
 from irl_msd_ros.core.options import SolverConfig
+from irl_msd_ros.core.targets import reachable_targets
 from irl_msd_ros.core.task import DEFAULT_TASK
 import numpy as np
 import pytest
@@ -29,7 +30,7 @@ TASK = DEFAULT_TASK
 def solved(**options):
     """Return the product's solve, its problem, and its state cost whitened (steps 2..T)."""
     config = SolverConfig.from_mapping(options)
-    targets = make_expert(TASK).marginals
+    targets = reachable_targets(make_expert(TASK).marginals, TASK.dynamics())
     result = solve(TASK, targets, config)
     problem = make_problem(TASK.dynamics(), TASK.initial_mean, TASK.initial_cov, targets,
                            config, None, TASK.projection)
@@ -149,9 +150,9 @@ def test_the_line_search_judges_by_the_slope_where_g_is_rounding(monkeypatch):
                                         'sigma0_sq': 1e4})
     states = sample_demonstrations(make_expert(task), 20,
                                    demonstration_seed('gen-00', 0)).states
-    problem = make_problem(task.dynamics(), task.initial_mean, task.initial_cov,
-                           targets_from_states(states, config), config, None,
-                           task.projection)
+    targets = reachable_targets(targets_from_states(states, config), task.dynamics())
+    problem = make_problem(task.dynamics(), task.initial_mean, task.initial_cov, targets,
+                           config, None, task.projection)
     ascent = maximise_covariance_dual(problem)
     assert ascent.status == 'converged' and ascent.residual < 1e-6
     monkeypatch.setattr(module, 'ROUNDING', 0.0)
