@@ -91,6 +91,11 @@ class ConvexAnswer:
     """Building and solving the program."""
 
 
+def mean_path_offsets(problem: SplitMsd, K: np.ndarray) -> np.ndarray:
+    """Return ``k_t = abar_t - K_t mu*_t``, which keeps the mean on the mean part's path."""
+    return problem.mean_actions - np.einsum('tij,tj->ti', K, problem.mean_path[:-1])
+
+
 def solve_program(problem: SplitMsd, scale_cov: np.ndarray,
                   solver: str = 'CLARABEL') -> ConvexAnswer:
     """
@@ -137,8 +142,8 @@ def solve_program(problem: SplitMsd, scale_cov: np.ndarray,
     K = np.array([unit * U[t].value @ scales[t].T @ np.linalg.pinv(covariances[t])
                   for t in range(T - 1)])
     policy_cov = np.array([problem.sigma0_sq * 0.5 * (v.value + v.value.T) for v in noise_pi])
-    k = problem.mean_actions - np.einsum('tij,tj->ti', K, problem.mean_path[:-1])
-    return ConvexAnswer(K, k, policy_cov, program.status, time.perf_counter() - started)
+    return ConvexAnswer(K, mean_path_offsets(problem, K), policy_cov, program.status,
+                        time.perf_counter() - started)
 
 
 def policy_of_state_cost(problem: SplitMsd, S: np.ndarray) -> LinearGaussianPolicy:
@@ -147,8 +152,7 @@ def policy_of_state_cost(problem: SplitMsd, S: np.ndarray) -> LinearGaussianPoli
     if policy is None:
         raise ValueError(error)
     K = policy[0][:, :, :problem.n]
-    k = problem.mean_actions - np.einsum('tij,tj->ti', K, problem.mean_path[:-1])
-    return LinearGaussianPolicy(K, k, policy[1])
+    return LinearGaussianPolicy(K, mean_path_offsets(problem, K), policy[1])
 
 
 def compare(task, targets, config: SolverConfig, *, program: bool = True) -> dict:
