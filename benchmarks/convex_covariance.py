@@ -163,9 +163,10 @@ def compare(task, targets, config: SolverConfig, *, program: bool = True) -> dic
     seconds taken and its status (the program's ``None`` without ``program``).
     """
     expert = make_expert(task)
-    # the targets the product's solve works on (it raises covariances below the noise)
-    targets = reachable_targets(targets, task.dynamics())
-    problem = make_problem(task.dynamics(), task.initial_mean, task.initial_cov, targets,
+    # the targets the product's solve works on (it raises covariances below the noise);
+    # solve() itself gets the given ones, so that it runs exactly as in the product
+    reachable = reachable_targets(targets, task.dynamics())
+    problem = make_problem(task.dynamics(), task.initial_mean, task.initial_cov, reachable,
                            config, None, task.projection)
     if not isinstance(problem, SplitMsd):
         raise ValueError('the program is the split formulation: MSD-REG with exact_mean')
@@ -195,7 +196,7 @@ def compare(task, targets, config: SolverConfig, *, program: bool = True) -> dic
     row['program'] = None
     if program:
         try:
-            answer = solve_program(problem, targets.cov)
+            answer = solve_program(problem, reachable.cov)
             row['program'] = scored(LinearGaussianPolicy(answer.K, answer.k,
                                                          answer.policy_cov),
                                     answer.status, answer.seconds)

@@ -40,11 +40,13 @@ from irl_msd_ros.core.task import DEFAULT_TASK  # noqa: E402
 @pytest.fixture(scope='module')
 def program():
     config = SolverConfig()
-    targets = reachable_targets(make_expert(DEFAULT_TASK).marginals, DEFAULT_TASK.dynamics())
+    given = make_expert(DEFAULT_TASK).marginals
+    # the targets solve() works on; the solves below get the given ones, as in the product
+    targets = reachable_targets(given, DEFAULT_TASK.dynamics())
     problem = make_problem(DEFAULT_TASK.dynamics(), DEFAULT_TASK.initial_mean,
                            DEFAULT_TASK.initial_cov, targets, config, None,
                            DEFAULT_TASK.projection)
-    return problem, convex_covariance.solve_program(problem, targets.cov), targets
+    return problem, convex_covariance.solve_program(problem, targets.cov), given
 
 
 def objective_of(problem, targets, **options):

@@ -30,8 +30,10 @@ TASK = DEFAULT_TASK
 def solved(**options):
     """Return the product's solve, its problem, and its state cost whitened (steps 2..T)."""
     config = SolverConfig.from_mapping(options)
-    targets = reachable_targets(make_expert(TASK).marginals, TASK.dynamics())
-    result = solve(TASK, targets, config)
+    given = make_expert(TASK).marginals
+    result = solve(TASK, given, config)
+    # the targets solve() works on
+    targets = reachable_targets(given, TASK.dynamics())
     problem = make_problem(TASK.dynamics(), TASK.initial_mean, TASK.initial_cov, targets,
                            config, None, TASK.projection)
     S = problem.initial_theta(result.warm_start).reshape(problem.T, problem.k, problem.k)
