@@ -242,8 +242,9 @@ def solves_of_set(task_name: str, seed: int, args) -> tuple[str, list[str], list
              f'{args.action_cost:g}']
     rows = []
     for alpha in args.alpha:
+        # the dual is that of the objective matching every step's covariance
         config = SolverConfig.from_mapping({
-            'matching': args.matching, 'alpha': alpha,
+            'matching': args.matching, 'alpha': alpha, 'support': 'all',
             'sigma0_sq': alpha / (2.0 * args.action_cost),
             'max_iterations': args.max_iterations})
         targets = expert.marginals if states is None else targets_from_states(states, config)

@@ -165,8 +165,9 @@ def main(argv=None) -> int:
           'largest real part | damping limit |')
     print('|---|---|---|---|---|---|---|')
     for alpha in args.alpha:
+        # the map of the objective matching every step's covariance unless overridden
         config = SolverConfig.from_mapping(dict(
-            overrides, method='msd-reg', matching=args.matching, alpha=alpha,
+            {'support': 'all', **overrides}, method='msd-reg', matching=args.matching, alpha=alpha,
             sigma0_sq=alpha / (2.0 * args.action_cost)))
         result = spectrum(tasks[args.task], config, args.demos, args.seed)
         low, high = result.eigenvalues[0], result.eigenvalues[-1]

@@ -57,9 +57,15 @@ DEFAULT_ACTION_COST = BY_NAME['alpha'].default / (2.0 * BY_NAME['sigma0_sq'].def
 
 def configs(alphas, action_cost: float, matching: str,
             overrides: dict) -> list[SolverConfig]:
-    """One MSD-REG configuration per ``alpha``, each with ``alpha / (2 sigma0^2) = H``."""
-    return [SolverConfig.from_mapping(dict(overrides, matching=matching, alpha=alpha,
-                                           sigma0_sq=alpha / (2.0 * action_cost)))
+    """
+    One MSD-REG configuration per ``alpha``, each with ``alpha / (2 sigma0^2) = H``.
+
+    The bias measured here is that of matching every step's covariance (``support =
+    'all'``, the thesis' objective) unless ``overrides`` say otherwise.
+    """
+    return [SolverConfig.from_mapping({'support': 'all', **overrides, 'matching': matching,
+                                       'alpha': alpha,
+                                       'sigma0_sq': alpha / (2.0 * action_cost)})
             for alpha in alphas]
 
 

@@ -49,6 +49,18 @@
     # iterate the covariance part only; false iterates both as in the thesis' Algorithm 1
     # [msd-reg] (default True)
     exact_mean: true
+    # Steps whose covariance msd-reg matches: critical (the funnels of the demonstrations'
+    # task-space spread and support_margin steps either side; the other steps with weight
+    # off_support_weight) or all (the thesis); the means are matched at every step; needs
+    # exact_mean (docs/math.md section 5) [msd-reg] (default 'critical')
+    support: 'critical'
+    # With support critical: the steps either side of each critical step whose covariance is
+    # matched too (a funnel found one step off its via point) [msd-reg] (default 1)
+    support_margin: 1
+    # With support critical: the weight of the covariance match at the other steps, relative
+    # to 1 on the support (small, not zero: a via point whose funnel is missed still gets
+    # state cost) [msd-reg] (default 0.001)
+    off_support_weight: 0.001
     # How the state cost is kept positive definite: smooth (continuously differentiable,
     # converges at every horizon) or hard (the thesis' eigenvalue floor) [msd-reg, msd-acl]
     # (default 'smooth')

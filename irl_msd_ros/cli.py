@@ -266,6 +266,9 @@ def run_inference(task, targets, config: SolverConfig, *, source: dict, expert=N
         'weights_task': goals.weights_task.tolist(),
         'weight_trace': goals.weight_trace.tolist(),
         'critical_steps': list(goals.critical_steps),
+        # the steps whose covariance was matched (support 'critical'); null: every step
+        'covariance_support': (list(result.extras['support'])
+                               if 'support' in result.extras else None),
         # NaN where a quantity is undefined (MSD-ACL's residual at iteration 0): null
         'history': {'objective': _finite_list(history.get('objective',
                                                           history.get('dual', []))),

@@ -39,7 +39,7 @@ from irl_msd_ros.core.task import DEFAULT_TASK  # noqa: E402
 
 @pytest.fixture(scope='module')
 def program():
-    config = SolverConfig()
+    config = SolverConfig(support='all')     # the program matches every step
     given = make_expert(DEFAULT_TASK).marginals
     # the targets solve() works on; the solves below get the given ones, as in the product
     targets = reachable_targets(given, DEFAULT_TASK.dynamics())
@@ -50,7 +50,8 @@ def program():
 
 
 def objective_of(problem, targets, **options):
-    result = solve(DEFAULT_TASK, targets, SolverConfig.from_mapping(options))
+    result = solve(DEFAULT_TASK, targets, SolverConfig.from_mapping({'support': 'all',
+                                                                     **options}))
     policy = result.policy
     return convex_covariance.covariance_objective(problem, np.asarray(policy.K),
                                                   np.asarray(policy.cov)), result

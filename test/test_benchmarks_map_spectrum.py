@@ -25,7 +25,8 @@ import map_spectrum  # noqa: E402
 import numpy as np  # noqa: E402
 import pytest  # noqa: E402
 
-CONFIG = SolverConfig.from_mapping({'method': 'msd-reg', 'matching': 'task'})
+# the map of the thesis' objective (every step's covariance matched)
+CONFIG = SolverConfig.from_mapping({'method': 'msd-reg', 'matching': 'task', 'support': 'all'})
 
 
 @pytest.fixture(scope='module')
@@ -58,7 +59,7 @@ def test_the_damping_limit_is_where_the_fixed_step_stops_converging(builtin, sol
     assert 0.0 < limit < 1.0
     targets = make_expert(builtin.task).marginals
     runs = {factor: solve(builtin.task, targets, SolverConfig.from_mapping(
-        {'method': 'msd-reg', 'matching': 'task', 'step': 'fixed',
+        {'method': 'msd-reg', 'matching': 'task', 'support': 'all', 'step': 'fixed',
          'damping': factor * limit, 'max_iterations': 600})) for factor in (0.95, 1.05)}
     assert runs[0.95].converged
     assert not runs[1.05].converged
@@ -67,7 +68,8 @@ def test_the_damping_limit_is_where_the_fixed_step_stops_converging(builtin, sol
 
 def test_a_lower_temperature_makes_the_map_stiffer(builtin, solved):
     cold = map_spectrum.spectrum(builtin, SolverConfig.from_mapping(
-        {'method': 'msd-reg', 'matching': 'task', 'alpha': 0.1, 'sigma0_sq': 1e4}))
+        {'method': 'msd-reg', 'matching': 'task', 'support': 'all', 'alpha': 0.1,
+         'sigma0_sq': 1e4}))
     assert cold.status == 'converged'
     # the same action cost, a tenth of the noise: the most negative eigenvalue grows
     # roughly tenfold (measured 2.2 -> 43)

@@ -27,8 +27,10 @@ def run(capsys, *argv):
 
 def test_infer_known_prints_table_and_writes_json(capsys, tmp_path):
     path = tmp_path / 'result.json'
+    # the thesis' objective (every step's covariance matched) and its 3.62% gap
     status, out, err = run(capsys, 'infer', '--task', 'default', '--known', '--json',
-                           str(path), '--matching', 'full', '--sigma0-sq', '1e4')
+                           str(path), '--matching', 'full', '--sigma0-sq', '1e4',
+                           '--support', 'all')
     assert status == 0, err
     assert 'critical steps (learned): [25, 50]' in out
     result = json.loads(path.read_text())

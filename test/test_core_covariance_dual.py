@@ -29,7 +29,7 @@ TASK = DEFAULT_TASK
 
 def solved(**options):
     """Return the product's solve, its problem, and its state cost whitened (steps 2..T)."""
-    config = SolverConfig.from_mapping(options)
+    config = SolverConfig.from_mapping({'support': 'all', **options})
     given = make_expert(TASK).marginals
     result = solve(TASK, given, config)
     # the targets solve() works on
@@ -149,7 +149,7 @@ def test_the_line_search_judges_by_the_slope_where_g_is_rounding(monkeypatch):
     from irl_msd_ros.evaluation.tasks import suite_tasks
     task = {s.name: s for s in suite_tasks()}['gen-00'].task
     config = SolverConfig.from_mapping({'matching': 'positions', 'alpha': 0.1,
-                                        'sigma0_sq': 1e4})
+                                        'sigma0_sq': 1e4, 'support': 'all'})
     states = sample_demonstrations(make_expert(task), 20,
                                    demonstration_seed('gen-00', 0)).states
     targets = reachable_targets(targets_from_states(states, config), task.dynamics())

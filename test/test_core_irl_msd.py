@@ -36,10 +36,10 @@ TRUE_GOALS = {25: np.array([10.0, -5.0, 3.0]), 50: np.array([20.0, 5.0, -4.0])}
 
 
 # the thesis' setting for these numbers: the full state, the coupled iteration and its
-# eigenvalue floor and tolerance (the default smooth clip gives the same fixed points:
-# tested below)
+# eigenvalue floor and tolerance, every step's covariance matched (the default smooth clip
+# gives the same fixed points: tested below)
 THESIS = {'matching': 'full', 'exact_mean': False, 'clip': 'hard', 'clip_level': 1e-9,
-          'tolerance': 1e-8}
+          'tolerance': 1e-8, 'support': 'all'}
 DEFAULT_CLIP = {'clip': 'smooth', 'clip_level': 1e-3}
 
 

@@ -133,12 +133,14 @@ def test_bias_on_a_long_stretch_without_via_points_is_the_soft_policys_noise():
     task = generated_task(1).task
     (via,) = task.via_points
     expert = make_expert(task)
-    default = SolverConfig()
+    # the thesis' objective: every step's covariance matched (support 'critical' removes
+    # this bias: test_core_support.py)
+    default = SolverConfig(support='all')
     action_cost = default.alpha / (2 * default.sigma0_sq)
     gaps, weight_before_via = [], []
     for alpha in (default.alpha, 0.1 * default.alpha):
         # the same action cost H = alpha / (2 sigma0^2), a 10x smaller noise bound sigma0^2
-        config = SolverConfig(alpha=alpha, sigma0_sq=alpha / (2 * action_cost))
+        config = SolverConfig(alpha=alpha, sigma0_sq=alpha / (2 * action_cost), support='all')
         result = solve(task, expert.marginals, config)
         assert result.status == 'converged'
         value = hard_controller_scores(task.dynamics(), result.policy, [task.true_reward()],

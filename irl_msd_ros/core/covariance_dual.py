@@ -152,6 +152,9 @@ def _split(problem):
     if getattr(problem, 'formulation', None) != 'split':
         raise ValueError('the covariance dual is that of the split formulation (MSD-REG '
                          'with exact_mean)')
+    if problem.support is not None:
+        raise ValueError("the covariance dual is that of support 'all' (every step's "
+                         'covariance matched with weight 1)')
     return problem
 
 

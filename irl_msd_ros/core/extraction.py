@@ -165,6 +165,13 @@ def roundoff_floors(S: FloatArray, joints: int | None = None, *,
 CRITICAL_Z = 2.5
 """A funnel must be deeper than this many noise levels to make a step critical."""
 
+SUPPORT_Z = 1.0
+"""The funnel depth, in noise levels, that puts a step on the covariance support
+(:func:`covariance_support`).  Lower than :data:`CRITICAL_Z`: a via point left off the
+support keeps almost no state cost (on the suite, gaps up to 100x the expert's at 5-10
+demonstrations with 2.5), while a spurious step costs a little of the noise bias there
+(README, "Evaluation suite")."""
+
 CRITICAL_RUN = 4
 """The longest run of adjacent steps one funnel may hold flat (adjacent via points)."""
 
@@ -233,6 +240,35 @@ def critical_steps(profile: FloatArray, *, z: float = CRITICAL_Z,
     return tuple(sorted(found))
 
 
+def covariance_support(cov: FloatArray, projection: FloatArray, margin: int,
+                       off_weight: float, *, z: float = SUPPORT_Z) -> FloatArray | None:
+    """
+    Per step, the weight of the covariance match of ``support = 'critical'``, ``(T,)``.
+
+    1 at every step :func:`critical_steps` finds in the spread of ``cov`` at ``z`` noise
+    levels (:data:`SUPPORT_Z`, below the reported steps' :data:`CRITICAL_Z`: here a miss
+    costs far more than a false alarm) and at the ``margin`` steps either side of it,
+    ``off_weight`` at every other step.  The margin is
+    there because a funnel found from samples can sit one step off its via point, and
+    matching the wrong step alone leaves the right one uncontrolled; ``off_weight`` is
+    small but not zero so that a via point whose funnel the rule misses still gets some
+    state cost (docs/math.md section 5).  Steps 1 and 2 keep weight 1: no action reaches
+    their positions, so their match changes no policy (the solver zeroes step 1).
+
+    :param cov: state covariances ``(T, n, n)``; :param projection: ``P``, ``(d, N_a)``.
+    :return: the weights, or ``None`` when no step is critical (every step is matched).
+    """
+    T = np.asarray(cov).shape[0]
+    found = critical_steps(spread_profile(cov, projection), z=z)
+    if not found:
+        return None
+    weights = np.full(T, float(off_weight))
+    weights[:2] = 1.0
+    for step in found:
+        weights[max(step - 1 - margin, 2):min(step + margin, T)] = 1.0
+    return weights
+
+
 def extract_goals(S: FloatArray, lin: FloatArray, projection: FloatArray,
                   demonstrated_mean: FloatArray, demonstrated_cov: FloatArray, *,
                   threshold: float = 1e-3, reachable: FloatArray | None = None) -> Goals:
@@ -247,10 +283,11 @@ def extract_goals(S: FloatArray, lin: FloatArray, projection: FloatArray,
     :param demonstrated_cov: the demonstrated covariances, ``(T, n, n)`` or ``(T, N_a, N_a)``
         (for the critical steps).
     :param threshold: ``goal_threshold``.
-    :param reachable: ``(T,)`` of 0/1: the steps whose joint positions some action
-        reaches (:func:`~irl_msd_ros.core.matching.influenced_coordinates`); the weight
-        learned at the others only reports sampling noise and is dropped.  All steps when
-        ``None``.
+    :param reachable: ``(T,)`` of 0/1: the steps whose weight is read, for example those
+        whose joint positions some action reaches
+        (:func:`~irl_msd_ros.core.matching.influenced_coordinates`: the weight learned at
+        the others only reports sampling noise); the weight at the others is dropped.  All
+        steps when ``None``.
     :return: :class:`Goals`.
     """
     joints = projection.shape[1]

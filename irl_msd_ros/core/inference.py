@@ -52,6 +52,9 @@ def solve(task: Task, targets: GaussianSequence, config: SolverConfig, *,
     :raises ValueError: on inconsistent inputs.
     """
     dynamics = task.dynamics()
+    # the critical steps are read from the demonstrated spread, as in summarize(): the
+    # raise to the dynamics noise would flatten the funnels of early via points
+    spread_cov = targets.cov
     targets = reachable_targets(targets, dynamics)
     if config.method == 'maxcausalent':
         return maxent_irl(dynamics, task.initial_mean, task.initial_cov,
@@ -60,14 +63,26 @@ def solve(task: Task, targets: GaussianSequence, config: SolverConfig, *,
                           callback=callback)
     return irl_msd(dynamics, task.initial_mean, task.initial_cov, targets, config,
                    projection=task.projection, warm_start=warm_start,
-                   true_reward=true_reward, callback=callback)
+                   true_reward=true_reward, callback=callback, spread_cov=spread_cov)
 
 
 def summarize(task: Task, targets: GaussianSequence, result: SolverResult,
               config: SolverConfig) -> Goals:
-    """Goals, task-space weights and critical steps of ``result`` (``docs/math.md`` 8-9)."""
+    """
+    Goals, task-space weights and critical steps of ``result`` (``docs/math.md`` 8-9).
+
+    Weights are read where some action reaches the positions and, when the solve matched
+    the covariance on a support (``support = 'critical'``), on that support only: the
+    small weight elsewhere only keeps missed via points controlled, and read as a goal it
+    would be the mean-tracking term amplified by ``1 / off_support_weight``.
+    """
     positions = np.eye(task.n_state)[:task.joints]
-    reachable = influenced_coordinates(task.dynamics(), task.horizon, positions).all(axis=1)
+    read = influenced_coordinates(task.dynamics(), task.horizon, positions).all(axis=1)
+    support = result.extras.get('support')
+    if support is not None:
+        on = np.zeros(task.horizon, dtype=bool)
+        on[np.asarray(support, dtype=int) - 1] = True
+        read = read & on
     return extract_goals(result.state_cost, result.state_linear, task.projection,
                          targets.mean[:, :task.joints], targets.cov,
-                         threshold=config.goal_threshold, reachable=reachable)
+                         threshold=config.goal_threshold, reachable=read)

@@ -60,6 +60,7 @@ from irl_msd_ros.core import kernels
 from irl_msd_ros.core.containers import (
     as_float_array, FloatArray, GaussianSequence, LinearGaussianDynamics, LinearGaussianPolicy,
     precision_and_logdet, QuadraticReward, symmetrize)
+from irl_msd_ros.core.extraction import covariance_support
 from irl_msd_ros.core.lqg import action_first, homogeneous_transition, LOG_2PI
 from irl_msd_ros.core.matching import matching_matrix
 from irl_msd_ros.core.options import SolverConfig
@@ -294,13 +295,21 @@ class _MsdProblem:
                                               self.clip_level, self.floors, self.clip_mode,
                                               self.influenced)
 
-    def state_kl(self, trace_qp: FloatArray, logdet_p: FloatArray,
-                 mean_p: FloatArray) -> float:
-        """``sum_t KL(p~_t || q~_t)`` from the kernel's pieces and ``mu_p~`` ``(T, k)``."""
+    def state_kl(self, trace_qp: FloatArray, logdet_p: FloatArray, mean_p: FloatArray,
+                 support: FloatArray | None = None) -> float:
+        """
+        ``sum_t KL(p~_t || q~_t)`` from the kernel's pieces and ``mu_p~`` ``(T, k)``.
+
+        With ``support`` ``(T,)`` each step's covariance terms are weighted by it (the means'
+        terms count fully at every step): the objective of ``support = 'critical'``.
+        """
         t = self.targets
         diff = t.mean - mean_p
         maha = np.einsum('ti,tij,tj->t', diff, t.precision, diff)
-        return float(0.5 * (trace_qp + maha - self.k + t.logdet - logdet_p).sum())
+        spread = trace_qp - self.k + t.logdet - logdet_p
+        if support is not None:
+            spread = spread * support
+        return float(0.5 * (spread + maha).sum())
 
     def admissible(self, theta: FloatArray) -> FloatArray:
         """Return ``theta`` with each ``S_t`` symmetric positive semi-definite (step 1 zero)."""
@@ -337,9 +346,11 @@ class SplitMsd(_MsdProblem):
     formulation = 'split'
 
     def __init__(self, dynamics, initial_mean, initial_cov, targets: Targets,
-                 config: SolverConfig):
+                 config: SolverConfig, support: FloatArray | None = None):
         super().__init__(dynamics, initial_mean, initial_cov, targets, config)
         self.sigma0_sq = float(config.sigma0_sq)
+        self.support = support
+        """``(T,)``: the weight of each step's covariance match; ``None``: 1 everywhere."""
         self.reference = reference_terms(
             reference_policy(self.T, self.n, self.m, self.sigma0_sq), self.alpha, self.n)
         self.reference_af = action_first(self.reference.M, self.n)
@@ -424,7 +435,7 @@ class SplitMsd(_MsdProblem):
         if bad >= 0 or not np.all(np.isfinite(proposal)):
             ev.error = f'the model covariance is not positive definite at step {bad + 1}'
             return ev
-        state_kl = self.state_kl(trace_qp, logdet_p, self.mean_kept)
+        state_kl = self.state_kl(trace_qp, logdet_p, self.mean_kept, self.support)
         m, s2 = self.m, self.sigma0_sq
         logdet_pi = m * np.log(0.5 * self.alpha) - logdet_qaa
         action_power = np.einsum('ti,ti->t', self.mean_actions, self.mean_actions)
@@ -435,6 +446,9 @@ class SplitMsd(_MsdProblem):
         if not np.isfinite(ev.objective):
             ev.error, ev.objective = 'non-finite objective', np.inf
             return ev
+        if self.support is not None:
+            # the covariance is matched on the support (weight 1), barely elsewhere
+            proposal *= self.support[:, None, None]
         ev.proposal = proposal.ravel()
         ev.payload = cov
         return ev
@@ -596,9 +610,14 @@ def _relative_change(new: FloatArray, old: FloatArray) -> float:
 def make_problem(dynamics: LinearGaussianDynamics, initial_mean, initial_cov,
                  targets: GaussianSequence, config: SolverConfig,
                  warm_start: WarmStart | None = None,
-                 projection: FloatArray | None = None) -> _MsdProblem:
+                 projection: FloatArray | None = None,
+                 spread_cov: FloatArray | None = None) -> _MsdProblem:
     """
     Validate the inputs and build the formulation the configuration asks for.
+
+    ``spread_cov`` ``(T, n, n)``: the demonstrated covariances whose funnels choose the
+    steps of ``support = 'critical'`` (:func:`~irl_msd_ros.core.extraction.covariance_support`);
+    the targets' when ``None``.
 
     :raises ValueError: on inconsistent shapes, non-finite or non-PD inputs, or a warm
         start of another problem.
@@ -620,7 +639,13 @@ def make_problem(dynamics: LinearGaussianDynamics, initial_mean, initial_cov,
         raise ValueError('warm_start does not fit this problem (horizon, state size, '
                          'matching or the formulation changed)')
     if formulation == 'split':
-        return SplitMsd(dynamics, initial_mean, initial_cov, prepared, config)
+        support = None
+        if config.support == 'critical':
+            support = covariance_support(
+                targets.cov if spread_cov is None else spread_cov,
+                np.eye(n // 2) if projection is None else projection, config.support_margin,
+                config.off_support_weight)
+        return SplitMsd(dynamics, initial_mean, initial_cov, prepared, config, support)
     return CoupledMsd(dynamics, initial_mean, initial_cov, prepared, config, warm_start)
 
 
@@ -697,7 +722,8 @@ def irl_msd(dynamics: LinearGaussianDynamics, initial_mean, initial_cov,
             targets: GaussianSequence, config: SolverConfig = SolverConfig(), *,
             projection: FloatArray | None = None, warm_start: WarmStart | None = None,
             true_reward: QuadraticReward | None = None,
-            callback: Callable[[int, dict], None] | None = None) -> SolverResult:
+            callback: Callable[[int, dict], None] | None = None,
+            spread_cov: FloatArray | None = None) -> SolverResult:
     """
     Learn a reward whose soft-optimal policy matches ``targets`` (module docstring).
 
@@ -712,7 +738,10 @@ def irl_msd(dynamics: LinearGaussianDynamics, initial_mean, initial_cov,
     :param warm_start: continue from an earlier result's ``warm_start``.
     :param true_reward: when known, every iterate is also scored on it (history).
     :param callback: called as ``callback(iteration, record)`` after each iterate.
-    :return: a :class:`~irl_msd_ros.core.results.SolverResult`; its ``history`` has, per
+    :param spread_cov: ``(T, n, n)``, the demonstrated covariances that choose the steps of
+        ``support = 'critical'`` (the targets' when ``None``; :func:`make_problem`).
+    :return: a :class:`~irl_msd_ros.core.results.SolverResult`; its ``extras`` hold the
+        matched steps (1-based) as ``'support'`` when not every step is; its ``history`` has, per
         iterate ``0..iterations``, ``objective`` (``J``), ``residual``, ``step``,
         ``state_mismatch``, ``fallback`` and, with a true reward,
         ``expected_true_reward`` / ``expected_learned_reward`` of the hard controller.
@@ -726,7 +755,7 @@ def irl_msd(dynamics: LinearGaussianDynamics, initial_mean, initial_cov,
                          f'{true_reward.n_state}; the targets have {targets.horizon} and '
                          f'{dynamics.n_state}')
     problem = make_problem(dynamics, initial_mean, initial_cov, targets, config, warm_start,
-                           projection)
+                           projection, spread_cov)
     rule = RULES[config.step_rule](config)
     history = _History(problem, true_reward, callback)
     current = problem.evaluate(problem.initial_theta(warm_start))
@@ -773,6 +802,9 @@ def _result(problem: _MsdProblem, ev: Evaluation, iterations: int, status: str,
     marginals = GaussianSequence.trusted(*problem.forward(policy.K, policy.k,
                                                           policy.cov)[:2])
     state_cost, state_linear = embed(S, lin, problem.D)
+    support = getattr(problem, 'support', None)
+    extras = {} if support is None else \
+        {'support': tuple(int(t) + 1 for t in np.flatnonzero(support[2:] == 1.0) + 2)}
     return SolverResult(config.method, reward, state_cost, state_linear, policy, marginals,
                         iterations, status == 'converged', status, history,
-                        problem.warm_start(ev))
+                        problem.warm_start(ev), extras)

@@ -43,6 +43,8 @@ DEFAULT_MAX_ITERATIONS = {'msd-reg': 1000, 'msd-acl': 1000, 'maxcausalent': 1000
 CLIP_MODES = ('smooth', 'hard')
 MATCHINGS = ('task', 'positions', 'full')
 """What the demonstrated distributions are matched on (:func:`irl_msd.matching_matrix`)."""
+SUPPORTS = ('all', 'critical')
+"""The steps whose covariance MSD-REG matches (docs/math.md section 5)."""
 COVARIANCE_ESTIMATORS = ('sample', 'oas')
 """Estimators of the per-step target covariances (:mod:`irl_msd_ros.core.targets`)."""
 
@@ -140,6 +142,18 @@ PARAMETERS = (
     Parameter('exact_mean', True, 'Solve the mean part of msd-reg exactly (LQ tracking, '
               'docs/math.md section 5) and iterate the covariance part only; false '
               "iterates both as in the thesis' Algorithm 1", methods=('msd-reg',)),
+    Parameter('support', 'critical', 'Steps whose covariance msd-reg matches: critical (the '
+              "funnels of the demonstrations' task-space spread and support_margin steps "
+              'either side; the other steps with weight off_support_weight) or all (the '
+              'thesis); the means are matched at every step; needs exact_mean (docs/math.md '
+              'section 5)', choices=SUPPORTS, methods=('msd-reg',)),
+    Parameter('support_margin', 1, 'With support critical: the steps either side of each '
+              'critical step whose covariance is matched too (a funnel found one step off '
+              'its via point)', low=0, high=50, methods=('msd-reg',)),
+    Parameter('off_support_weight', 1e-3, 'With support critical: the weight of the '
+              'covariance match at the other steps, relative to 1 on the support (small, not '
+              'zero: a via point whose funnel is missed still gets state cost)',
+              low=0.0, high=1.0, methods=('msd-reg',)),
     Parameter('clip', 'smooth', 'How the state cost is kept positive definite: smooth '
               '(continuously differentiable, converges at every horizon) or hard (the '
               "thesis' eigenvalue floor)", choices=CLIP_MODES, methods=MSD_METHODS),
@@ -186,6 +200,9 @@ class SolverConfig:
     alpha: float = BY_NAME['alpha'].default
     step: str = BY_NAME['step'].default
     exact_mean: bool = BY_NAME['exact_mean'].default
+    support: str = BY_NAME['support'].default
+    support_margin: int = BY_NAME['support_margin'].default
+    off_support_weight: float = BY_NAME['off_support_weight'].default
     clip: str = BY_NAME['clip'].default
     clip_level: float = BY_NAME['clip_level'].default
     damping: float = BY_NAME['damping'].default

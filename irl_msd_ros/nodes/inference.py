@@ -393,9 +393,12 @@ class InferenceNode(Node):
             self._status = (level, text)
             self._updated.notify_all()
         self._publish_diagnostics()
+        support = result.extras.get('support')
+        matched = '' if support is None else f', covariance matched at steps {list(support)}'
         self.get_logger().info(
             f'update {number}: {count} demonstrations, {result.iterations} iterations, '
-            f'{text}, {1e3 * elapsed:.1f} ms, critical steps {list(goals.critical_steps)}')
+            f'{text}, {1e3 * elapsed:.1f} ms, critical steps {list(goals.critical_steps)}'
+            f'{matched}')
 
     def _publish_diagnostics(self) -> None:
         latest = self._latest
@@ -411,6 +414,9 @@ class InferenceNode(Node):
                            'solve time ms': f'{1e3 * latest.solve_seconds:.1f}',
                            'solve CPU time ms': f'{1e3 * latest.solve_cpu_seconds:.1f}',
                            'critical steps': list(latest.goals.critical_steps)})
+            support = latest.result.extras.get('support')
+            if support is not None:
+                values['covariance matched at steps'] = list(support)
         self._diagnostics_pub.publish(inference_diagnostics(
             self.get_fully_qualified_name(), self._now(), LEVELS[level], text, values))
 

@@ -55,7 +55,7 @@ WINDOWS = ((20, 27), (45, 50))               # steps shown around the via points
 ACL_FIGURE_SIGMA = 10.0   # MSD-ACL's sigma0^2 in Figures 5.3 and 5.4, as in the thesis
 FULL_BUDGET = 1e-300      # a tolerance that never stops a run: fixed iteration budgets
 THESIS_SOLVER = {'matching': 'full', 'exact_mean': False, 'clip': 'hard', 'clip_level': 1e-9,
-                 'tolerance': 1e-8, 'sigma0_sq': 1e4}
+                 'tolerance': 1e-8, 'sigma0_sq': 1e4, 'support': 'all'}
 """Algorithm 1 as the thesis runs it: the coupled iteration on the full state with the
 eigenvalue floor (``docs/math.md`` sections 6-7); MSD-REG takes the adaptive step."""
 

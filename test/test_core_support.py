@@ -1,0 +1,183 @@
+# Copyright 2026 The irl_msd_ros authors
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+"""
+MSD-REG with the covariance matched at the critical steps only (``support = 'critical'``).
+
+Closed-form truths: the state cost is zero off the support, the mean path is the tracking
+solution whatever the support, the converged state cost minimises the restricted objective
+(no perturbation on the support lowers it), and on exact statistics of a task whose
+thesis-style answer is biased by the soft policy's noise (docs/math.md section 3) the
+restricted answer is close to the expert.
+"""
+
+from irl_msd_ros.core.expert import make_expert, sample_demonstrations
+from irl_msd_ros.core.extraction import (
+    covariance_support, critical_steps, spread_profile, SUPPORT_Z)
+from irl_msd_ros.core.inference import solve, summarize, targets_from_states
+from irl_msd_ros.core.irl_msd import make_problem
+from irl_msd_ros.core.options import SolverConfig
+from irl_msd_ros.core.results import hard_controller_scores, relative_gap
+from irl_msd_ros.core.targets import reachable_targets
+from irl_msd_ros.evaluation.tasks import generated_task
+import numpy as np
+import pytest
+
+
+def gap(task, expert, result) -> float:
+    value = hard_controller_scores(task.dynamics(), result.policy, [task.true_reward()],
+                                   task.initial_mean, task.initial_cov)[0]
+    return relative_gap(value, expert.expected_reward)
+
+
+def test_support_is_the_critical_steps_and_their_neighbours(task, expert):
+    cov = expert.marginals.cov
+    assert critical_steps(spread_profile(cov, task.projection), z=SUPPORT_Z) == (25, 50)
+    weights = covariance_support(cov, task.projection, 1, 1e-3)
+    on = np.flatnonzero(weights == 1.0) + 1
+    assert tuple(on) == (1, 2, 24, 25, 26, 49, 50)
+    assert np.all(np.delete(weights, on - 1) == 1e-3)
+    weights = covariance_support(cov, task.projection, 0, 0.0)
+    assert tuple(np.flatnonzero(weights[2:]) + 3) == (25, 50)
+
+
+def test_the_margin_never_reaches_below_step_3():
+    # a funnel at step 3 with a margin of 2 would reach steps 1 and 2, which keep weight 1
+    # because no action reaches their positions (their match changes no policy)
+    T, joints = 12, 1
+    variances = np.linspace(1.0, 2.0, T)
+    variances[2] = 0.01
+    cov = variances[:, None, None] * np.ones((T, joints, joints))
+    weights = covariance_support(cov, np.eye(joints), 2, 0.0)
+    assert tuple(np.flatnonzero(weights) + 1) == (1, 2, 3, 4, 5)
+
+
+def test_no_funnel_means_every_step():
+    T = 20
+    cov = np.linspace(1.0, 3.0, T)[:, None, None] * np.ones((T, 2, 2))
+    assert covariance_support(cov, np.eye(2), 1, 1e-3) is None
+
+
+@pytest.mark.parametrize('matching', ['task', 'positions', 'full'])
+def test_state_cost_vanishes_off_the_support(task, expert, matching):
+    config = SolverConfig.from_mapping({'matching': matching, 'off_support_weight': 0.0})
+    assert config.support == 'critical'
+    result = solve(task, expert.marginals, config)
+    assert result.converged
+    assert result.extras['support'] == (24, 25, 26, 49, 50)
+    off = np.ones(task.horizon, bool)
+    off[:2] = False             # step 1 carries no cost; step 2's no action reaches
+    off[np.array(result.extras['support']) - 1] = False
+    assert np.abs(result.state_cost[off]).max() == 0.0
+    assert np.abs(result.state_cost[~off]).max() > 0.0
+
+
+def test_off_support_weight_scales_the_state_cost_there(task, expert):
+    # at a fixed model the proposal off the support is the weight times the full one
+    config = SolverConfig.from_mapping({'matching': 'positions'})
+    targets = reachable_targets(expert.marginals, task.dynamics())
+    weighted = make_problem(task.dynamics(), task.initial_mean, task.initial_cov, targets,
+                            config, projection=task.projection)
+    every = make_problem(task.dynamics(), task.initial_mean, task.initial_cov, targets,
+                         SolverConfig.from_mapping({'matching': 'positions',
+                                                    'support': 'all'}),
+                         projection=task.projection)
+    theta = np.zeros(task.horizon * weighted.k ** 2)
+    a, b = weighted.evaluate(theta), every.evaluate(theta)
+    shape = (task.horizon, weighted.k, weighted.k)
+    np.testing.assert_array_equal(a.proposal.reshape(shape),
+                                  b.proposal.reshape(shape) * weighted.support[:, None, None])
+    assert np.all(weighted.support[2:][weighted.support[2:] < 1] == config.off_support_weight)
+    # the objective: the policy KL and the means' terms are the same, the spread terms
+    # off the support count with the weight
+    assert a.objective < b.objective
+
+
+def test_mean_path_is_the_same_whatever_the_support(task, expert):
+    states = sample_demonstrations(expert, 20, 3).states
+    means = []
+    for support in ('all', 'critical'):
+        config = SolverConfig.from_mapping({'matching': 'positions', 'support': support})
+        result = solve(task, targets_from_states(states, config), config)
+        assert result.converged
+        means.append(result.marginals.mean)
+    np.testing.assert_allclose(means[1], means[0], rtol=0, atol=1e-8 * np.abs(means[0]).max())
+
+
+def test_converged_cost_minimises_the_restricted_objective(task, expert):
+    config = SolverConfig.from_mapping({'matching': 'positions', 'support': 'critical',
+                                        'tolerance': 1e-10})
+    states = sample_demonstrations(expert, 20, 5).states
+    targets = targets_from_states(states, config)
+    result = solve(task, targets, config)
+    assert result.converged
+    problem = make_problem(task.dynamics(), task.initial_mean, task.initial_cov,
+                           reachable_targets(targets, task.dynamics()), config,
+                           projection=task.projection, spread_cov=targets.cov)
+    D = problem.D
+    S = D @ result.state_cost @ D.T
+    best = problem.evaluate(S.ravel()).objective
+    rng = np.random.default_rng(0)
+    support = problem.support.astype(bool)
+    for _ in range(20):
+        noise = rng.standard_normal(S.shape)
+        noise = 0.5 * (noise + np.swapaxes(noise, 1, 2)) * support[:, None, None]
+        step = 1e-3 * np.abs(S[support]).max()
+        for sign in (1.0, -1.0):
+            trial = problem.evaluate((S + sign * step * noise).ravel())
+            assert trial.objective >= best - 1e-9 * abs(best)
+
+
+def test_removes_the_soft_policy_bias_on_exact_statistics():
+    # gen-01 of the suite: one via point at step 141 of 180; matching the covariance at
+    # every step puts state cost everywhere to narrow the soft policy's noise
+    suite_task = generated_task(1)
+    task = suite_task.task
+    expert = make_expert(task)
+    gaps = {}
+    for name, options in (('all', {'support': 'all'}), ('default', {}),
+                          ('exact', {'support_margin': 0, 'off_support_weight': 0.0})):
+        config = SolverConfig.from_mapping({'matching': 'positions', **options})
+        result = solve(task, expert.marginals, config)
+        assert result.converged
+        gaps[name] = gap(task, expert, result)
+    assert gaps['all'] > 0.5
+    # matching the via point's step alone leaves the bias of its neighbours' match out
+    assert gaps['exact'] < 0.03
+    # the default's margin and floor are insurance for samples, paid for here
+    assert gaps['exact'] < gaps['default'] < gaps['all'] / 4
+
+
+def test_goals_exist_only_on_the_support(task, expert):
+    config = SolverConfig.from_mapping({'matching': 'positions', 'support': 'critical'})
+    states = sample_demonstrations(expert, 20, 1).states
+    targets = targets_from_states(states, config)
+    result = solve(task, targets, config)
+    goals = summarize(task, targets, result, config)
+    determined = np.flatnonzero(goals.determined) + 1
+    assert set(determined) <= set(result.extras['support'])
+    assert {25, 50} <= set(determined)
+
+
+def test_the_coupled_iteration_matches_every_step(task, expert):
+    with pytest.raises(ValueError, match='support'):
+        SolverConfig.from_mapping({'support': 'some'})
+    # the thesis' coupled iteration (exact_mean false) has no support: it is ignored
+    costs = []
+    for support in ('all', 'critical'):
+        config = SolverConfig.from_mapping({'exact_mean': False, 'support': support,
+                                            'step': 'adaptive', 'sigma0_sq': 1e4})
+        result = solve(task, expert.marginals, config)
+        assert result.converged and 'support' not in result.extras
+        costs.append(result.state_cost)
+    np.testing.assert_array_equal(costs[0], costs[1])
