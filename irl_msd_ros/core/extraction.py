@@ -168,9 +168,10 @@ CRITICAL_Z = 2.5
 SUPPORT_Z = 1.0
 """The funnel depth, in noise levels, that puts a step on the covariance support
 (:func:`covariance_support`).  Lower than :data:`CRITICAL_Z`: a via point left off the
-support keeps almost no state cost (on the suite, gaps up to 100x the expert's at 5-10
-demonstrations with 2.5), while a spurious step costs a little of the noise bias there
-(README, "Evaluation suite")."""
+support keeps almost no state cost, while a spurious step costs only a little of the
+noise bias there.  On the suite, with task and positions matching, 38 of 152 cells are
+worse than with every step matched at 2.5 noise levels, and 17 at 1.0 (docs/math.md
+section 5)."""
 
 CRITICAL_RUN = 4
 """The longest run of adjacent steps one funnel may hold flat (adjacent via points)."""
@@ -247,13 +248,13 @@ def covariance_support(cov: FloatArray, projection: FloatArray, margin: int,
 
     1 at every step :func:`critical_steps` finds in the spread of ``cov`` at ``z`` noise
     levels (:data:`SUPPORT_Z`, below the reported steps' :data:`CRITICAL_Z`: here a miss
-    costs far more than a false alarm) and at the ``margin`` steps either side of it,
-    ``off_weight`` at every other step.  The margin is
-    there because a funnel found from samples can sit one step off its via point, and
-    matching the wrong step alone leaves the right one uncontrolled; ``off_weight`` is
-    small but not zero so that a via point whose funnel the rule misses still gets some
-    state cost (docs/math.md section 5).  Steps 1 and 2 keep weight 1: no action reaches
-    their positions, so their match changes no policy (the solver zeroes step 1).
+    costs far more than a false alarm) and at the ``margin`` steps either side of it;
+    ``off_weight`` at every other step.  The margin is there because a funnel found from
+    samples can sit one step off its via point, and matching the wrong step alone leaves
+    the right one uncontrolled.  ``off_weight`` is small but not zero so that a via point
+    whose funnel the rule misses still gets some state cost (docs/math.md section 5).
+    Steps 1 and 2 keep weight 1: no action reaches their positions, so their match changes
+    no policy (the solver zeroes step 1).
 
     :param cov: state covariances ``(T, n, n)``; :param projection: ``P``, ``(d, N_a)``.
     :return: the weights, or ``None`` when no step is critical (every step is matched).
