@@ -21,9 +21,10 @@ thesis-style answer is biased by the soft policy's noise (docs/math.md section 3
 restricted answer is close to the expert.
 """
 
+from irl_msd_ros.core import extraction
 from irl_msd_ros.core.expert import make_expert, sample_demonstrations
 from irl_msd_ros.core.extraction import (
-    covariance_support, critical_steps, spread_profile, SUPPORT_Z)
+    covariance_support, critical_steps, spread_profile, SUPPORT_SHOULDER, SUPPORT_Z)
 from irl_msd_ros.core.inference import solve, summarize, targets_from_states
 from irl_msd_ros.core.irl_msd import make_problem
 from irl_msd_ros.core.options import SolverConfig
@@ -46,9 +47,13 @@ def test_support_is_the_critical_steps_and_their_neighbours(task, expert):
     weights = covariance_support(cov, task.projection, 1, 1e-3)
     on = np.flatnonzero(weights == 1.0) + 1
     assert tuple(on) == (1, 2, 24, 25, 26, 49, 50)
-    assert np.all(np.delete(weights, on - 1) == 1e-3)
+    # the shoulder: the two steps beyond the margin on either side (50 is the last step)
+    shoulder = np.flatnonzero(weights == SUPPORT_SHOULDER[0]) + 1
+    assert SUPPORT_SHOULDER == (0.1, 0.1) and tuple(shoulder) == (22, 23, 27, 28, 47, 48)
+    rest = np.delete(weights, np.concatenate([on, shoulder]) - 1)
+    assert rest.size == 50 - 13 and np.all(rest == 1e-3)
     weights = covariance_support(cov, task.projection, 0, 0.0)
-    assert tuple(np.flatnonzero(weights[2:]) + 3) == (25, 50)
+    assert tuple(np.flatnonzero(weights[2:] == 1.0) + 3) == (25, 50)
 
 
 def test_the_margin_never_reaches_below_step_3():
@@ -59,7 +64,8 @@ def test_the_margin_never_reaches_below_step_3():
     variances[2] = 0.01
     cov = variances[:, None, None] * np.ones((T, joints, joints))
     weights = covariance_support(cov, np.eye(joints), 2, 0.0)
-    assert tuple(np.flatnonzero(weights) + 1) == (1, 2, 3, 4, 5)
+    assert tuple(np.flatnonzero(weights == 1.0) + 1) == (1, 2, 3, 4, 5)
+    assert tuple(np.flatnonzero(weights == 0.1) + 1) == (6, 7)
 
 
 def test_no_funnel_means_every_step():
@@ -75,11 +81,12 @@ def test_state_cost_vanishes_off_the_support(task, expert, matching):
     result = solve(task, expert.marginals, config)
     assert result.converged
     assert result.extras['support'] == (24, 25, 26, 49, 50)
-    off = np.ones(task.horizon, bool)
-    off[:2] = False             # step 1 carries no cost; step 2's no action reaches
-    off[np.array(result.extras['support']) - 1] = False
+    weights = covariance_support(expert.marginals.cov, task.projection, 1, 0.0)
+    off = weights == 0.0
+    assert off.sum() == 50 - 13
     assert np.abs(result.state_cost[off]).max() == 0.0
-    assert np.abs(result.state_cost[~off]).max() > 0.0
+    assert np.all([np.abs(result.state_cost[t]).max() > 0.0
+                   for t in np.flatnonzero(weights[2:] > 0) + 2])
 
 
 def test_off_support_weight_scales_the_state_cost_there(task, expert):
@@ -97,7 +104,8 @@ def test_off_support_weight_scales_the_state_cost_there(task, expert):
     shape = (task.horizon, weighted.k, weighted.k)
     np.testing.assert_array_equal(a.proposal.reshape(shape),
                                   b.proposal.reshape(shape) * weighted.support[:, None, None])
-    assert np.all(weighted.support[2:][weighted.support[2:] < 1] == config.off_support_weight)
+    low = weighted.support[2:][weighted.support[2:] < min(SUPPORT_SHOULDER)]
+    assert low.size > 0 and np.all(low == config.off_support_weight)
     # the objective: the policy KL and the means' terms are the same, the spread terms
     # off the support count with the weight
     assert a.objective < b.objective
@@ -138,7 +146,7 @@ def test_converged_cost_minimises_the_restricted_objective(task, expert):
             assert trial.objective >= best - 1e-9 * abs(best)
 
 
-def test_removes_the_soft_policy_bias_on_exact_statistics():
+def test_removes_the_soft_policy_bias_on_exact_statistics(monkeypatch):
     # gen-01 of the suite: one via point at step 141 of 180; matching the covariance at
     # every step puts state cost everywhere to narrow the soft policy's noise
     suite_task = generated_task(1)
@@ -147,6 +155,9 @@ def test_removes_the_soft_policy_bias_on_exact_statistics():
     gaps = {}
     for name, options in (('all', {'support': 'all'}), ('default', {}),
                           ('exact', {'support_margin': 0, 'off_support_weight': 0.0})):
+        # 'exact': the via point's step alone, without the shoulder either
+        monkeypatch.setattr(extraction, 'SUPPORT_SHOULDER', () if name == 'exact' else
+                            (0.1, 0.1))
         config = SolverConfig.from_mapping({'matching': 'positions', **options})
         result = solve(task, expert.marginals, config)
         assert result.converged
@@ -154,7 +165,7 @@ def test_removes_the_soft_policy_bias_on_exact_statistics():
     assert gaps['all'] > 0.5
     # matching the via point's step alone leaves the bias of its neighbours' match out
     assert gaps['exact'] < 0.03
-    # the default's margin and floor are insurance for samples, paid for here
+    # the default's margin, shoulder and floor are insurance for samples, paid for here
     assert gaps['exact'] < gaps['default'] < gaps['all'] / 4
 
 
@@ -181,3 +192,23 @@ def test_the_coupled_iteration_matches_every_step(task, expert):
         assert result.converged and 'support' not in result.extras
         costs.append(result.state_cost)
     np.testing.assert_array_equal(costs[0], costs[1])
+
+
+def test_the_shoulder_keeps_a_strong_neighbour_without_a_funnel(monkeypatch):
+    # gen-08 of the suite, 20 demonstrations, seed 3: via points at 66 and 68; the spread
+    # stays on 66's plateau at 68, so only 66 makes a funnel
+    from irl_msd_ros.evaluation.suite import demonstration_seed
+    from irl_msd_ros.evaluation.tasks import suite_tasks
+    task = {s.name: s for s in suite_tasks()}['gen-08'].task
+    expert = make_expert(task)
+    config = SolverConfig.from_mapping({'matching': 'positions'})
+    states = sample_demonstrations(expert, 20, demonstration_seed('gen-08', 3)).states
+    targets = targets_from_states(states, config)
+    gaps = {}
+    for shoulder in ((), (0.1, 0.1)):
+        monkeypatch.setattr(extraction, 'SUPPORT_SHOULDER', shoulder)
+        result = solve(task, targets, config)
+        assert result.converged and 68 not in result.extras['support']
+        gaps[shoulder] = gap(task, expert, result)
+    assert gaps[()] > 0.5          # measured 63.5%
+    assert gaps[(0.1, 0.1)] < 0.05  # measured 2.6%

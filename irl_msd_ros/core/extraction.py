@@ -173,6 +173,13 @@ noise bias there.  On the suite, with task and positions matching, 38 of 152 cel
 worse than with every step matched at 2.5 noise levels, and 17 at 1.0 (docs/math.md
 section 5)."""
 
+SUPPORT_SHOULDER = (0.1, 0.1)
+"""The weights of the covariance match on the steps just beyond the support's margin,
+nearest first (:func:`covariance_support`).  A strong via point two or three steps from
+another often makes no funnel of its own (the spread stays on the neighbour's plateau);
+with 1e-3 there it stays uncontrolled (gen-08 of the suite, 20 demonstrations: 63.5%
+gap, 2.6% with the shoulder; docs/math.md section 5)."""
+
 CRITICAL_RUN = 4
 """The longest run of adjacent steps one funnel may hold flat (adjacent via points)."""
 
@@ -249,7 +256,8 @@ def covariance_support(cov: FloatArray, projection: FloatArray, margin: int,
     1 at every step :func:`critical_steps` finds in the spread of ``cov`` at ``z`` noise
     levels (:data:`SUPPORT_Z`, below the reported steps' :data:`CRITICAL_Z`: here a miss
     costs far more than a false alarm) and at the ``margin`` steps either side of it;
-    ``off_weight`` at every other step.  The margin is there because a funnel found from
+    :data:`SUPPORT_SHOULDER` on the next steps either side; ``off_weight`` at every other
+    step (never less than ``off_weight``).  The margin is there because a funnel found from
     samples can sit one step off its via point, and matching the wrong step alone leaves
     the right one uncontrolled.  ``off_weight`` is small but not zero so that a via point
     whose funnel the rule misses still gets some state cost (docs/math.md section 5).
@@ -265,8 +273,12 @@ def covariance_support(cov: FloatArray, projection: FloatArray, margin: int,
         return None
     weights = np.full(T, float(off_weight))
     weights[:2] = 1.0
+    profile = (1.0,) * (margin + 1) + SUPPORT_SHOULDER
     for step in found:
-        weights[max(step - 1 - margin, 2):min(step + margin, T)] = 1.0
+        for distance, weight in enumerate(profile):
+            for index in (step - 1 - distance, step - 1 + distance):
+                if 2 <= index < T:
+                    weights[index] = max(weights[index], weight)
     return weights
 
 

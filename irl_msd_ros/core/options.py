@@ -144,9 +144,10 @@ PARAMETERS = (
               "iterates both as in the thesis' Algorithm 1", methods=('msd-reg',)),
     Parameter('support', 'critical', 'Steps whose covariance msd-reg matches: critical (the '
               "funnels of the demonstrations' task-space spread and support_margin steps "
-              'either side; the other steps with weight off_support_weight) or all (the '
-              'thesis); the means are matched at every step; needs exact_mean (docs/math.md '
-              'section 5)', choices=SUPPORTS, methods=('msd-reg',)),
+              'either side; the next two steps either side with weight 0.1, the others '
+              'with off_support_weight) or all (the thesis); the means are matched at every '
+              'step; needs exact_mean (docs/math.md section 5)', choices=SUPPORTS,
+              methods=('msd-reg',)),
     Parameter('support_margin', 1, 'With support critical: the steps either side of each '
               'critical step whose covariance is matched too (a funnel found one step off '
               'its via point)', low=0, high=50, methods=('msd-reg',)),
