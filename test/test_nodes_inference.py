@@ -117,3 +117,23 @@ def test_destroying_the_node_does_not_wait_for_a_long_solve(context, monkeypatch
     held.release.set()
     made._solver.join(30)
     assert not made._solver.is_alive() and made.latest is None
+
+
+def test_an_update_reports_the_covariance_support(node, monkeypatch):
+    reported = []
+    original = inference.inference_diagnostics
+
+    def recorded(name, stamp, level, message, values):
+        reported.append(dict(values))
+        return original(name, stamp, level, message, values)
+
+    monkeypatch.setattr(inference, 'inference_diagnostics', recorded)
+    feed(node, 20, seed=6)
+    latest = node.wait_for_update(received=20, timeout=60)
+    support = latest.result.extras['support']
+    assert {25, 50} <= set(support)
+    assert reported[-1]['covariance matched at steps'] == list(support)
+    # goals (learned_goals) only on the support: NaN everywhere else
+    off = np.setdiff1d(np.arange(1, DEFAULT_TASK.horizon + 1), support) - 1
+    assert np.all(np.isnan(latest.goals.goals_task[off]))
+    assert np.all(np.isfinite(latest.goals.goals_task[[24, 49]]))
