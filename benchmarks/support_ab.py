@@ -18,7 +18,8 @@ The two supports are timed interleaved in one process, best of ``--repeat``, so 
 host whose speed drifts (README, "Benchmarks") does not decide the ratio.  Cases: the
 7-joint arm with 30 demonstrations (positions and task matching, issue 11's case) and the
 built-in task with exact statistics and full matching (the slowest matching of the
-latency benchmark) and with 20 demonstrations, positions matching.  About 20 s.
+latency benchmark) and with 20 demonstrations, positions matching; then the time per
+iteration of both on the built-in task (100 fixed iterations).  About 30 s.
 
     python benchmarks/support_ab.py
 """
@@ -62,6 +63,21 @@ def measure(task, count: int, matching: str, repeat: int) -> dict:
                 'status': results[s].status} for s in SUPPORTS}
 
 
+def per_iteration_ms(task, iterations: int, repeat: int) -> dict:
+    """Per support: best ms per iteration over ``iterations`` fixed ones (no early stop)."""
+    targets = make_expert(task).marginals
+    best = {s: float('inf') for s in SUPPORTS}
+    for _ in range(repeat):
+        for support in SUPPORTS:
+            config = SolverConfig(support=support, tolerance=1e-300,
+                                  max_iterations=iterations)
+            started = time.perf_counter()
+            result = solve(task, targets, config)
+            per = (time.perf_counter() - started) / max(result.iterations, 1)
+            best[support] = min(best[support], 1e3 * per)
+    return best
+
+
 def main(argv=None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[1])
     parser.add_argument('--repeat', type=int, default=5, help='solves per support (best of)')
@@ -75,6 +91,10 @@ def main(argv=None) -> int:
         print(f'| {name} | {matching} | {1e3 * a["seconds"]:.1f} ({a["iterations"]}) | '
               f'{1e3 * c["seconds"]:.1f} ({c["iterations"]}) | '
               f'{c["seconds"] / a["seconds"]:.2f} |', flush=True)
+    ms = per_iteration_ms(DEFAULT_TASK, 100, args.repeat)
+    print(f'\nper iteration, built-in task, exact statistics, 100 fixed iterations: '
+          f'all {ms["all"]:.3f} ms, critical {ms["critical"]:.3f} ms '
+          f'({ms["critical"] / ms["all"]:.2f}x)')
     return 0
 
 

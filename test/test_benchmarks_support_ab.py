@@ -31,3 +31,8 @@ def test_both_supports_are_measured_and_converge():
     # the cases include the 7-joint arm with 30 demonstrations
     assert ('arm7, 30 demonstrations', 30, 'positions') in \
         [(name, count, matching) for name, _, count, matching in support_ab.cases()]
+
+
+def test_time_per_iteration_of_both_supports():
+    ms = support_ab.per_iteration_ms(DEFAULT_TASK, 3, repeat=1)
+    assert set(ms) == {'all', 'critical'} and all(0.0 < v < 1e4 for v in ms.values())
