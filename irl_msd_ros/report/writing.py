@@ -415,9 +415,10 @@ DIFFERENCES = [
     'smaller spread: `docs/math.md` section 10); the thesis does not say how it handled '
     '7-sample covariances of a 6-dimensional state.',
     "- **Solver settings.** This report runs the thesis' Algorithm 1 (the coupled iteration "
-    'on the full state with the eigenvalue floor); the package defaults differ (the split '
-    'MSD-REG, the smooth clip, task-space matching: `docs/math.md` sections 4-5, chosen on '
-    'the evaluation suite).',
+    "on the full state with the eigenvalue floor, every step's covariance matched); the "
+    'package defaults differ (the split MSD-REG, the covariance matched at the critical '
+    'steps only, the smooth clip, task-space matching: `docs/math.md` sections 4-5, chosen '
+    'on the evaluation suite).',
     '- **Step 1.** `p_1` is fixed, so MSD sets the state terms of step 1 to zero.',
 ]
 
