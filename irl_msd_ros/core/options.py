@@ -29,6 +29,7 @@ The defaults were chosen on the evaluation suite (``irl-msd evaluate``, README s
 from dataclasses import dataclass, field, fields, replace
 import math
 
+from irl_msd_ros.core.extraction import SUPPORT_SHOULDER
 from irl_msd_ros.core.steps import RULES
 
 METHODS = ('msd-reg', 'msd-acl', 'maxcausalent')
@@ -144,8 +145,9 @@ PARAMETERS = (
               "iterates both as in the thesis' Algorithm 1", methods=('msd-reg',)),
     Parameter('support', 'critical', 'Steps whose covariance msd-reg matches: critical (the '
               "funnels of the demonstrations' task-space spread and support_margin steps "
-              'either side; the next two steps either side with weight 0.1, the others '
-              'with off_support_weight) or all (the thesis); the means are matched at every '
+              f'either side; the next {len(SUPPORT_SHOULDER)} steps either side with weight '
+              f'{", ".join(f"{w:g}" for w in SUPPORT_SHOULDER)}, the others with '
+              'off_support_weight) or all (the thesis); the means are matched at every '
               'step; needs exact_mean (docs/math.md section 5)', choices=SUPPORTS,
               methods=('msd-reg',)),
     Parameter('support_margin', 1, 'With support critical: the steps either side of each '
