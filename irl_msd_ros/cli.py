@@ -20,7 +20,9 @@ The ``irl-msd`` command line.
 - ``irl-msd simulate --task FILE|default --demos N --seed S --out BAG`` records expert
   demonstrations as a rosbag2-compatible bag.
 - ``irl-msd bag info BAG`` and ``irl-msd bag recover IN OUT``.
-- ``irl-msd evaluate [--quick] [--out DIR]`` runs the evaluation suite.
+- ``irl-msd evaluate [--quick] [--out DIR]`` runs the evaluation suite;
+  ``irl-msd evaluate --combine PART PART ... --out DIR`` writes one report from parts of
+  it run separately (``--methods``/``--matchings``).
 - ``irl-msd demo [--out BAG]`` runs the five-node graph on the default task.
 - ``irl-msd reproduce [--out DIR] [--quick]`` re-runs the thesis' chapter 5.
 
@@ -178,6 +180,10 @@ def build_parser() -> argparse.ArgumentParser:
                           dest='overrides', help='a solver option for every solve (an '
                           'experiment against the defaults; repeatable), e.g. '
                           '--set goal_threshold=0.01')
+    evaluate.add_argument('--combine', nargs='+', default=None, metavar='PART',
+                          help='run nothing: write one report from the results of parts of '
+                          'the suite run separately (directories of --methods/--matchings '
+                          'runs), each method and matching from exactly one part')
     demo = commands.add_parser('demo', help='run the five-node graph on the default task')
     demo.add_argument('--out', default=None, help='bag directory to record (default: a '
                       'temporary directory)')
@@ -512,6 +518,20 @@ def command_evaluate(args) -> int:
     """``irl-msd evaluate``: the evaluation suite (``make quality``)."""
     from irl_msd_ros.evaluation import report
     log = (lambda message: print(message, file=sys.stderr, flush=True))
+    if args.combine is not None:
+        given = [flag for flag, value in (('--quick', args.quick), ('--seeds', args.seeds),
+                                          ('--jobs', args.jobs), ('--methods', args.methods),
+                                          ('--matchings', args.matchings),
+                                          ('--set', args.overrides)) if value]
+        if given:
+            raise UserError(f'--combine runs nothing: {", ".join(given)} would be ignored '
+                            '(the parts say how they were run)')
+        try:
+            summary = report.combine(args.out, args.combine, log=log)
+        except ValueError as error:
+            raise UserError(str(error)) from None
+        print(summary)
+        return 0
     overrides = parse_overrides(args.overrides)
     try:
         # evaluate validates its arguments before it runs anything (a failed solve is a

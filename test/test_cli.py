@@ -126,6 +126,10 @@ def test_other_methods(capsys, method):
     (['evaluate', '--quick', '--set', 'exact_mean=maybe'], 'exact_mean'),
     (['evaluate', '--quick', '--methods', 'msd-magic'], 'invalid choice'),
     (['evaluate', '--quick', '--methods', 'msd-acl'], 'methods: msd-acl not in'),
+    (['evaluate', '--combine', 'a'], 'at least two parts'),
+    (['evaluate', '--combine', 'a', 'b', '--quick', '--jobs', '2'],
+     '--combine runs nothing: --quick, --jobs would be ignored'),
+    (['evaluate', '--combine', 'nowhere-a', 'nowhere-b'], 'nowhere-a: cannot be read'),
 ])
 def test_user_errors_exit_2(capsys, argv, message):
     status, _, err = run(capsys, *argv)

@@ -23,13 +23,16 @@ demonstrated means; the critical steps are exact with known statistics; and it b
 MaxCausalEnt-IRL on every solve.
 """
 
+from dataclasses import replace
 import json
+import re
 
 from irl_msd_ros.core.expert import make_expert
 from irl_msd_ros.core.inference import solve, summarize
 from irl_msd_ros.core.options import SolverConfig
 from irl_msd_ros.core.results import hard_controller_scores, relative_gap
-from irl_msd_ros.evaluation.report import plot, QUICK_SPEC, targets_table, write_report
+from irl_msd_ros.evaluation import report
+from irl_msd_ros.evaluation.report import combine, plot, QUICK_SPEC, targets_table, write_report
 from irl_msd_ros.evaluation.suite import aggregate, check_targets, run
 from irl_msd_ros.evaluation.tasks import generated_task
 import numpy as np
@@ -115,6 +118,102 @@ def test_report_files_are_written_from_the_records(records, tmp_path):
     assert '`irl-msd evaluate --quick` in 1.5 min' in text and table in text
     gap = next(row for row in data['targets'] if row['target'].startswith('gap, '))
     assert f"{100 * gap['measured']:.1f}%" in table
+
+
+def write_parts(records, root, methods_of_parts):
+    """Write the records as parts, one per tuple of methods; return their directories."""
+    paths = []
+    for index, methods in enumerate(methods_of_parts):
+        path = root / f'part{index}'
+        write_report(path, replace(QUICK_SPEC, methods=methods),
+                     [r for r in records if r['method'] in methods], 60.0 * (index + 1),
+                     f'irl-msd evaluate --quick --methods {" ".join(methods)}')
+        paths.append(path)
+    return paths
+
+
+def report_body(path):
+    """README.md without its first paragraph (what wrote it) and the parts' table."""
+    text = (path / 'README.md').read_text()
+    text = text.split('\n\n', 2)[2]
+    return re.sub(r'## Parts\n.*?\n\n', '', text, flags=re.S)
+
+
+def test_parts_combine_into_the_report_of_one_run(records, tmp_path):
+    paths = write_parts(records, tmp_path, [('maxcausalent',), ('msd-reg',)])
+    table = combine(tmp_path / 'combined', paths)
+    write_report(tmp_path / 'whole', QUICK_SPEC, records, 180.0, 'irl-msd evaluate --quick')
+    assert report_body(tmp_path / 'combined') == report_body(tmp_path / 'whole')
+    whole = json.loads((tmp_path / 'whole' / 'results.json').read_text())
+    data = json.loads((tmp_path / 'combined' / 'results.json').read_text())
+    assert table in (tmp_path / 'whole' / 'README.md').read_text()
+    # the method order is the suite's, not the order the parts were given in
+    assert data['spec'] == whole['spec'] and data['wall_time_s'] == 180.0
+    assert len(data['records']) == len(records)
+    assert [(p['methods'], p['solves']) for p in data['parts']] == [
+        (['maxcausalent'], len(select(records, method='maxcausalent'))),
+        (['msd-reg'], len(select(records, method='msd-reg')))]
+    text = (tmp_path / 'combined' / 'README.md').read_text()
+    assert 'from 2 parts' in text and '## Parts' in text
+    assert '`irl-msd evaluate --quick --methods msd-reg`' in text
+
+
+def test_combine_refuses_parts_that_are_not_one_suite(records, tmp_path):
+    reg, maxent = write_parts(records, tmp_path, [('msd-reg',), ('maxcausalent',)])
+    with pytest.raises(ValueError, match='at least two'):
+        combine(tmp_path / 'out', [reg])
+    with pytest.raises(ValueError, match='msd-reg with task matching is in both'):
+        combine(tmp_path / 'out', [reg, reg])
+    with pytest.raises(ValueError, match='cannot be read'):
+        combine(tmp_path / 'out', [reg, tmp_path / 'missing'])
+    (tmp_path / 'broken.json').write_text('{"spec": ')
+    with pytest.raises(ValueError, match='not JSON'):
+        combine(tmp_path / 'out', [reg, tmp_path / 'broken.json'])
+    (tmp_path / 'other.json').write_text('{"records": []}')
+    with pytest.raises(ValueError, match='not the results.json of irl-msd evaluate'):
+        combine(tmp_path / 'out', [reg, tmp_path / 'other.json'])
+
+    def edited(name, change):
+        data = json.loads((maxent / 'results.json').read_text())
+        change(data)
+        (tmp_path / name).write_text(json.dumps(data))
+        return tmp_path / name
+
+    seeds = edited('seeds.json', lambda d: d['spec'].update(seeds=3))
+    with pytest.raises(ValueError, match='differ in seeds'):
+        combine(tmp_path / 'out', [reg, seeds])
+    short = edited('short.json', lambda d: d['records'].pop())
+    with pytest.raises(ValueError, match='solves missing: maxcausalent with positions'):
+        combine(tmp_path / 'out', [reg, short])
+    twice = edited('twice.json', lambda d: d['records'].__setitem__(1, d['records'][0]))
+    with pytest.raises(ValueError, match='recorded twice'):
+        combine(tmp_path / 'out', [reg, twice])
+    task_only = edited('task.json', lambda d: (
+        d['spec'].update(matchings=['task']),
+        d.update(records=[r for r in d['records'] if r['matching'] == 'task'])))
+    with pytest.raises(ValueError, match='leave out maxcausalent with positions matching'):
+        combine(tmp_path / 'out', [reg, task_only])
+    foreign = edited('foreign.json', lambda d: d['spec'].update(acl_iterations=7))
+    with pytest.raises(ValueError, match='not of a suite this version runs'):
+        combine(tmp_path / 'out', [edited('reg.json', lambda d: d.update(
+            json.loads((reg / 'results.json').read_text()),
+            spec=dict(json.loads((reg / 'results.json').read_text())['spec'],
+                      acl_iterations=7))), foreign])
+    assert not (tmp_path / 'out').exists()
+
+
+def test_results_name_the_commit_they_were_computed_on(monkeypatch):
+    commit = report.source_commit()
+    if (report.Path(report.__file__).resolve().parents[2] / '.git').exists():
+        assert re.fullmatch(r'[0-9a-f]{40}(\+dirty)?', commit), commit
+    else:
+        assert commit is None
+
+    def no_git(*args, **kwargs):
+        raise FileNotFoundError('git')
+
+    monkeypatch.setattr(report.subprocess, 'run', no_git)
+    assert report.source_commit() is None
 
 
 def test_figure_is_written_when_an_error_is_infinite(records, tmp_path):

@@ -16,18 +16,23 @@
 
 ``README.md`` holds the targets, a summary per demonstration count, method and matching,
 and one row per task for the default method; ``suite.png`` plots the gap and the goal
-error against the number of demonstrations, one line per method.
+error against the number of demonstrations, one line per method.  :func:`combine` writes
+the same three files from parts of the suite run separately (``--methods`` and
+``--matchings``), as if they had been one run.
 """
 
 from dataclasses import replace
+import itertools
 import json
 from pathlib import Path
 import platform
+import subprocess
 import time
 
-from irl_msd_ros.core.options import SolverConfig
-from irl_msd_ros.evaluation.suite import aggregate, check_targets, run, SuiteSpec
+from irl_msd_ros.core.options import MATCHINGS, METHODS, SolverConfig
+from irl_msd_ros.evaluation.suite import aggregate, check_targets, RECORD_KEY, record_key, run
 from irl_msd_ros.evaluation.suite import format_percent as _percent
+from irl_msd_ros.evaluation.suite import SuiteSpec
 from irl_msd_ros.evaluation.tasks import arm7_task, builtin_task, generated_task
 import numpy as np
 
@@ -98,6 +103,19 @@ def targets_table(targets: list[dict]) -> str:
             shown = f'{measured:.3g}'
         lines.append(f"| {row['target']} | {row['want']} | {shown} | "
                      f"{'yes' if row['met'] else '**no**'} | {row['note']} |")
+    return '\n'.join(lines)
+
+
+def parts_table(parts: list[dict]) -> str:
+    """Markdown: one row per part of a combination (:func:`combine`)."""
+    lines = ['| part | methods | matchings | solves | minutes | commit | written by |',
+             '|---|---|---|---|---|---|---|']
+    for part in parts:
+        command = part.get('command')
+        lines.append(f"| {part['path']} | {', '.join(part['methods'])} "
+                     f"| {', '.join(part['matchings'])} | {part['solves']} "
+                     f"| {part['wall_time_s'] / 60:.1f} | {part.get('commit') or 'not recorded'} "
+                     f"| {f'`{command}`' if command else 'not recorded'} |")
     return '\n'.join(lines)
 
 
@@ -201,12 +219,50 @@ def evaluate(out, *, quick: bool = False, seeds: int | None = None, jobs: int | 
     return write_report(out, spec, records, elapsed, command, log=log)
 
 
+def spec_fields(spec: SuiteSpec) -> dict:
+    """Return the ``spec`` of ``results.json``: what was run, in JSON types."""
+    return {'tasks': {t.name: t.description for t in spec.tasks}, 'counts': list(spec.counts),
+            'overrides': dict(spec.overrides),
+            'extra_cells': [list(c) for c in spec.extra_cells],
+            'methods': list(spec.methods), 'matchings': list(spec.matchings),
+            'seeds': spec.seeds, 'maxent_iterations': spec.maxent_iterations,
+            'acl_iterations': spec.acl_iterations}
+
+
+PART_FIELDS = ('methods', 'matchings')
+"""The ``spec`` fields in which the parts of one suite differ (``--methods``, ``--matchings``)."""
+
+
+def source_commit() -> str | None:
+    """
+    Return the git commit of the running ``irl_msd_ros`` source (``+dirty``: with edits).
+
+    ``None`` when the package is not run from a git checkout (an installed wheel) or git is
+    missing: a results file then says only which Python ran it.
+    """
+    here = Path(__file__).resolve()
+    try:
+        top = subprocess.run(['git', 'rev-parse', '--show-toplevel', 'HEAD'], cwd=here.parent,
+                             capture_output=True, text=True, timeout=10, check=True)
+        root, commit = top.stdout.split()
+        if (Path(root) / 'irl_msd_ros' / 'evaluation' / here.name).resolve() != here:
+            return None      # a checkout of something else that happens to contain us
+        edits = subprocess.run(['git', 'status', '--porcelain', '--untracked-files=no', '--',
+                                'irl_msd_ros'], cwd=root, capture_output=True, text=True,
+                               timeout=10, check=True)
+    except (OSError, subprocess.SubprocessError, ValueError):
+        return None
+    return commit + ('+dirty' if edits.stdout.strip() else '')
+
+
 def write_report(out, spec: SuiteSpec, records: list[dict], elapsed: float, command: str,
-                 *, log=None) -> str:
+                 *, log=None, parts: list[dict] | None = None) -> str:
     """
     Write ``results.json``, ``suite.png`` and ``README.md`` of a suite run into ``out``.
 
-    :param elapsed: the run's wall time, seconds.  :param command: what produced it.
+    :param elapsed: the run's wall time, seconds (of a combination: its parts' sum).
+    :param command: what produced it.
+    :param parts: of a combination (:func:`combine`), where each part's records came from.
     :return: the targets table (markdown).
     """
     out = Path(out)
@@ -214,14 +270,12 @@ def write_report(out, spec: SuiteSpec, records: list[dict], elapsed: float, comm
     summary = aggregate(records)
     targets = check_targets(records, spec.tasks)
     descriptions = {t.name: t.description for t in spec.tasks}
-    data = {'spec': {'tasks': descriptions, 'counts': list(spec.counts),
-                     'overrides': dict(spec.overrides),
-                     'extra_cells': [list(c) for c in spec.extra_cells],
-                     'methods': list(spec.methods), 'matchings': list(spec.matchings),
-                     'seeds': spec.seeds, 'maxent_iterations': spec.maxent_iterations,
-                     'acl_iterations': spec.acl_iterations},
-            'wall_time_s': elapsed, 'python': platform.python_version(),
-            'targets': targets, **summary, 'records': records}
+    data = {'spec': spec_fields(spec), 'command': command,
+            'commit': None if parts else source_commit(),
+            'wall_time_s': elapsed, 'python': platform.python_version()}
+    if parts:
+        data['parts'] = parts
+    data.update({'targets': targets, **summary, 'records': records})
     (out / 'results.json').write_text(json.dumps(data, indent=1, default=float) + '\n')
     try:
         figure = plot(summary['by_count'], out / 'suite.png')
@@ -230,15 +284,23 @@ def write_report(out, spec: SuiteSpec, records: list[dict], elapsed: float, comm
         if log is not None:
             log(f'evaluate: the figure could not be drawn ({error}); README and JSON written')
     overridden = ''.join(f', {name} = {value}' for name, value in spec.overrides)
-    text = [f'# Evaluation suite\n\nWritten by `{command}` in {elapsed / 60:.1f} min '
-            f'({len(records)} solves, {spec.seeds} seeds per cell, Python '
-            f'{platform.python_version()}).  Every solve uses the default options except '
+    if parts:
+        origin = (f'Combined by `{command}` from {len(parts)} parts run separately '
+                  f'({elapsed / 60:.1f} min in all; the table below says which records came '
+                  f'from which part), {len(records)} solves, {spec.seeds} seeds per cell.')
+    else:
+        origin = (f'Written by `{command}` in {elapsed / 60:.1f} min ({len(records)} solves, '
+                  f'{spec.seeds} seeds per cell, Python {platform.python_version()}, commit '
+                  f'{data["commit"] or "unknown"}).')
+    text = [f'# Evaluation suite\n\n{origin}  Every solve uses the default options except '
             f'the method and the matching{overridden}; MaxCausalEnt-IRL runs '
             f'{spec.maxent_iterations} iterations and MSD-ACL {spec.acl_iterations}.  '
             f'Methods: {", ".join(spec.methods)}; matchings: {", ".join(spec.matchings)}.  '
             'N = known: the exact expert statistics.\n',
             '## Targets\n', targets_table(targets), '',
             '## By number of demonstrations\n', summary_table(summary['by_count']), '']
+    if parts:
+        text += ['## Parts\n', parts_table(parts), '']
     # per task: the default method and matching, if this run has them
     method = 'msd-reg' if 'msd-reg' in spec.methods else spec.methods[0]
     matching = 'task' if 'task' in spec.matchings else spec.matchings[0]
@@ -249,3 +311,113 @@ def write_report(out, spec: SuiteSpec, records: list[dict], elapsed: float, comm
         text.append('![gap and goal error against N](suite.png)\n')
     (out / 'README.md').write_text('\n'.join(text) + '\n')
     return targets_table(targets)
+
+
+def _load_part(path) -> dict:
+    """Read the ``results.json`` in ``path`` (a directory or the file), checking its form."""
+    file = Path(path)
+    if file.is_dir():
+        file = file / 'results.json'
+    try:
+        data = json.loads(file.read_text())
+    except OSError as error:
+        raise ValueError(f'{file}: cannot be read ({error.strerror})') from None
+    except (json.JSONDecodeError, UnicodeDecodeError) as error:
+        raise ValueError(f'{file}: not JSON ({error})') from None
+    if not (isinstance(data, dict) and isinstance(data.get('spec'), dict)
+            and isinstance(data.get('records'), list)
+            and all(isinstance(data['spec'].get(name), list) for name in PART_FIELDS)):
+        raise ValueError(f'{file}: not the results.json of irl-msd evaluate '
+                         '(no spec with methods and matchings, or no records)')
+    return data
+
+
+def _spec_of(fields: dict) -> SuiteSpec:
+    """Return the suite (full or quick, its seeds and overrides) whose parts have ``fields``."""
+    overrides = tuple(sorted(fields.get('overrides', {}).items()))
+    for base in (SuiteSpec(), QUICK_SPEC):
+        spec = replace(base, seeds=fields.get('seeds'), overrides=overrides)
+        expected = spec_fields(spec)
+        if all(expected[name] == fields.get(name) for name in expected
+               if name not in PART_FIELDS):
+            return spec
+    raise ValueError('the parts are not of a suite this version runs (its tasks, counts or '
+                     'iteration limits differ): run them again, or combine them with the '
+                     'version that wrote them')
+
+
+def combine(out, parts, *, log=None) -> str:
+    """
+    Write one report from parts of the suite run separately (``--methods``/``--matchings``).
+
+    Every part must be of the same suite (tasks, counts, seeds, overrides, iteration
+    limits); together they must hold each method with each matching exactly once, each
+    with all of its solves.  The records are not re-scored: the combination's tables
+    are what one run over the same code would print, and its ``parts`` say which part
+    (and which commit, where the part recorded it) each record came from.
+
+    :param parts: directories (or ``results.json`` files) of ``irl-msd evaluate --out``.
+    :return: the targets table (markdown).
+    :raises ValueError: on a part that cannot be read, parts of different suites, a method
+        and matching in two parts or in none, or a part with solves missing.
+    """
+    if len(parts) < 2:
+        raise ValueError('--combine needs at least two parts')
+    loaded = [(str(path), _load_part(path)) for path in parts]
+    first_path, first = loaded[0]
+    fields = {name: value for name, value in first['spec'].items() if name not in PART_FIELDS}
+    for path, data in loaded[1:]:
+        other = {name: value for name, value in data['spec'].items()
+                 if name not in PART_FIELDS}
+        differing = sorted(name for name in set(fields) | set(other)
+                           if fields.get(name) != other.get(name))
+        if differing:
+            raise ValueError(f'{path} is not a part of the suite of {first_path}: they differ '
+                             f'in {", ".join(differing)}')
+    spec = _spec_of(fields)
+    jobs = len(spec.jobs())
+    owner = {}
+    provenance = []
+    for path, data in loaded:
+        declared = list(itertools.product(data['spec']['methods'], data['spec']['matchings']))
+        for pair in declared:
+            if pair in owner:
+                raise ValueError(f'{pair[0]} with {pair[1]} matching is in both '
+                                 f'{owner[pair]} and {path}')
+            owner[pair] = path
+        counted = dict.fromkeys(declared, 0)
+        seen = set()
+        for record in data['records']:
+            if not isinstance(record, dict) or not all(name in record for name in RECORD_KEY):
+                raise ValueError(f'{path}: a record without {", ".join(RECORD_KEY)}')
+            key = record_key(record)
+            if key in seen:
+                raise ValueError(f'{path}: the solve {key} is recorded twice')
+            seen.add(key)
+            pair = (record['method'], record['matching'])
+            if pair not in counted:
+                raise ValueError(f'{path}: a record of {pair[0]} with {pair[1]} matching, '
+                                 'which its spec does not run')
+            counted[pair] += 1
+        short = [f'{m} with {k} matching ({counted[(m, k)]} of {jobs})'
+                 for m, k in declared if counted[(m, k)] != jobs]
+        if short:
+            raise ValueError(f'{path}: solves missing: {"; ".join(short)}')
+        provenance.append({'path': path, 'methods': data['spec']['methods'],
+                           'matchings': data['spec']['matchings'],
+                           'solves': len(data['records']),
+                           'wall_time_s': float(data.get('wall_time_s', 0.0)),
+                           'command': data.get('command'), 'commit': data.get('commit'),
+                           'python': data.get('python')})
+    methods = tuple(m for m in METHODS if any(m == pair[0] for pair in owner))
+    matchings = tuple(m for m in MATCHINGS if any(m == pair[1] for pair in owner))
+    missing = [f'{m} with {k} matching' for m, k in itertools.product(methods, matchings)
+               if (m, k) not in owner]
+    if missing:
+        raise ValueError(f'the parts leave out {", ".join(missing)}')
+    spec = replace(spec, methods=methods, matchings=matchings)
+    records = [record for _, data in loaded for record in data['records']]
+    elapsed = sum(part['wall_time_s'] for part in provenance)
+    command = 'irl-msd evaluate --combine ' + ' '.join(path for path, _ in loaded) + \
+        f' --out {out}'
+    return write_report(out, spec, records, elapsed, command, log=log, parts=provenance)
