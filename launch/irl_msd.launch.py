@@ -59,10 +59,12 @@ def generate_launch_description():
              parameters=[params, task],
              condition=IfCondition(EqualsSubstitution(config['bag'], ''))),
         # a bag stores absolute names: play its /demonstrations into the namespace; wait
-        # for the inference node, which may come up after a short bag has played
+        # for the inference node, which may come up after a short bag has played (the
+        # recorder, with record:=true, subscribes too: it must not start the playback)
         Node(package='irl_msd_ros', executable='player', name='player',
              parameters=[params, {'bag': config['bag'], 'topics': ['/demonstrations'],
-                                  'wait_for_subscribers': True}],
+                                  'wait_for_subscribers': True,
+                                  'wait_for_nodes': ['inference']}],
              remappings=[('/demonstrations', 'demonstrations')],
              condition=IfCondition(NotEqualsSubstitution(config['bag'], ''))),
         Node(package='irl_msd_ros', executable='inference', name='inference',

@@ -24,12 +24,14 @@
       <param name="task_file" value="$(var task_file)"/>
     </node>
     <!-- a bag stores absolute names: play its /demonstrations into the namespace; wait
-         for the inference node, which may come up after a short bag has played -->
+         for the inference node, which may come up after a short bag has played (the
+         recorder, with record:=true, subscribes too: it must not start the playback) -->
     <node pkg="irl_msd_ros" exec="player" name="player" if="$(eval &quot;'$(var bag)' != ''&quot;)">
       <param from="$(var params_file)"/>
       <param name="bag" value="$(var bag)"/>
       <param name="topics" value="['/demonstrations']"/>
       <param name="wait_for_subscribers" value="true"/>
+      <param name="wait_for_nodes" value="['inference']"/>
       <remap from="/demonstrations" to="demonstrations"/>
     </node>
     <node pkg="irl_msd_ros" exec="inference" name="inference">

@@ -32,7 +32,7 @@ from irl_msd_ros.core.inference import solve, targets_from_states  # noqa: E402
 from irl_msd_ros.core.options import SolverConfig  # noqa: E402
 from irl_msd_ros.core.task import DEFAULT_TASK  # noqa: E402
 from irl_msd_ros.graph import InProcessGraph  # noqa: E402
-from irl_msd_ros.qos import latched  # noqa: E402
+from irl_msd_ros.qos import demonstrations_subscription, latched  # noqa: E402
 from rclpy.parameter import Parameter  # noqa: E402
 
 from conftest import ROOT  # noqa: E402,I100
@@ -170,6 +170,44 @@ def test_player_waits_for_a_subscriber_that_starts_after_it():
         late = replay.add(InferenceNode, demonstrations_durability='volatile')
         assert player.wait_done(30) and player.published == 7
         assert late.wait_for_update(received=7).demonstrations == 7
+
+
+def test_player_waits_for_the_named_node_not_any_subscriber():
+    """A recorder that subscribes first (record:=true) must not start the playback."""
+    from irl_msd_ros.nodes.inference import InferenceNode
+    from irl_msd_ros.nodes.player import PlayerNode
+    from trajectory_msgs.msg import JointTrajectory
+    bag = ROOT / 'bags' / 'demonstrations_7'
+    with new_graph() as replay:
+        player = replay.add(PlayerNode, bag=str(bag), rate=0.0, wait_for_nodes=['inference'])
+        assert player.wait_for_nodes == ['/inference'] and player.wait_for_subscribers
+        bystander = replay.probe('bystander')
+        bystander.create_subscription(JointTrajectory, '/demonstrations', lambda _: None,
+                                      demonstrations_subscription('volatile', 10))
+        replay.wait(lambda: player._topic_publishers['/demonstrations']
+                    .get_subscription_count() >= 1, 10, 'the bystander to match')
+        # a matched subscriber that is not the named node: nothing is published
+        assert not player.wait_done(1.0) and player.published == 0
+        late = replay.add(InferenceNode, demonstrations_durability='volatile')
+        assert player.wait_done(30) and player.published == 7
+        assert late.wait_for_update(received=7).demonstrations == 7
+
+
+@pytest.mark.parametrize('name', ['in ference', '2inference', 'arm1//inference', '/'])
+def test_player_refuses_a_wait_for_nodes_entry_that_is_no_node_name(graph, name):
+    from irl_msd_ros.nodes import ConfigurationError
+    from irl_msd_ros.nodes.player import PlayerNode
+    with pytest.raises(ConfigurationError, match='wait_for_nodes: .* is not a node name'):
+        graph.add(PlayerNode, bag=str(ROOT / 'bags' / 'demonstrations_7'),
+                  wait_for_nodes=[name])
+
+
+def test_player_qualifies_relative_node_names_in_its_namespace():
+    from irl_msd_ros.nodes.player import qualified_node_name
+    assert qualified_node_name('inference', '/') == '/inference'
+    assert qualified_node_name('inference', '/arm1') == '/arm1/inference'
+    assert qualified_node_name('arm2/inference', '/arm1') == '/arm1/arm2/inference'
+    assert qualified_node_name('/arm2/inference', '/arm1') == '/arm2/inference'
 
 
 def test_reset_service_and_parameter_validation(graph):

@@ -193,11 +193,14 @@ def test_launch_the_live_graph_namespaced_and_recorded(env_of, tmp_path, launch_
 
 
 @pytest.mark.parametrize('launch_file', ['irl_msd.launch.py', 'irl_msd.launch.xml'])
-def test_launch_replays_a_bag_instead_of_the_demonstrator(env_of, launch_file):
+def test_launch_replays_a_bag_instead_of_the_demonstrator(env_of, tmp_path, launch_file):
+    # recorded as well: the recorder's subscription must not start the playback before
+    # the inference node's (the player waits for the node named inference)
     env = env_of(177 + ['irl_msd.launch.py', 'irl_msd.launch.xml'].index(launch_file))
+    bag = tmp_path / 'bag'
     launch = Process([str(ROS2), 'launch', 'irl_msd_ros', launch_file,
-                      f'bag:={ROOT / "bags" / "demonstrations_20"}', 'namespace:=replay'],
-                     env)
+                      f'bag:={ROOT / "bags" / "demonstrations_20"}', 'namespace:=replay',
+                      'record:=true', f'output:={bag}'], env)
     try:
         launch.wait_for('20 demonstrations', 120)
         assert launch.interrupt(group=False) == 0, launch.output
@@ -205,3 +208,6 @@ def test_launch_replays_a_bag_instead_of_the_demonstrator(env_of, launch_file):
         launch.kill()
     assert '[player-' in launch.output and '[demonstrator-' not in launch.output
     assert 'Traceback' not in launch.output
+    # what the player waited for is the inference node in its namespace, never a subscriber
+    waits = [line for line in launch.output.splitlines() if 'waiting for' in line]
+    assert all('/replay/inference on /replay/demonstrations' in line for line in waits), waits

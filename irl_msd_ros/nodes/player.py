@@ -21,7 +21,10 @@ With ``wait_for_subscribers`` playback starts only once every played topic has a
 one matched subscriber (``rosbag play --wait-for-subscribers`` of ROS 1): a launch file
 that starts the player beside its subscribers needs it, because a subscriber that is
 still starting when the player has finished and exited receives nothing, transient_local
-or not.
+or not.  Any subscriber satisfies that wait, a recorder or ``ros2 topic echo`` too; with
+``wait_for_nodes`` (node names, relative to the player's namespace or absolute) playback
+waits until each of those nodes subscribes to every played topic, which is what the
+launch files use for the inference node.
 Messages are published from a thread of the node that sleeps until each one is due (no
 polling timer).
 
@@ -35,6 +38,7 @@ inference node started after the player) receives all the demonstrations, not th
 status 2).
 """
 
+import re
 import threading
 import time
 
@@ -58,6 +62,17 @@ PARAMETERS = (
     Parameter('wait_for_subscribers', False,
               'Start playing only when every played topic has a matched subscriber'),
 )
+
+
+NODE_NAME = re.compile(r'/?[A-Za-z_][A-Za-z0-9_]*(/[A-Za-z_][A-Za-z0-9_]*)*')
+"""A node name as ``wait_for_nodes`` takes it: ``inference``, ``arm1/inference``, ``/arm1/x``."""
+
+
+def qualified_node_name(name: str, namespace: str) -> str:
+    """Return ``name`` as a fully qualified node name (relative names in ``namespace``)."""
+    if name.startswith('/'):
+        return name
+    return f'{namespace.rstrip("/")}/{name}'
 
 
 def offer_for(info) -> 'rclpy.qos.QoSProfile':
@@ -85,9 +100,19 @@ class PlayerNode(Node):
             self, PARAMETERS, read_only=tuple(p.name for p in PARAMETERS)))
         topics = self.declare_parameter('topics', [''], ParameterDescriptor(
             description='Topics to play (empty = all)', read_only=True)).value
+        nodes = self.declare_parameter('wait_for_nodes', [''], ParameterDescriptor(
+            description='Start playing only when each of these nodes (names relative to the '
+            "player's namespace, or absolute) subscribes to every played topic; empty = "
+            'wait_for_subscribers decides', read_only=True)).value
         bag = values['bag']
         self.rate, self.loop, self.linger = values['rate'], values['loop'], values['linger']
-        self.wait_for_subscribers = values['wait_for_subscribers']
+        bad = [name for name in nodes if name and not NODE_NAME.fullmatch(name)]
+        if bad:
+            raise ConfigurationError(f'wait_for_nodes: {", ".join(map(repr, bad))} is not a '
+                                     'node name (e.g. inference or /arm1/inference)')
+        self.wait_for_nodes = sorted({qualified_node_name(name, self.get_namespace())
+                                      for name in nodes if name})
+        self.wait_for_subscribers = values['wait_for_subscribers'] or bool(self.wait_for_nodes)
         if not bag:
             raise ConfigurationError('parameter bag is required (-p bag:=PATH)')
         wanted = {t for t in topics if t} or None
@@ -161,21 +186,36 @@ class PlayerNode(Node):
                     f'{message.log_time_ns} ns ({type(error).__name__}: {error})')
             return False
 
-    def _unsubscribed_topics(self) -> list[str]:
-        return [topic for topic, publisher in self._topic_publishers.items()
-                if publisher.get_subscription_count() == 0]
+    def _waiting_for(self) -> list[str]:
+        """Return what playback still waits for, one entry per topic (empty: nothing)."""
+        waiting = []
+        for topic, publisher in sorted(self._topic_publishers.items()):
+            matched = publisher.get_subscription_count()
+            if not self.wait_for_nodes:
+                if matched == 0:
+                    waiting.append(f'a subscriber on {topic}')
+                continue
+            # the graph names the subscribing nodes; the publisher's count says that many
+            # are matched (QoS-compatible), which the graph alone does not
+            present = {qualified_node_name(info.node_name, info.node_namespace)
+                       for info in self.get_subscriptions_info_by_topic(
+                           publisher.topic_name)}
+            missing = [name for name in self.wait_for_nodes if name not in present]
+            if missing or matched < len(self.wait_for_nodes):
+                waiting.append(f'{", ".join(missing or self.wait_for_nodes)} on {topic}')
+        return waiting
 
     def _await_subscribers(self) -> bool:
-        """Block until every played topic has a subscriber; ``False`` when stopped first."""
-        waiting = self._unsubscribed_topics()
+        """Block until every played topic has its subscribers; ``False`` when stopped first."""
+        waiting = self._waiting_for()
         if not waiting:
             return True
-        self.get_logger().info(f'waiting for a subscriber on {", ".join(sorted(waiting))}')
+        self.get_logger().info(f'waiting for {"; ".join(waiting)}')
         start = time.monotonic()
         while waiting:
             if self._stop.wait(0.05):
                 return False
-            waiting = self._unsubscribed_topics()
+            waiting = self._waiting_for()
         self.get_logger().info(f'subscribers matched after {time.monotonic() - start:.1f} s')
         return True
 
