@@ -256,13 +256,18 @@ def source_commit() -> str | None:
 
 
 def write_report(out, spec: SuiteSpec, records: list[dict], elapsed: float, command: str,
-                 *, log=None, parts: list[dict] | None = None) -> str:
+                 *, log=None, parts: list[dict] | None = None, commit: str | None = None,
+                 origin: str | None = None) -> str:
     """
     Write ``results.json``, ``suite.png`` and ``README.md`` of a suite run into ``out``.
 
     :param elapsed: the run's wall time, seconds (of a combination: its parts' sum).
     :param command: what produced it.
     :param parts: of a combination (:func:`combine`), where each part's records came from.
+    :param commit: the source the records were computed with (default: the running
+        source's, :func:`source_commit`; none for a combination, whose parts say it).
+    :param origin: the README's first sentence, where it is not "written by ``command``"
+        (records taken from an earlier run).
     :return: the targets table (markdown).
     """
     out = Path(out)
@@ -271,7 +276,7 @@ def write_report(out, spec: SuiteSpec, records: list[dict], elapsed: float, comm
     targets = check_targets(records, spec.tasks)
     descriptions = {t.name: t.description for t in spec.tasks}
     data = {'spec': spec_fields(spec), 'command': command,
-            'commit': None if parts else source_commit(),
+            'commit': commit if commit is not None or parts else source_commit(),
             'wall_time_s': elapsed, 'python': platform.python_version()}
     if parts:
         data['parts'] = parts
@@ -284,7 +289,9 @@ def write_report(out, spec: SuiteSpec, records: list[dict], elapsed: float, comm
         if log is not None:
             log(f'evaluate: the figure could not be drawn ({error}); README and JSON written')
     overridden = ''.join(f', {name} = {value}' for name, value in spec.overrides)
-    if parts:
+    if origin is not None:
+        pass
+    elif parts:
         origin = (f'Combined by `{command}` from {len(parts)} parts run separately '
                   f'({elapsed / 60:.1f} min in all; the table below says which records came '
                   f'from which part), {len(records)} solves, {spec.seeds} seeds per cell.')
@@ -313,7 +320,7 @@ def write_report(out, spec: SuiteSpec, records: list[dict], elapsed: float, comm
     return targets_table(targets)
 
 
-def _load_part(path) -> dict:
+def load_results(path) -> dict:
     """Read the ``results.json`` in ``path`` (a directory or the file), checking its form."""
     file = Path(path)
     if file.is_dir():
@@ -332,7 +339,7 @@ def _load_part(path) -> dict:
     return data
 
 
-def _spec_of(fields: dict) -> SuiteSpec:
+def spec_of(fields: dict) -> SuiteSpec:
     """Return the suite (full or quick, its seeds and overrides) whose parts have ``fields``."""
     overrides = tuple(sorted(fields.get('overrides', {}).items()))
     for base in (SuiteSpec(), QUICK_SPEC):
@@ -363,7 +370,7 @@ def combine(out, parts, *, log=None) -> str:
     """
     if len(parts) < 2:
         raise ValueError('--combine needs at least two parts')
-    loaded = [(str(path), _load_part(path)) for path in parts]
+    loaded = [(str(path), load_results(path)) for path in parts]
     first_path, first = loaded[0]
     fields = {name: value for name, value in first['spec'].items() if name not in PART_FIELDS}
     for path, data in loaded[1:]:
@@ -374,7 +381,7 @@ def combine(out, parts, *, log=None) -> str:
         if differing:
             raise ValueError(f'{path} is not a part of the suite of {first_path}: they differ '
                              f'in {", ".join(differing)}')
-    spec = _spec_of(fields)
+    spec = spec_of(fields)
     jobs = len(spec.jobs())
     owner = {}
     provenance = []
