@@ -169,15 +169,20 @@ def test_removes_the_soft_policy_bias_on_exact_statistics(monkeypatch):
     assert gaps['exact'] < gaps['default'] < gaps['all'] / 4
 
 
-def test_goals_exist_only_on_the_support(task, expert):
+def test_goals_exist_only_on_the_support_and_its_shoulder(task, expert):
     config = SolverConfig.from_mapping({'matching': 'positions', 'support': 'critical'})
     states = sample_demonstrations(expert, 20, 1).states
     targets = targets_from_states(states, config)
     result = solve(task, targets, config)
     goals = summarize(task, targets, result, config)
-    determined = np.flatnonzero(goals.determined) + 1
-    assert set(determined) <= set(result.extras['support'])
-    assert {25, 50} <= set(determined)
+    determined = set(np.flatnonzero(goals.determined) + 1)
+    weights = result.extras['support_weights']
+    assert weights.shape == (task.horizon,)
+    assert set(result.extras['support']) == set(np.flatnonzero(weights == 1.0) + 1) - {1, 2}
+    read = set(np.flatnonzero(weights >= extraction.GOAL_READ_WEIGHT) + 1)
+    assert determined <= read and {25, 50} <= determined
+    # off the shoulder (weight off_support_weight) nothing is read
+    assert read != set(range(1, task.horizon + 1))
 
 
 def test_the_coupled_iteration_matches_every_step(task, expert):
@@ -212,3 +217,9 @@ def test_the_shoulder_keeps_a_strong_neighbour_without_a_funnel(monkeypatch):
         gaps[shoulder] = gap(task, expert, result)
     assert gaps[()] > 0.5          # measured 63.5%
     assert gaps[(0.1, 0.1)] < 0.05  # measured 2.6%
+    # and 68, on the shoulder, has its goal: as close as the demonstrated mean (1.3%)
+    goals = summarize(task, targets, result, config)
+    (via,) = [v for v in task.via_points if v.step == 68]
+    error = np.linalg.norm(goals.goals_task[67] - via.goal) / np.linalg.norm(via.goal)
+    assert goals.determined[67] == np.linalg.matrix_rank(task.projection)   # 4 of 7 joints
+    assert error < 0.03   # measured 1.7%

@@ -133,7 +133,9 @@ def test_an_update_reports_the_covariance_support(node, monkeypatch):
     support = latest.result.extras['support']
     assert {25, 50} <= set(support)
     assert reported[-1]['covariance matched at steps'] == list(support)
-    # goals (learned_goals) only on the support: NaN everywhere else
-    off = np.setdiff1d(np.arange(1, DEFAULT_TASK.horizon + 1), support) - 1
+    # goals (learned_goals) only on the support and its shoulder: NaN everywhere else
+    from irl_msd_ros.core.extraction import GOAL_READ_WEIGHT
+    off = np.flatnonzero(latest.result.extras['support_weights'] < GOAL_READ_WEIGHT)
+    assert off.size > DEFAULT_TASK.horizon // 2
     assert np.all(np.isnan(latest.goals.goals_task[off]))
     assert np.all(np.isfinite(latest.goals.goals_task[[24, 49]]))

@@ -180,6 +180,15 @@ another often makes no funnel of its own (the spread stays on the neighbour's pl
 with 1e-3 there it stays uncontrolled (gen-08 of the suite, 20 demonstrations: 63.5%
 gap, 2.6% with the shoulder; docs/math.md section 5)."""
 
+GOAL_READ_WEIGHT = min(SUPPORT_SHOULDER)
+"""Goals are read at the steps whose covariance weight is at least this: the support and
+its shoulder.  Below it (``off_support_weight``) a goal would be the mean-tracking term
+amplified by ``1 / off_support_weight``; on the shoulder by at most 10x, and a via point
+whose funnel lies two or three steps away (gen-08's pair at 66 and 68) is read there.  On
+the suite, every via point has a goal from 10 demonstrations on, against 5-9 of 140
+solves per cell without one when only the support was read, and the largest goal grows
+from 11.8x to 14.5x the largest true goal (docs/math.md section 5)."""
+
 CRITICAL_RUN = 4
 """The longest run of adjacent steps one funnel may hold flat (adjacent via points)."""
 

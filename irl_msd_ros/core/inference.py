@@ -23,7 +23,7 @@ the live node give the same answer on the same data.
 from typing import Callable
 
 from irl_msd_ros.core.containers import FloatArray, GaussianSequence, QuadraticReward
-from irl_msd_ros.core.extraction import extract_goals, Goals
+from irl_msd_ros.core.extraction import extract_goals, GOAL_READ_WEIGHT, Goals
 from irl_msd_ros.core.irl_msd import irl_msd
 from irl_msd_ros.core.matching import influenced_coordinates
 from irl_msd_ros.core.maxent_irl import maxent_irl
@@ -72,17 +72,16 @@ def summarize(task: Task, targets: GaussianSequence, result: SolverResult,
     Goals, task-space weights and critical steps of ``result`` (``docs/math.md`` 8-9).
 
     Weights are read where some action reaches the positions and, when the solve matched
-    the covariance on a support (``support = 'critical'``), on that support only: the
-    small weight elsewhere only keeps missed via points controlled, and read as a goal it
-    would be the mean-tracking term amplified by ``1 / off_support_weight``.
+    the covariance on a support (``support = 'critical'``), on that support and its
+    shoulder only (:data:`~irl_msd_ros.core.extraction.GOAL_READ_WEIGHT`): the small
+    weight elsewhere only keeps missed via points controlled, and read as a goal it would
+    be the mean-tracking term amplified by ``1 / off_support_weight``.
     """
     positions = np.eye(task.n_state)[:task.joints]
     read = influenced_coordinates(task.dynamics(), task.horizon, positions).all(axis=1)
-    support = result.extras.get('support')
-    if support is not None:
-        on = np.zeros(task.horizon, dtype=bool)
-        on[np.asarray(support, dtype=int) - 1] = True
-        read = read & on
+    weights = result.extras.get('support_weights')
+    if weights is not None:
+        read = read & (np.asarray(weights) >= GOAL_READ_WEIGHT)
     return extract_goals(result.state_cost, result.state_linear, task.projection,
                          targets.mean[:, :task.joints], targets.cov,
                          threshold=config.goal_threshold, reachable=read)

@@ -741,7 +741,8 @@ def irl_msd(dynamics: LinearGaussianDynamics, initial_mean, initial_cov,
     :param spread_cov: ``(T, n, n)``, the demonstrated covariances that choose the steps of
         ``support = 'critical'`` (the targets' when ``None``; :func:`make_problem`).
     :return: a :class:`~irl_msd_ros.core.results.SolverResult`; its ``extras`` hold the
-        matched steps (1-based) as ``'support'`` when not every step is; its ``history`` has, per
+        matched steps (1-based) as ``'support'`` and every step's weight ``(T,)`` as
+        ``'support_weights'`` when not every step is matched; its ``history`` has, per
         iterate ``0..iterations``, ``objective`` (``J``), ``residual``, ``step``,
         ``state_mismatch``, ``fallback`` and, with a true reward,
         ``expected_true_reward`` / ``expected_learned_reward`` of the hard controller.
@@ -804,7 +805,8 @@ def _result(problem: _MsdProblem, ev: Evaluation, iterations: int, status: str,
     state_cost, state_linear = embed(S, lin, problem.D)
     support = getattr(problem, 'support', None)
     extras = {} if support is None else \
-        {'support': tuple(int(t) + 1 for t in np.flatnonzero(support[2:] == 1.0) + 2)}
+        {'support': tuple(int(t) + 1 for t in np.flatnonzero(support[2:] == 1.0) + 2),
+         'support_weights': support.copy()}
     return SolverResult(config.method, reward, state_cost, state_linear, policy, marginals,
                         iterations, status == 'converged', status, history,
                         problem.warm_start(ev), extras)
