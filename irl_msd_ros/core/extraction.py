@@ -40,6 +40,7 @@ the demonstrated task-space spread narrows into a funnel and widens again.
 """
 
 from dataclasses import dataclass
+import math
 
 from irl_msd_ros.core.containers import FloatArray, symmetrize
 import numpy as np
@@ -65,21 +66,30 @@ class Goals:
     """1-based steps where the demonstrations funnel (:func:`critical_steps`)."""
 
 
+def velocity_gain(S: FloatArray, joints: int, *, rcond: float = 1e-12) -> FloatArray:
+    """``S_xv S_vv^+`` of the symmetrised ``S`` ``(T, 2 N_a, 2 N_a)``, shape ``(T, N_a, N_a)``."""
+    S = symmetrize(S)
+    return S[:, :joints, joints:] @ np.linalg.pinv(S[:, joints:, joints:], rcond=rcond,
+                                                   hermitian=True)
+
+
 def position_terms(S: FloatArray, lin: FloatArray, joints: int, *,
-                   rcond: float = 1e-12) -> tuple[FloatArray, FloatArray]:
+                   rcond: float = 1e-12,
+                   gain: FloatArray | None = None) -> tuple[FloatArray, FloatArray]:
     """
     Return the position reward with the velocities maximised out (module docstring).
 
     :param S: ``(T, n, n)`` with ``n = 2 N_a`` (or ``N_a``: returned as is).
     :param lin: ``(T, n)``.
+    :param gain: :func:`velocity_gain` of ``S``, when the caller has it already.
     :return: ``W`` ``(T, N_a, N_a)`` and ``w`` ``(T, N_a)``.
     """
     S = symmetrize(S)
     if S.shape[1] == joints:
         return S, lin
     Sxv = S[:, :joints, joints:]
-    Svv_pinv = np.linalg.pinv(S[:, joints:, joints:], rcond=rcond, hermitian=True)
-    gain = Sxv @ Svv_pinv
+    if gain is None:
+        gain = velocity_gain(S, joints, rcond=rcond)
     W = symmetrize(S[:, :joints, :joints] - gain @ np.swapaxes(Sxv, 1, 2))
     w = lin[:, :joints] - np.einsum('tij,tj->ti', gain, lin[:, joints:])
     return W, w
@@ -126,7 +136,7 @@ SOLVE_ROUNDOFF = 16.0 * np.finfo(np.float64).eps
 
 
 def roundoff_floors(S: FloatArray, joints: int | None = None, *,
-                    rcond: float = 1e-12) -> FloatArray:
+                    rcond: float = 1e-12, gain: FloatArray | None = None) -> FloatArray:
     """
     Per step, the weight in ``W_t`` that rounding alone can produce.
 
@@ -143,6 +153,7 @@ def roundoff_floors(S: FloatArray, joints: int | None = None, *,
 
     :param S: ``(T, n, n)``.
     :param joints: ``N_a`` when ``n = 2 N_a``; ``None`` (or ``n = N_a``): the first bound only.
+    :param gain: :func:`velocity_gain` of ``S``, when the caller has it already.
     :return: ``(T,)``.
     """
     S = symmetrize(S)
@@ -156,7 +167,8 @@ def roundoff_floors(S: FloatArray, joints: int | None = None, *,
     smallest = np.where(kept, values, np.inf).min(axis=1)
     smallest = np.where(np.isfinite(smallest), smallest, 1.0)   # S_vv = 0: no solve at all
     condition = np.where(largest > 0, largest / smallest, 0.0)
-    gain = Sxv @ np.linalg.pinv(Svv, rcond=rcond, hermitian=True)
+    if gain is None:
+        gain = velocity_gain(S, joints, rcond=rcond)
     solve = SOLVE_ROUNDOFF * condition * np.linalg.norm(Sxv, 2, axis=(1, 2)) * \
         np.linalg.norm(gain, 2, axis=(1, 2))
     return np.maximum(floors, solve)
@@ -239,18 +251,20 @@ def critical_steps(profile: FloatArray, *, z: float = CRITICAL_Z,
     second = v[3:] - 2.0 * v[2:-1] + v[1:-2]
     noise = 1.4826 * float(np.median(np.abs(second - np.median(second))))
     threshold = z * max(noise, 1e-12 * max(float(np.abs(v[1:]).max()), 1.0))
-    # padded so that below[i] is v at 1-based step i, +inf past the last step
-    below = np.full(T + longest + 2, np.inf)
-    below[1:T + 1] = v
+    # padded so that below[i] is v at 1-based step i, +inf past the last step; Python
+    # floats, as the loop visits up to 4 T short runs (numpy scalars cost 10x more here)
+    values = v.tolist()
+    below = [math.inf] + values + [math.inf] * (longest + 1)
     found = set()
     for t in range(2, T):          # 0-based index of the run's first step, t + 1 >= 3
+        top = bottom = values[t]
         for length in range(1, min(longest, T - t) + 1):
-            run = v[t:t + length]
-            top = float(run.max())
-            if length > 1 and top - float(run.min()) >= threshold:
+            last = values[t + length - 1]
+            top, bottom = max(top, last), min(bottom, last)
+            if length > 1 and top - bottom >= threshold:
                 break              # not flat: no longer run starting here is either
             prev, after = below[t], below[t + length + 1]
-            if prev - run[0] > threshold and after - run[-1] > threshold and \
+            if prev - values[t] > threshold and after - last > threshold and \
                     min(prev, after) > top:
                 found.update(range(t + 1, t + length + 1))
                 break
@@ -313,13 +327,15 @@ def extract_goals(S: FloatArray, lin: FloatArray, projection: FloatArray,
     :return: :class:`Goals`.
     """
     joints = projection.shape[1]
-    W, w = position_terms(S, lin, joints)
+    S = symmetrize(S)
+    gain = velocity_gain(S, joints) if S.shape[1] == 2 * joints else None
+    W, w = position_terms(S, lin, joints, gain=gain)
     if reachable is not None:
         keep = np.asarray(reachable, dtype=np.float64)
         W = W * keep[:, None, None]
         w = w * keep[:, None]
     goals, determined = goals_from_mean(W, w, np.asarray(demonstrated_mean)[:, :joints],
-                                        threshold, roundoff_floors(S, joints))
+                                        threshold, roundoff_floors(S, joints, gain=gain))
     pinv = np.linalg.pinv(projection)
     weights_task = symmetrize(pinv.T @ W @ pinv)
     goals_task = goals @ projection.T
