@@ -198,3 +198,42 @@ def test_critical_steps_from_samples_ignore_the_first_two_steps(task, expert):
     found = critical_steps(spread_profile(targets.cov, task.projection))
     assert set(found) == {25, 50}
     assert critical_steps(np.array([0.0, -5.0, 1.0, 2.0, 3.0])) == ()
+
+
+def _critical_steps_by_definition(v, z, longest=4):
+    """The rule of ``critical_steps``' docstring, written out run by run (slow, plain)."""
+    T = len(v)
+    if T < 4 or not np.all(np.isfinite(v[1:])):
+        return ()
+    second = v[3:] - 2.0 * v[2:-1] + v[1:-2]
+    noise = 1.4826 * np.median(np.abs(second - np.median(second)))
+    threshold = z * max(noise, 1e-12 * max(np.abs(v[1:]).max(), 1.0))
+    found = set()
+    for first in range(3, T + 1):                       # 1-based steps
+        for length in range(1, min(longest, T - first + 1) + 1):
+            run = v[first - 1:first - 1 + length]
+            if length > 1 and run.max() - run.min() >= threshold:
+                break
+            left = v[first - 2]
+            right = v[first + length - 1] if first + length - 1 < T else np.inf
+            if left - run[0] > threshold and right - run[-1] > threshold and \
+                    min(left, right) > run.max():
+                found.update(range(first, first + length))
+                break
+    return tuple(sorted(found))
+
+
+def test_critical_steps_follow_their_definition_on_random_profiles():
+    rng = np.random.default_rng(5)
+    nonempty = 0
+    for _ in range(600):
+        T = int(rng.integers(2, 90))
+        v = np.cumsum(rng.normal(size=T)) * rng.choice([0.01, 1.0, 10.0])
+        for _ in range(int(rng.integers(0, 4))):           # funnels, some of them flat runs
+            t = int(rng.integers(0, T))
+            v[t:t + int(rng.integers(1, 6))] -= rng.uniform(0.0, 20.0)
+        z = float(rng.choice([1.0, 2.5]))
+        expected = _critical_steps_by_definition(v, z)
+        assert critical_steps(v, z=z) == expected
+        nonempty += bool(expected)
+    assert nonempty > 200
