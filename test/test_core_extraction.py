@@ -201,7 +201,7 @@ def test_critical_steps_from_samples_ignore_the_first_two_steps(task, expert):
 
 
 def _critical_steps_by_definition(v, z, longest=4):
-    """The rule of ``critical_steps``' docstring, written out run by run (slow, plain)."""
+    """Apply the rule of ``critical_steps``' docstring, run by run (slow, plain)."""
     T = len(v)
     if T < 4 or not np.all(np.isfinite(v[1:])):
         return ()
