@@ -188,6 +188,7 @@ def test_player_waits_for_the_named_node_not_any_subscriber():
                     .get_subscription_count() >= 1, 10, 'the bystander to match')
         # a matched subscriber that is not the named node: nothing is published
         assert not player.wait_done(1.0) and player.published == 0
+        assert player._waiting_for() == ['/inference on /demonstrations']
         late = replay.add(InferenceNode, demonstrations_durability='volatile')
         assert player.wait_done(30) and player.published == 7
         assert late.wait_for_update(received=7).demonstrations == 7

@@ -189,7 +189,9 @@ class PlayerNode(Node):
     def _waiting_for(self) -> list[str]:
         """Return what playback still waits for, one entry per topic (empty: nothing)."""
         waiting = []
-        for topic, publisher in sorted(self._topic_publishers.items()):
+        for _, publisher in sorted(self._topic_publishers.items()):
+            # named as the subscribers see it (namespaced, remapped), not as recorded
+            topic = publisher.topic_name
             matched = publisher.get_subscription_count()
             if not self.wait_for_nodes:
                 if matched == 0:
@@ -198,8 +200,7 @@ class PlayerNode(Node):
             # the graph names the subscribing nodes; the publisher's count says that many
             # are matched (QoS-compatible), which the graph alone does not
             present = {qualified_node_name(info.node_name, info.node_namespace)
-                       for info in self.get_subscriptions_info_by_topic(
-                           publisher.topic_name)}
+                       for info in self.get_subscriptions_info_by_topic(topic)}
             missing = [name for name in self.wait_for_nodes if name not in present]
             if missing or matched < len(self.wait_for_nodes):
                 waiting.append(f'{", ".join(missing or self.wait_for_nodes)} on {topic}')
