@@ -18,9 +18,11 @@ A probe node publishes seeded expert demonstrations every ``--period`` seconds i
 inference node (its defaults apart from the matching) in the same process, over DDS on
 loopback, and measures the time from each publish to the publication of the first update
 whose statistics include it (the node's :attr:`~InferenceNode.updates`), with the solve
-time the node measured.  Cases: the built-in task with task-space, positions-only and
-full-state matching; the 7-joint arm (T = 100) with task-space and positions-only
-matching.  Prints median, p90, p99 and max.
+time the node measured and where the rest went: to the node (publish until the
+demonstration is buffered: DDS, the executor, the conversion), waiting for the solver
+thread, the statistics, and after the solve (goals, messages, publishing).  Cases: the
+built-in task with task-space, positions-only and full-state matching; the 7-joint arm
+(T = 100) with task-space and positions-only matching.  Prints median, p90, p99 and max.
 """
 
 import argparse
@@ -46,15 +48,28 @@ CASES = (('builtin', 'task'), ('builtin', 'positions'), ('builtin', 'full'),
          ('arm7', 'task'), ('arm7', 'positions'))
 
 
-def latencies(updates, sent: list) -> tuple[np.ndarray, np.ndarray]:
-    """Per demonstration ``i >= 2``: publish -> first update holding it; its solve time."""
+def latencies(updates, sent: list) -> tuple[np.ndarray, np.ndarray, dict]:
+    """
+    Per demonstration ``i >= 2``: publish -> first update holding it; its solve time.
+
+    :return: latencies, solve times (seconds) and, for the updates whose newest
+        demonstration is the one measured, the parts of its latency: ``arrival`` (publish
+        -> buffered), ``wait`` (buffered -> the solver thread takes it up), ``statistics``
+        (-> the solve starts), ``after`` (solve end -> published).
+    """
     latency, solve = [], []
+    parts = {'arrival': [], 'wait': [], 'statistics': [], 'after': []}
     for index in range(1, len(sent)):        # the first update needs min_demos = 2
         hit = next((u for u in updates if u.received >= index + 1), None)
         if hit is not None:
             latency.append(hit.published_at - sent[index])
             solve.append(hit.solve_seconds)
-    return np.array(latency), np.array(solve)
+            if hit.received == index + 1:    # its newest demonstration is this one
+                parts['arrival'].append(hit.received_at - sent[index])
+                parts['wait'].append(hit.started_at - hit.received_at)
+                parts['statistics'].append(hit.solved_at - hit.solve_seconds - hit.started_at)
+                parts['after'].append(hit.published_at - hit.solved_at)
+    return np.array(latency), np.array(solve), {k: np.array(v) for k, v in parts.items()}
 
 
 def measure(task_name: str, matching: str, count: int, period: float, domain: int,
@@ -74,7 +89,7 @@ def measure(task_name: str, matching: str, count: int, period: float, domain: in
             publisher.publish(message)
             time.sleep(period)
         node.wait_for_update(received=count, timeout=120)
-        latency, solve = latencies(node.updates, sent)
+        latency, solve, parts = latencies(node.updates, sent)
         updates = len(node.updates)
     return {'task': task_name, 'matching': matching, 'demonstrations': count,
             'period_s': period, 'updates': updates,
@@ -82,7 +97,14 @@ def measure(task_name: str, matching: str, count: int, period: float, domain: in
             'p90_ms': 1e3 * float(np.percentile(latency, 90)),
             'p99_ms': 1e3 * float(np.percentile(latency, 99)),
             'max_ms': 1e3 * float(np.max(latency)),
-            'median_solve_ms': 1e3 * float(np.median(solve))}
+            'median_solve_ms': 1e3 * float(np.median(solve)),
+            # medians over the updates whose newest demonstration is the measured one
+            **{f'median_{name}_ms': 1e3 * float(np.median(values)) if values.size else None
+               for name, values in parts.items()}}
+
+
+def _ms(value) -> str:
+    return '-' if value is None else f'{value:.1f}'
 
 
 def main(argv=None) -> int:
@@ -105,7 +127,10 @@ def main(argv=None) -> int:
                   f"{row['median_ms']:.1f} ms, p90 {row['p90_ms']:.1f}, p99 "
                   f"{row['p99_ms']:.1f}, max {row['max_ms']:.1f} ms (median solve "
                   f"{row['median_solve_ms']:.1f} ms; {row['updates']} updates for "
-                  f"{row['demonstrations']} demonstrations)", flush=True)
+                  f"{row['demonstrations']} demonstrations); medians: to the node "
+                  f"{_ms(row['median_arrival_ms'])} ms, wait {_ms(row['median_wait_ms'])}, "
+                  f"statistics {_ms(row['median_statistics_ms'])}, after the solve "
+                  f"{_ms(row['median_after_ms'])}", flush=True)
     Path(args.json).write_text(json.dumps({'online': results}, indent=1), encoding='utf-8')
     print(f'wrote {args.json}')
     return 0

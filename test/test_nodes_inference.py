@@ -139,3 +139,15 @@ def test_an_update_reports_the_covariance_support(node, monkeypatch):
     assert off.size > DEFAULT_TASK.horizon // 2
     assert np.all(np.isnan(latest.goals.goals_task[off]))
     assert np.all(np.isfinite(latest.goals.goals_task[[24, 49]]))
+
+
+def test_an_update_records_where_its_latency_went(node):
+    """received -> taken up -> solved -> published, in order (bench_latency reads them)."""
+    feed(node, 3, seed=2)
+    latest = node.wait_for_update(received=3, timeout=60)
+    for update in [latest, *node.updates]:
+        assert update.received_at <= update.started_at <= update.solved_at
+        assert update.solved_at <= update.published_at
+        # the statistics are computed between taking the update up and solving
+        assert update.solved_at - update.solve_seconds >= update.started_at
+    assert latest.solved_at == node.updates[-1].solved_at

@@ -38,6 +38,7 @@ validated as a whole (a rejected set changes nothing) and triggers a new solve.
 
 from collections import deque
 from dataclasses import dataclass
+import math
 import threading
 import time
 
@@ -106,6 +107,12 @@ class Update:
     thread waited (for the CPU, or for the interpreter lock held by another thread)."""
     published_at: float
     """``time.perf_counter()`` right after the outputs were published."""
+    received_at: float
+    """``time.perf_counter()`` when the newest demonstration behind it had been buffered."""
+    started_at: float
+    """``time.perf_counter()`` when the solver thread took it up (before the statistics)."""
+    solved_at: float
+    """``time.perf_counter()`` when its solve ended."""
 
 
 @dataclass(frozen=True)
@@ -121,6 +128,15 @@ class UpdateRecord:
     solve_cpu_seconds: float
     published_at: float
     """``time.perf_counter()`` right after the outputs were published."""
+    received_at: float
+    """``time.perf_counter()`` when the newest demonstration behind it had been buffered:
+    ``published_at - received_at`` is the node's own share of the latency."""
+    started_at: float
+    """``time.perf_counter()`` when the solver thread took it up (before the statistics):
+    ``started_at - received_at`` is the wait for the solver thread."""
+    solved_at: float
+    """``time.perf_counter()`` when its solve ended: ``published_at - solved_at`` is the
+    goals' extraction and the publishing."""
 
 
 class InferenceNode(Node):
@@ -147,6 +163,7 @@ class InferenceNode(Node):
         self._pending = False
         self._warm_start = None
         self._received = 0
+        self._received_at = math.nan
         self._rejected = 0
         self._number = 0
         self._resets = 0
@@ -272,6 +289,7 @@ class InferenceNode(Node):
             self._buffer.append(states)
             self._trim(self._settings['max_demos'])
             self._received += 1
+            self._received_at = time.perf_counter()
             self._pending = True
             self._work.notify()
 
@@ -346,7 +364,9 @@ class InferenceNode(Node):
                 return
             self._pending = False
             count, received = self._estimator.count, self._received
+            received_at = self._received_at
             config, warm, resets = self.config, self._warm_start, self._resets
+            queued = time.perf_counter()
             targets = self._estimator.targets(covariance=config.covariance)
         started, started_cpu = time.perf_counter(), time.thread_time()
         try:
@@ -387,9 +407,11 @@ class InferenceNode(Node):
         text = 'converged' if result.converged else f'not converged ({result.status})'
         with self._updated:
             self._latest = Update(number, count, received, result, goals, elapsed,
-                                  elapsed_cpu, published)
+                                  elapsed_cpu, published, received_at, queued,
+                                  started + elapsed)
             self._log.append(UpdateRecord(number, count, received, result.iterations,
-                                          result.converged, elapsed, elapsed_cpu, published))
+                                          result.converged, elapsed, elapsed_cpu, published,
+                                          received_at, queued, started + elapsed))
             self._status = (level, text)
             self._updated.notify_all()
         self._publish_diagnostics()
