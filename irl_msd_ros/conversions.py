@@ -21,6 +21,7 @@ A demonstration is one ``trajectory_msgs/msg/JointTrajectory``: ``joint_names`` 
 recording time.
 """
 
+import array as pyarray
 import math
 
 from irl_msd_ros.core.containers import FloatArray
@@ -135,17 +136,22 @@ def array_to_multiarray(array: FloatArray, labels: list[str], update: int | None
         number).
     """
     from std_msgs.msg import Float64MultiArray, MultiArrayDimension
-    array = np.ascontiguousarray(array, dtype=np.float64)
-    if array.ndim != len(labels):
-        raise ValueError(f'{array.ndim} axes, {len(labels)} labels')
+    values = np.ascontiguousarray(array, dtype=np.float64)
+    if values.ndim != len(labels):
+        raise ValueError(f'{values.ndim} axes, {len(labels)} labels')
     if update is not None:
-        array = array[None]
+        values = values[None]
         labels = [f'{UPDATE_PREFIX}{int(update)}'] + list(labels)
     message = Float64MultiArray()
-    strides = np.cumprod(array.shape[::-1])[::-1] if array.ndim else []
+    strides = np.cumprod(values.shape[::-1])[::-1] if values.ndim else []
     message.layout.dim = [MultiArrayDimension(label=label, size=int(size), stride=int(stride))
-                          for label, size, stride in zip(labels, array.shape, strides)]
-    message.data = array.ravel().tolist()
+                          for label, size, stride in zip(labels, values.shape, strides)]
+    # an array.array('d') is taken as it is; a list is checked value by value in Python:
+    # 0.7 ms for the built-in task's reward and 5.8 ms for a 7-joint arm's (T = 100),
+    # against 0.07 and 0.7 ms this way
+    data = pyarray.array('d')
+    data.frombytes(values.tobytes())
+    message.data = data
     return message
 
 

@@ -102,3 +102,17 @@ def test_invalid_demonstrations(change, problem):
     # the direct decoder reports the same problem from the bytes
     with pytest.raises(ValueError, match=problem):
         demonstration_from_cdr(serialize(message), joints=3, horizon=50, dt=0.1)
+
+
+def test_array_outputs_carry_the_values_bit_for_bit_as_a_double_array():
+    """NaN goals and infinite entries included; a typed array, not a list of floats."""
+    import array
+    from irl_msd_ros.conversions import array_to_multiarray, multiarray_to_array
+    values = np.array([[1.0, np.nan, -0.0], [np.inf, 5e-324, -1.7976931348623157e308]])
+    message = array_to_multiarray(values, ['step', 'axis'], 3)
+    assert isinstance(message.data, array.array) and message.data.typecode == 'd'
+    assert np.asarray(message.data).tobytes() == values.tobytes()
+    goals = np.array([[1.0, 2.0], [np.nan, np.nan]])        # an undetermined goal
+    back = multiarray_to_array(array_to_multiarray(goals, ['step', 'axis'], 3),
+                               ['step', 'axis'], goals.shape, allow_nan=True)
+    np.testing.assert_array_equal(back, goals)
