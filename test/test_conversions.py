@@ -105,7 +105,7 @@ def test_invalid_demonstrations(change, problem):
 
 
 def test_array_outputs_carry_the_values_bit_for_bit_as_a_double_array():
-    """NaN goals and infinite entries included; a typed array, not a list of floats."""
+    """Send a typed array, not a list of floats: NaN and infinite entries included."""
     import array
     from irl_msd_ros.conversions import array_to_multiarray, multiarray_to_array
     values = np.array([[1.0, np.nan, -0.0], [np.inf, 5e-324, -1.7976931348623157e308]])
