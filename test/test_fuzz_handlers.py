@@ -27,6 +27,7 @@ import pytest
 rclpy = pytest.importorskip('rclpy')
 from conftest import module_context  # noqa: E402,I100
 from irl_msd_ros.bag_metadata import dump_profiles, QosProfile  # noqa: E402
+from irl_msd_ros.cdr import serialize  # noqa: E402
 from irl_msd_ros.conversions import demonstration_to_msg, reward_to_msg  # noqa: E402
 from irl_msd_ros.core.expert import make_expert, sample_demonstrations  # noqa: E402
 from irl_msd_ros.core.inference import solve, targets_from_states  # noqa: E402
@@ -92,9 +93,19 @@ def test_inference_handler_survives_fuzz(context):
     node = InferenceNode(context=context)
 
     @FUZZ
-    @given(message=trajectories())
-    def feed(message):
+    @given(message=trajectories(), cut=st.integers(0, 6000))
+    def feed(message, cut):
+        # the subscription delivers CDR bytes (raw): they must be judged as the message
+        # object is, and a damaged copy must be dropped (or taken whole), never raise
+        before = node.received              # counts what was taken, the ring buffer not
         node._on_demonstration(message)   # must not raise
+        taken = node.received - before
+        data = serialize(message)
+        node._on_demonstration(data)
+        assert node.received - before == 2 * taken
+        if taken:
+            np.testing.assert_array_equal(node._buffer[-1], node._buffer[-2])
+        node._on_demonstration(data[:cut])
 
     try:
         feed()

@@ -43,6 +43,7 @@ import threading
 import time
 
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus
+from irl_msd_ros.cdr import demonstration_from_cdr
 from irl_msd_ros.conversions import (
     array_to_multiarray, GOAL_LABELS, goal_markers, inference_diagnostics, invalidated_reward,
     msg_to_demonstration, reward_to_msg, WEIGHT_LABELS)
@@ -170,9 +171,12 @@ class InferenceNode(Node):
         self._latest: Update | None = None
         self._log: deque[UpdateRecord] = deque(maxlen=UPDATE_LOG)
         self._status = ('warn', 'waiting for demonstrations')
+        # raw: the CDR bytes decode straight to arrays (cdr.demonstration_from_cdr, 0.3 ms
+        # for the built-in task) instead of 50 point objects and their conversion (1.9 ms)
         self.create_subscription(
             JointTrajectory, 'demonstrations', self._on_demonstration,
-            demonstrations_subscription(own['demonstrations_durability'], own['max_demos']))
+            demonstrations_subscription(own['demonstrations_durability'], own['max_demos']),
+            raw=True)
         self._reward_pub = self.create_publisher(Float64MultiArray, 'learned_reward', latched())
         self._goals_pub = self.create_publisher(Float64MultiArray, 'learned_goals', latched())
         self._weights_pub = self.create_publisher(Float64MultiArray, 'goal_weights', latched())
@@ -276,10 +280,18 @@ class InferenceNode(Node):
         while len(self._buffer) > limit:
             self._estimator.remove(self._buffer.popleft())
 
-    def _on_demonstration(self, message: JointTrajectory) -> None:
+    def _on_demonstration(self, message: 'bytes | JointTrajectory') -> None:
+        """
+        Buffer one demonstration: its CDR bytes (the subscription's) or a message object.
+
+        Both are validated alike (``msg_to_demonstration``); a bad one is logged, counted
+        and dropped, and the buffer is left as it was.
+        """
         try:
-            states, _ = msg_to_demonstration(message, joints=self.task.joints,
-                                             horizon=self.task.horizon, dt=self.task.dt)
+            decode = demonstration_from_cdr if isinstance(message, bytes) else \
+                msg_to_demonstration
+            states, _ = decode(message, joints=self.task.joints, horizon=self.task.horizon,
+                               dt=self.task.dt)
         except ValueError as error:
             self._rejected += 1
             self.get_logger().warning(f'demonstration dropped: {error}')
