@@ -109,3 +109,12 @@ def test_bad_files(tmp_path):
     listing.write_text('- 1\n- 2\n')
     with pytest.raises(ValueError, match='mapping'):
         load_task(listing)
+
+
+def test_dynamics_are_built_once_and_cannot_be_changed_through_a_caller():
+    task = task_from_dict(DEFAULT_TASK_DICT)
+    dynamics = task.dynamics()
+    assert task.dynamics() is dynamics
+    for array in (dynamics.A, dynamics.B, dynamics.b, dynamics.noise):
+        with pytest.raises(ValueError, match='read-only'):
+            array[...] = 0.0

@@ -35,6 +35,7 @@ The true reward is ``-(P x_t - g_t)' W_t (P x_t - g_t)`` at the via points and
 """
 
 from dataclasses import dataclass
+import functools
 import json
 import math
 from pathlib import Path
@@ -98,7 +99,16 @@ class Task:
         return np.diag(self.initial_variance)
 
     def dynamics(self) -> LinearGaussianDynamics:
-        """Double integrator (thesis eq. 5.1): ``x' = x + dt v``, ``v' = v + dt a``."""
+        """
+        Double integrator (thesis eq. 5.1): ``x' = x + dt v``, ``v' = v + dt a``.
+
+        Built and validated once per task (its arrays are read-only, so every caller may
+        share them): a node asks for it twice per update.
+        """
+        return self._dynamics
+
+    @functools.cached_property
+    def _dynamics(self) -> LinearGaussianDynamics:
         N, dt = self.joints, self.dt
         eye = np.eye(N)
         A = np.block([[eye, dt * eye], [np.zeros((N, N)), eye]])
