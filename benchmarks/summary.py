@@ -86,6 +86,10 @@ def measured_values(core: dict, bags: dict, latency: dict, soak: dict | None) ->
     }
 
 
+def _ms(value) -> str:
+    return '-' if value is None else f'{value:.1f}'
+
+
 def build(core: dict, bags: dict, latency: dict, soak: dict | None = None
           ) -> tuple[dict, str]:
     machine, rates = core['machine'], core['matmul']
@@ -148,12 +152,16 @@ def build(core: dict, bags: dict, latency: dict, soak: dict | None = None
               f"{1e3 * compile_cost['second_process_first_solve_s']:.1f} ms against "
               f"{1e3 * compile_cost['warmed_solve_s']:.1f} ms warmed.", '',
               '## Online latency (demonstration publish to the update that includes it)', '',
-              '| task | matching | median ms | p90 | p99 | max | median solve ms |',
-              '|---|---|---|---|---|---|---|']
+              '| task | matching | median ms | p90 | p99 | max | median solve ms | to the node '
+              '| wait | statistics | after the solve |',
+              '|---|---|---|---|---|---|---|---|---|---|---|']
     for r in latency['online']:
+        # the parts' medians (bench_latency.latencies); '-' in files written before them
+        parts = ' | '.join(_ms(r.get(f'median_{name}_ms'))
+                           for name in ('arrival', 'wait', 'statistics', 'after'))
         lines.append(f"| {r['task']} | {r['matching']} | {r['median_ms']:.1f} | "
                      f"{r['p90_ms']:.1f} | {r['p99_ms']:.1f} | {r['max_ms']:.1f} | "
-                     f"{r['median_solve_ms']:.1f} |")
+                     f"{r['median_solve_ms']:.1f} | {parts} |")
     lines += ['', '## Bags', '',
               f"write {bags['write_per_s']:.0f} demonstrations/s (arrays), "
               f"{bags['write_messages_per_s']:.0f}/s (rclpy messages); read + decode "

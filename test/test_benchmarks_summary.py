@@ -61,7 +61,8 @@ def _inputs(ms_50x3: float, ms_1000x7: float, acl_seconds: float, converged=True
         {'task': 'builtin', 'matching': 'positions', 'median_ms': 15.0, 'p90_ms': 18.0,
          'p99_ms': 20.0, 'max_ms': 22.0, 'median_solve_ms': 9.0},
         {'task': 'builtin', 'matching': 'full', 'median_ms': 25.0, 'p90_ms': 30.0,
-         'p99_ms': 35.0, 'max_ms': 40.0, 'median_solve_ms': 18.0},
+         'p99_ms': 35.0, 'max_ms': 40.0, 'median_solve_ms': 18.0, 'median_arrival_ms': 2.5,
+         'median_wait_ms': 0.25, 'median_statistics_ms': 1.0, 'median_after_ms': 3.0},
         {'task': 'arm7', 'matching': 'positions', 'median_ms': 120.0, 'p90_ms': 150.0,
          'p99_ms': 200.0, 'max_ms': 210.0, 'median_solve_ms': 100.0}]}
     soak = {'windows': [{'p50_ms': 10.0, 'p99_ms': 25.0}, {'p50_ms': 10.0, 'p99_ms': 40.0}]}
@@ -85,6 +86,10 @@ def test_targets_follow_the_measurements():
     assert goals['bag_write_per_s']['met'] and not goals['bag_read_per_s']['met']
     assert goals['msd_reg_converged_everywhere']['measured'] == 1.0
     assert '| 1000 | 7 | 20.000 |' in table and '1.33x off' in table
+    # where the latency went, and '-' for a row measured before the parts were
+    assert '| builtin | full | 25.0 | 30.0 | 35.0 | 40.0 | 18.0 | 2.5 | 0.2 | 1.0 | 3.0 |' \
+        in table
+    assert '| builtin | positions | 15.0 | 18.0 | 20.0 | 22.0 | 9.0 | - | - | - | - |' in table
 
 
 def test_a_missed_ratio_and_a_cell_that_did_not_converge_are_reported():
