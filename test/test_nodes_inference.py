@@ -142,7 +142,7 @@ def test_an_update_reports_the_covariance_support(node, monkeypatch):
 
 
 def test_an_update_records_where_its_latency_went(node):
-    """received -> taken up -> solved -> published, in order (bench_latency reads them)."""
+    """Record received -> taken up -> solved -> published, in order (bench_latency reads them)."""
     feed(node, 3, seed=2)
     latest = node.wait_for_update(received=3, timeout=60)
     for update in [latest, *node.updates]:
