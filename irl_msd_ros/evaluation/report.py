@@ -108,7 +108,8 @@ def targets_table(targets: list[dict]) -> str:
 
 def parts_table(parts: list[dict]) -> str:
     """Markdown: one row per part of a combination (:func:`combine`)."""
-    lines = ['| part | methods | matchings | solves | minutes | commit | written by |',
+    lines = ['| part | methods | matchings | solves | minutes (the run, or its solves) | commit '
+             '| written by |',
              '|---|---|---|---|---|---|---|']
     for part in parts:
         command = part.get('command')
