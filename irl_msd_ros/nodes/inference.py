@@ -171,8 +171,8 @@ class InferenceNode(Node):
         self._latest: Update | None = None
         self._log: deque[UpdateRecord] = deque(maxlen=UPDATE_LOG)
         self._status = ('warn', 'waiting for demonstrations')
-        # raw: the CDR bytes decode straight to arrays (cdr.demonstration_from_cdr, 0.3 ms
-        # for the built-in task) instead of 50 point objects and their conversion (1.9 ms)
+        # raw: the CDR bytes decode straight to arrays (cdr.demonstration_from_cdr, 0.17 ms
+        # for the built-in task) instead of 50 point objects and their conversion (1.2 ms)
         self.create_subscription(
             JointTrajectory, 'demonstrations', self._on_demonstration,
             demonstrations_subscription(own['demonstrations_durability'], own['max_demos']),
