@@ -18,8 +18,10 @@ Prints, in one run, and writes ``--json``:
 
 1. the machine's matrix-multiply rate (numpy, batched small matrices of the kernels'
    size and one large product);
-2. per ``(T, N_a)``: the time per iteration and the time to a converged answer of every
-   method under its defaults (known expert statistics); for MSD-REG the counted flops of
+2. per ``(T, N_a)``: the time per iteration (the slope between a short and a long run, so
+   that a solve's set-up, reported beside it, is not spread over its iterations) and the
+   time to a converged answer of every method under its defaults (known expert
+   statistics); for MSD-REG the counted flops of
    one evaluation (``kernel_reference.evaluation_flops``) over its time, beside the
    matrix-multiply rates, and the same evaluation written in numpy (timed, checked equal);
 3. the issue's case: 7 joints, T = 100, 30 demonstrations, positions only: a cold solve
@@ -97,12 +99,29 @@ def run_method(task, targets, method: str, **values):
     return result, time.perf_counter() - started
 
 
-def per_iteration_ms(task, targets, method: str, iterations: int) -> float:
-    """Wall time per iteration over a fixed number of iterations (no early stop)."""
+def iteration_cost(task, targets, method: str, iterations: int) -> dict:
+    """
+    Time per iteration and the set-up of one solve, from two runs without early stop.
+
+    ``ms_per_iteration`` is the slope between a solve of 2 iterations and one of
+    ``iterations``: what one more iteration costs.  ``setup_ms`` is what a solve costs
+    besides its iterations (the targets' checks, the covariance support, the exact mean,
+    the final reward, policy and marginals), the 2-iteration solve minus 2 slopes.
+    ``ms_per_iteration_with_setup`` divides the long solve, set-up included, by its
+    iterations (this column's definition before 2026-12-21).  Each run is the best of 3.
+    """
+    def best(count: int):
+        runs = [run_method(task, targets, method, max_iterations=count, tolerance=1e-300)
+                for _ in range(3)]
+        return runs[0][0].iterations, min(seconds for _, seconds in runs)
+
     run_method(task, targets, method, max_iterations=2, tolerance=1e-300)   # warm-up
-    result, seconds = run_method(task, targets, method, max_iterations=iterations,
-                                 tolerance=1e-300)
-    return 1e3 * seconds / max(result.iterations, 1)
+    short_count, short = best(2)
+    long_count, long = best(iterations)
+    slope = (long - short) / max(long_count - short_count, 1)
+    return {'ms_per_iteration': 1e3 * slope,
+            'setup_ms': 1e3 * max(short - short_count * slope, 0.0),
+            'ms_per_iteration_with_setup': 1e3 * long / max(long_count, 1)}
 
 
 def evaluation_cost(task, targets, rates: dict) -> dict:
@@ -161,16 +180,14 @@ def grid(sizes, iterations: int, rates: dict, log) -> list:
     for horizon, joints in sizes:
         task = make_task(horizon, joints)
         targets = make_expert(task).marginals
-        # per_iteration_ms divides a whole solve, set-up included (targets, the exact mean
-        # solve, the final reward), by its iterations: at T = 1000 / N_a = 7, 5 iterations
-        # gave 31.6 ms and 30 give 20.6 (the set-up is about 55 ms), so no size runs fewer
-        # than 30
+        # the slope needs the long run well above the short one: at T = 1000 / N_a = 7 the
+        # set-up (about 55 ms) is several iterations, so no size runs fewer than 30
         count = max(30, iterations * 50 // horizon)
         row = {'horizon': horizon, 'joints': joints, 'methods': {}}
         for method in METHODS:
             if method == 'maxcausalent' and horizon > 1000:
                 continue
-            entry = {'ms_per_iteration': per_iteration_ms(task, targets, method, count)}
+            entry = iteration_cost(task, targets, method, count)
             limit = CONVERGENCE_LIMITS.get(method, 0)
             if method != 'maxcausalent' or horizon <= 200:
                 result, seconds = run_method(task, targets, method, max_iterations=limit)
@@ -181,7 +198,7 @@ def grid(sizes, iterations: int, rates: dict, log) -> list:
         rows.append(row)
         cost = row['msd_reg_evaluation']
         log(f'T={horizon:5d} N_a={joints}: ' + '; '.join(
-            f"{m} {e['ms_per_iteration']:.3f} ms/it" +
+            f"{m} {e['ms_per_iteration']:.3f} ms/it (set-up {e['setup_ms']:.1f} ms)" +
             (f", {e['status']} in {e['iterations']} it / {e['seconds_to_converged']:.3f} s"
              if 'status' in e else '') for m, e in row['methods'].items()) +
             f"; evaluation {cost['evaluation_ms']:.3f} ms = {cost['gflops']:.2f} GFLOP/s "

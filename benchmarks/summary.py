@@ -99,10 +99,13 @@ def build(core: dict, bags: dict, latency: dict, soak: dict | None = None
              f"matmul: {rates['batched_22_gflops']:.1f} GFLOP/s on batched 22 x 22 "
              f"matrices, {rates['large_1024_gflops']:.1f} GFLOP/s on 1024 x 1024.", '',
              '## Per (T, N_a): known expert statistics, default options', '',
-             '| T | N_a | MSD-REG ms/it | to converged | MSD-ACL ms/it | to converged | '
-             'MaxCausalEnt ms/it | to converged | evaluation ms | GFLOP/s | of batched '
-             'matmul | of large matmul | numpy evaluation ms |',
-             '|---|---|---|---|---|---|---|---|---|---|---|---|---|']
+             'ms/it is what one more iteration costs (the slope between a 2-iteration '
+             'and a long solve); set-up is the rest of a solve (`bench_core.iteration_cost`).',
+             '',
+             '| T | N_a | MSD-REG ms/it | set-up ms | to converged | MSD-ACL ms/it | '
+             'to converged | MaxCausalEnt ms/it | to converged | evaluation ms | GFLOP/s | '
+             'of batched matmul | of large matmul | numpy evaluation ms |',
+             '|---|---|---|---|---|---|---|---|---|---|---|---|---|---|']
     for row in core['grid']:
         cells = []
         for method in ('msd-reg', 'msd-acl', 'maxcausalent'):
@@ -111,6 +114,8 @@ def build(core: dict, bags: dict, latency: dict, soak: dict | None = None
                 cells += ['-', '-']
                 continue
             cells.append(f"{entry['ms_per_iteration']:.3f}")
+            if method == 'msd-reg':
+                cells.append(f"{entry['setup_ms']:.1f}" if 'setup_ms' in entry else '-')
             if 'status' in entry:
                 flag = '' if entry['status'] == 'converged' else f" ({entry['status']})"
                 cells.append(f"{entry['seconds_to_converged']:.3f} s, {entry['iterations']} "

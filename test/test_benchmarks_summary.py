@@ -30,6 +30,8 @@ def _inputs(ms_50x3: float, ms_1000x7: float, acl_seconds: float, converged=True
                                'seconds_to_converged': 20 * ms / 1e3},
                    'msd-acl': {'ms_per_iteration': 2 * ms},
                    'maxcausalent': {'ms_per_iteration': 3 * ms}}
+        if horizon == 50:        # a row measured before the set-up had its own column has none
+            methods['msd-reg']['setup_ms'] = 4.25
         cost = {'evaluation_ms': ms / 2, 'gflops': 1.5, 'fraction_of_batched_matmul': 0.05,
                 'fraction_of_large_matmul': 0.04, 'numpy_evaluation_ms': 20 * ms,
                 'numba_speedup': 40.0}
@@ -85,11 +87,30 @@ def test_targets_follow_the_measurements():
     assert not goals['soak_p99_over_median']['met']
     assert goals['bag_write_per_s']['met'] and not goals['bag_read_per_s']['met']
     assert goals['msd_reg_converged_everywhere']['measured'] == 1.0
-    assert '| 1000 | 7 | 20.000 |' in table and '1.33x off' in table
+    assert '| 1000 | 7 | 20.000 | - |' in table and '1.33x off' in table
+    assert '| 50 | 3 | 0.300 | 4.2 |' in table
     # where the latency went, and '-' for a row measured before the parts were
     assert '| builtin | full | 25.0 | 30.0 | 35.0 | 40.0 | 18.0 | 2.5 | 0.2 | 1.0 | 3.0 |' \
         in table
     assert '| builtin | positions | 15.0 | 18.0 | 20.0 | 22.0 | 9.0 | - | - | - | - |' in table
+
+
+def test_the_iteration_cost_is_the_slope_and_the_set_up_the_rest(monkeypatch):
+    import bench_core
+
+    class _Result:
+        def __init__(self, iterations):
+            self.iterations = iterations
+
+    def fake_run(task, targets, method, *, max_iterations, tolerance):
+        # 7 ms of set-up, 0.5 ms per iteration
+        return _Result(max_iterations), 0.007 + 0.0005 * max_iterations
+
+    monkeypatch.setattr(bench_core, 'run_method', fake_run)
+    cost = bench_core.iteration_cost(None, None, 'msd-reg', 100)
+    assert cost['ms_per_iteration'] == pytest.approx(0.5)
+    assert cost['setup_ms'] == pytest.approx(7.0)
+    assert cost['ms_per_iteration_with_setup'] == pytest.approx(0.57)
 
 
 def test_a_missed_ratio_and_a_cell_that_did_not_converge_are_reported():
