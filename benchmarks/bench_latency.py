@@ -41,6 +41,7 @@ from irl_msd_ros.graph import InProcessGraph
 from irl_msd_ros.nodes.inference import InferenceNode
 from irl_msd_ros.qos import demonstrations_publisher
 import numpy as np
+from summary import format_ms
 from trajectory_msgs.msg import JointTrajectory
 import yaml
 
@@ -103,10 +104,6 @@ def measure(task_name: str, matching: str, count: int, period: float, domain: in
                for name, values in parts.items()}}
 
 
-def _ms(value) -> str:
-    return '-' if value is None else f'{value:.1f}'
-
-
 def main(argv=None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[1])
     parser.add_argument('--demos', type=int, default=30)
@@ -128,9 +125,10 @@ def main(argv=None) -> int:
                   f"{row['p99_ms']:.1f}, max {row['max_ms']:.1f} ms (median solve "
                   f"{row['median_solve_ms']:.1f} ms; {row['updates']} updates for "
                   f"{row['demonstrations']} demonstrations); medians: to the node "
-                  f"{_ms(row['median_arrival_ms'])} ms, wait {_ms(row['median_wait_ms'])}, "
-                  f"statistics {_ms(row['median_statistics_ms'])}, after the solve "
-                  f"{_ms(row['median_after_ms'])}", flush=True)
+                  f"{format_ms(row['median_arrival_ms'])} ms, wait "
+                  f"{format_ms(row['median_wait_ms'])}, "
+                  f"statistics {format_ms(row['median_statistics_ms'])}, after the solve "
+                  f"{format_ms(row['median_after_ms'])}", flush=True)
     Path(args.json).write_text(json.dumps({'online': results}, indent=1), encoding='utf-8')
     print(f'wrote {args.json}')
     return 0

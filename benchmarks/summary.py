@@ -86,7 +86,8 @@ def measured_values(core: dict, bags: dict, latency: dict, soak: dict | None) ->
     }
 
 
-def _ms(value) -> str:
+def format_ms(value) -> str:
+    """Milliseconds to one decimal, ``'-'`` for a value not measured."""
     return '-' if value is None else f'{value:.1f}'
 
 
@@ -162,7 +163,7 @@ def build(core: dict, bags: dict, latency: dict, soak: dict | None = None
               '|---|---|---|---|---|---|---|---|---|---|---|']
     for r in latency['online']:
         # the parts' medians (bench_latency.latencies); '-' in files written before them
-        parts = ' | '.join(_ms(r.get(f'median_{name}_ms'))
+        parts = ' | '.join(format_ms(r.get(f'median_{name}_ms'))
                            for name in ('arrival', 'wait', 'statistics', 'after'))
         lines.append(f"| {r['task']} | {r['matching']} | {r['median_ms']:.1f} | "
                      f"{r['p90_ms']:.1f} | {r['p99_ms']:.1f} | {r['max_ms']:.1f} | "
