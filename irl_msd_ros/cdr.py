@@ -179,22 +179,15 @@ def _point_bytes(base: int, T: int, joints: int) -> tuple[np.ndarray, int]:
     return index, size - base
 
 
-def demonstration_cdr(states: FloatArray, actions: FloatArray, dt: float, stamp_ns: int,
-                      frame_id: str = '') -> bytes:
+@functools.lru_cache(maxsize=16)
+def _header_after_stamp(frame_id: str, joints: int, T: int) -> bytes:
     """
-    Return the exact CDR bytes of :func:`demonstration_to_msg`, encoded straight from the arrays.
+    Return the bytes between the stamp and the points: frame id, joint names, point count.
 
-    Byte for byte what ``rclpy`` serialises (trailing bytes trimmed), without building
-    the message; the simulator and the benchmarks use it.
+    The stamp is 8 bytes after the 4-byte encapsulation, so every alignment here is the
+    same for every message of one layout.  16 layouts are kept (as in :func:`_point_bytes`).
     """
-    states = np.asarray(states, dtype='<f8')
-    actions = np.asarray(actions, dtype='<f8')
-    T, n = states.shape
-    joints = n // 2
-    if n != 2 * joints or actions.shape != (T - 1, joints):
-        raise ValueError(f'states {states.shape} and actions {actions.shape} do not fit')
-    padded = np.vstack([actions, np.zeros((1, joints))])
-    head = bytearray(b'\x00\x01\x00\x00')  # encapsulation: CDR, little endian
+    head = bytearray(12)      # encapsulation and stamp: their length is what matters here
 
     def align(size: int) -> None:
         head.extend(bytes(-(len(head) - 4) % size))
@@ -205,8 +198,6 @@ def demonstration_cdr(states: FloatArray, actions: FloatArray, dt: float, stamp_
         head.extend(struct.pack('<I', len(data) + 1))
         head.extend(data + b'\x00')
 
-    head.extend(struct.pack('<iI', int(stamp_ns // 1_000_000_000),
-                            int(stamp_ns % 1_000_000_000)))
     string(frame_id)
     align(4)
     head.extend(struct.pack('<I', joints))
@@ -215,19 +206,58 @@ def demonstration_cdr(states: FloatArray, actions: FloatArray, dt: float, stamp_
         string(name)
     align(4)
     head.extend(struct.pack('<I', T))
-    base = len(head) - 4
-    index, size = _point_bytes(base, T, joints)
+    return bytes(head[12:])
+
+
+@functools.lru_cache(maxsize=16)
+def _point_template(T: int, joints: int, dt: float) -> np.ndarray:
+    """
+    Return each point's payload with its sequence counts and ``time_from_start`` set.
+
+    Shape ``(T, 3 + 3 joints)`` of float64 slots, viewed as bytes: 16 bytes of counts
+    (positions, velocities, accelerations, effort), the three double arrays, 8 bytes of
+    time; the row is a whole number of 8-byte slots, so the arrays are copied in as
+    floats.  Read-only: :func:`demonstration_cdr` copies it.
+    """
+    template = np.zeros((T, 3 + 3 * joints))
+    raw = template.view(np.uint8)
+    counts = np.zeros((T, 4), dtype='<u4')
+    counts[:, :3] = joints
+    raw[:, :16] = counts.view(np.uint8)
     nanoseconds = np.rint(np.arange(T) * dt * 1e9).astype(np.int64)
     stamps = np.stack([nanoseconds // 1_000_000_000, nanoseconds % 1_000_000_000],
                       axis=1).astype('<u4')
-    counts = np.zeros((T, 4), dtype='<u4')
-    counts[:, :3] = joints
-    row = np.concatenate([counts.view(np.uint8), np.ascontiguousarray(states[:, :joints]).view(
-        np.uint8), np.ascontiguousarray(states[:, joints:]).view(np.uint8),
-        np.ascontiguousarray(padded).view(np.uint8), stamps.view(np.uint8)], axis=1)
+    raw[:, -8:] = stamps.view(np.uint8)
+    template.setflags(write=False)
+    return template
+
+
+def demonstration_cdr(states: FloatArray, actions: FloatArray, dt: float, stamp_ns: int,
+                      frame_id: str = '') -> bytes:
+    """
+    Return the exact CDR bytes of :func:`demonstration_to_msg`, encoded straight from the arrays.
+
+    Byte for byte what ``rclpy`` serialises (trailing bytes trimmed), without building
+    the message; the simulator and the benchmarks use it.  What is equal for every
+    message of one layout (the header after the stamp, the points' counts and times) is
+    built once per layout.
+    """
+    states = np.asarray(states, dtype='<f8')
+    actions = np.asarray(actions, dtype='<f8')
+    T, n = states.shape
+    joints = n // 2
+    if n != 2 * joints or actions.shape != (T - 1, joints):
+        raise ValueError(f'states {states.shape} and actions {actions.shape} do not fit')
+    head = b'\x00\x01\x00\x00' + struct.pack(      # encapsulation: CDR, little endian
+        '<iI', int(stamp_ns // 1_000_000_000), int(stamp_ns % 1_000_000_000)) + \
+        _header_after_stamp(frame_id, joints, T)
+    index, size = _point_bytes(len(head) - 4, T, joints)
+    rows = _point_template(T, joints, float(dt)).copy()
+    rows[:, 2:2 + n] = states                   # positions then velocities, as in the state
+    rows[:-1, 2 + n:2 + n + joints] = actions   # accelerations; the last point's stay zero
     body = np.zeros(size, dtype=np.uint8)
-    body[index] = row
-    return bytes(head) + body.tobytes()
+    body[index] = rows.view(np.uint8)
+    return head + body.tobytes()
 
 
 def demonstration_from_cdr(data: bytes, *, joints: int, horizon: int,
