@@ -28,6 +28,7 @@ instead: the check that a rule chosen on the suite holds on tasks it was not cho
     python benchmarks/critical_step_misses.py --demos 20
     python benchmarks/critical_step_misses.py --demos 20 --generated 100 130
     python benchmarks/critical_step_misses.py --demos 20 --generated 100 130 --longest 2
+    python benchmarks/critical_step_misses.py --demos 20 --z 2.5 --flat-z 5
 """
 
 import argparse
@@ -55,6 +56,8 @@ def main(argv=None) -> int:
     parser.add_argument('--longest', type=int, default=CRITICAL_RUN,
                         help='longest flat run of adjacent steps (default %(default)s; the '
                         'rule before c645b1d: 2, with z = 3)')
+    parser.add_argument('--flat-z', type=float, default=None,
+                        help='flatness tolerance of a run, in noise levels (default: z)')
     parser.add_argument('--generated', type=int, nargs=2, metavar=('FIRST', 'STOP'),
                         help='generated tasks of seeds FIRST..STOP-1 instead of the suite')
     args = parser.parse_args(argv)
@@ -77,7 +80,8 @@ def main(argv=None) -> int:
         hits = detections = 0
         for suite_task, profile in profiles:
             vias = {via.step: via for via in suite_task.task.via_points}
-            found = set(critical_steps(profile, z=z, longest=args.longest))
+            found = set(critical_steps(profile, z=z, longest=args.longest,
+                                       flat_z=args.flat_z))
             hits += len(found & set(vias))
             detections += len(found)
             strongest = max(weight_of(v) for v in vias.values())
@@ -96,7 +100,8 @@ def main(argv=None) -> int:
                           if builtin else '')
         exact_hits = exact_found = exact_total = 0
         for suite_task, profile in exact_profiles:
-            found = set(critical_steps(profile, z=z, longest=args.longest))
+            found = set(critical_steps(profile, z=z, longest=args.longest,
+                                       flat_z=args.flat_z))
             truth = {via.step for via in suite_task.task.via_points}
             exact_hits += len(found & truth)
             exact_found += len(found)

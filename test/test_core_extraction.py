@@ -200,19 +200,21 @@ def test_critical_steps_from_samples_ignore_the_first_two_steps(task, expert):
     assert critical_steps(np.array([0.0, -5.0, 1.0, 2.0, 3.0])) == ()
 
 
-def _critical_steps_by_definition(v, z, longest=4):
+def _critical_steps_by_definition(v, z, longest=4, flat_z=None):
     """Apply the rule of ``critical_steps``' docstring, run by run (slow, plain)."""
     T = len(v)
     if T < 4 or not np.all(np.isfinite(v[1:])):
         return ()
     second = v[3:] - 2.0 * v[2:-1] + v[1:-2]
     noise = 1.4826 * np.median(np.abs(second - np.median(second)))
-    threshold = z * max(noise, 1e-12 * max(np.abs(v[1:]).max(), 1.0))
+    level = max(noise, 1e-12 * max(np.abs(v[1:]).max(), 1.0))
+    threshold = z * level
+    tolerance = threshold if flat_z is None else flat_z * level
     found = set()
     for first in range(3, T + 1):                       # 1-based steps
         for length in range(1, min(longest, T - first + 1) + 1):
             run = v[first - 1:first - 1 + length]
-            if length > 1 and run.max() - run.min() >= threshold:
+            if length > 1 and run.max() - run.min() >= tolerance:
                 break
             left = v[first - 2]
             right = v[first + length - 1] if first + length - 1 < T else np.inf
@@ -233,7 +235,22 @@ def test_critical_steps_follow_their_definition_on_random_profiles():
             t = int(rng.integers(0, T))
             v[t:t + int(rng.integers(1, 6))] -= rng.uniform(0.0, 20.0)
         z = float(rng.choice([1.0, 2.5]))
-        expected = _critical_steps_by_definition(v, z)
-        assert critical_steps(v, z=z) == expected
+        flat_z = [None, 1.0, 5.0][int(rng.integers(0, 3))]
+        expected = _critical_steps_by_definition(v, z, flat_z=flat_z)
+        assert critical_steps(v, z=z, flat_z=flat_z) == expected
         nonempty += bool(expected)
     assert nonempty > 200
+
+
+def test_the_flatness_tolerance_decides_whether_an_uneven_pair_is_one_run():
+    noise = 0.01 * np.sin(np.arange(20) * 1.7)
+    v = np.linspace(0.0, 3.0, 20) + noise
+    second = np.diff(v[1:], 2)
+    level = 1.4826 * np.median(np.abs(second - np.median(second)))
+    v[9:11] = -2.0, -2.0 + 1.5 * level        # a pair at steps 10-11, 1.5 levels apart
+    assert set(critical_steps(v)) == {10, 11}                 # flat within 2.5 levels
+    assert not {10, 11} & set(critical_steps(v, flat_z=1.0))  # a step, not a run, at 1.0
+    assert set(critical_steps(v, flat_z=1.0, z=1.0)) == {10}  # (alone it is 1.5 deep)
+    # the depth threshold does not move with it: a shallow pair stays undetected
+    v[9:11] = v[8] - 0.5 * level, v[8] - 0.5 * level
+    assert not {10, 11} & set(critical_steps(v, flat_z=100.0))

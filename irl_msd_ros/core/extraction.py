@@ -225,7 +225,8 @@ def spread_profile(cov: FloatArray, projection: FloatArray) -> FloatArray:
 
 
 def critical_steps(profile: FloatArray, *, z: float = CRITICAL_Z,
-                   longest: int = CRITICAL_RUN) -> tuple[int, ...]:
+                   longest: int = CRITICAL_RUN, flat_z: float | None = None
+                   ) -> tuple[int, ...]:
     """
     1-based steps where the demonstrated task-space spread has a significant funnel.
 
@@ -243,6 +244,10 @@ def critical_steps(profile: FloatArray, *, z: float = CRITICAL_Z,
     critical: no action reaches the positions there.  Measured precision and recall per
     number of demonstrations, on the suite's and on unseen generated tasks: README,
     "Evaluation suite" (``benchmarks/critical_step_misses.py``).
+
+    ``flat_z`` (default ``z``) is the flatness tolerance of a run alone, in noise levels:
+    a larger one finds more adjacent via points and marks more neighbours of single ones,
+    a smaller one the reverse (measured in the README; no value beats ``z`` on both).
     """
     v = np.asarray(profile, dtype=np.float64)
     T = v.size
@@ -250,7 +255,9 @@ def critical_steps(profile: FloatArray, *, z: float = CRITICAL_Z,
         return ()
     second = v[3:] - 2.0 * v[2:-1] + v[1:-2]
     noise = 1.4826 * float(np.median(np.abs(second - np.median(second))))
-    threshold = z * max(noise, 1e-12 * max(float(np.abs(v[1:]).max()), 1.0))
+    scale = max(noise, 1e-12 * max(float(np.abs(v[1:]).max()), 1.0))
+    threshold = z * scale
+    flat = threshold if flat_z is None else flat_z * scale
     # padded so that below[i] is v at 1-based step i, +inf past the last step; Python
     # floats, as the loop visits up to 4 T short runs (numpy scalars cost 10x more here)
     values = v.tolist()
@@ -261,7 +268,7 @@ def critical_steps(profile: FloatArray, *, z: float = CRITICAL_Z,
         for length in range(1, min(longest, T - t) + 1):
             last = values[t + length - 1]
             top, bottom = max(top, last), min(bottom, last)
-            if length > 1 and top - bottom >= threshold:
+            if length > 1 and top - bottom >= flat:
                 break              # not flat: no longer run starting here is either
             prev, after = below[t], below[t + length + 1]
             if prev - values[t] > threshold and after - last > threshold and \
