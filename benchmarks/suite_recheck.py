@@ -29,6 +29,12 @@ suite (``make quality``), not this.  Exit status 1 if any record differs.
 
     PYTHONPATH=/tmp/before python benchmarks/suite_recheck.py --write /tmp/before.json
     python benchmarks/suite_recheck.py --against /tmp/before.json
+
+``--against-suite RESULTS`` compares with the same jobs' records of a full suite run
+(``irl-msd evaluate``'s ``results.json``) made on this machine: the check that the
+code of today still gives that run's numbers.
+
+    python benchmarks/suite_recheck.py --against-suite docs/evaluation/results.json --every 40
 """
 
 import argparse
@@ -69,6 +75,8 @@ def main(argv=None) -> int:
     what = parser.add_mutually_exclusive_group(required=True)
     what.add_argument('--write', help='write the records to this JSON file')
     what.add_argument('--against', help='compare with the records of this JSON file')
+    what.add_argument('--against-suite', metavar='RESULTS',
+                      help="compare with the same jobs' records in a suite run's results.json")
     parser.add_argument('--every', type=int, default=10,
                         help='re-run every N-th job (default %(default)s)')
     parser.add_argument('--offset', type=int, default=0,
@@ -93,11 +101,17 @@ def main(argv=None) -> int:
             {'every': args.every, 'offset': args.offset, 'records': records}) + '\n')
         print(f'{described}: written to {args.write}')
         return 0
-    before = json.loads(Path(args.against).read_text())
-    if (before['every'], before['offset']) != (args.every, args.offset):
-        parser.error(f'{args.against} has --every {before["every"]} --offset '
-                     f'{before["offset"]}; run with the same')
-    stored = {record_key(record): record for record in before['records']}
+    against = args.against or args.against_suite
+    before = json.loads(Path(against).read_text())
+    if args.against_suite:
+        chosen = {(suite_task.name, count, seed) for suite_task, count, seed in work}
+        stored = {record_key(record): record for record in before['records']
+                  if (record['task'], record['count'], record['seed']) in chosen}
+    else:
+        if (before['every'], before['offset']) != (args.every, args.offset):
+            parser.error(f'{against} has --every {before["every"]} --offset '
+                         f'{before["offset"]}; run with the same')
+        stored = {record_key(record): record for record in before['records']}
     differing = []
     for record in records:
         old = stored.pop(record_key(record), None)
@@ -105,7 +119,7 @@ def main(argv=None) -> int:
         if found:
             differing.append((record_key(record), found))
     differing += [(key, ['only in the earlier run']) for key in stored]
-    print(f'{described}, against {args.against}: {len(differing)} records differ')
+    print(f'{described}, against {against}: {len(differing)} records differ')
     for key, found in differing[:20]:
         print(f'  {key}: ' + '; '.join(found[:4]))
     return 1 if differing else 0

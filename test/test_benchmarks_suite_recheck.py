@@ -75,3 +75,25 @@ def test_against_a_run_of_other_jobs_is_refused(fake_suite, tmp_path):
     with pytest.raises(SystemExit) as refused:
         suite_recheck.main(['--against', str(before), '--every', '40', '--jobs', '1'])
     assert refused.value.code == 2
+
+
+def test_against_a_suite_run_compares_only_the_re_run_jobs(fake_suite, tmp_path, capsys):
+    written = tmp_path / 'written.json'
+    common = ['--every', '50', '--offset', '3', '--jobs', '1']
+    assert suite_recheck.main(['--write', str(written)] + common) == 0
+    records = json.loads(written.read_text())['records']
+    # a suite run holds every job: a record of a job not re-run is no difference
+    other = {**records[0], 'seed': 99, 'gap': 5.0}
+    suite = tmp_path / 'results.json'
+    suite.write_text(json.dumps({'spec': {}, 'records': records + [other]}))
+    against = ['--against-suite', str(suite)] + common
+    assert suite_recheck.main(against) == 0
+    assert '0 records differ' in capsys.readouterr().out
+    fake_suite['shift'] = 1e-15
+    assert suite_recheck.main(against) == 1
+    assert 'gap: ' in capsys.readouterr().out
+    # a re-run job missing from the suite run is a difference too
+    suite.write_text(json.dumps({'records': records[1:]}))
+    fake_suite['shift'] = 0.0
+    assert suite_recheck.main(against) == 1
+    assert 'not in the earlier run' in capsys.readouterr().out
