@@ -18,8 +18,9 @@ Prints, in one run, and writes ``--json``:
 
 1. the machine's matrix-multiply rate (numpy, batched small matrices of the kernels'
    size and one large product);
-2. per ``(T, N_a)``: the time per iteration (the slope between a short and a long run, so
-   that a solve's set-up, reported beside it, is not spread over its iterations) and the
+2. per ``(T, N_a)``: the time per iteration (the slope between a short solve and the
+   method's own, so that a solve's set-up, reported beside it, is not spread over its
+   iterations, and iterations past convergence are not counted) and the
    time to a converged answer of every method under its defaults (known expert
    statistics); for MSD-REG the counted flops of
    one evaluation (``kernel_reference.evaluation_flops``) over its time, beside the
@@ -101,27 +102,33 @@ def run_method(task, targets, method: str, **values):
 
 def iteration_cost(task, targets, method: str, iterations: int) -> dict:
     """
-    Time per iteration and the set-up of one solve, from two runs without early stop.
+    Time per iteration and the set-up of one solve, from a short and a long run.
 
-    ``ms_per_iteration`` is the slope between a solve of 2 iterations and one of
-    ``iterations``: what one more iteration costs.  ``setup_ms`` is what a solve costs
-    besides its iterations (the targets' checks, the covariance support, the exact mean,
-    the final reward, policy and marginals), the 2-iteration solve minus 2 slopes.
-    ``ms_per_iteration_with_setup`` divides the long solve, set-up included, by its
-    iterations (this column's definition before 2026-12-21).  Each run is the best of 3.
+    ``ms_per_iteration`` is the slope between a solve of 2 iterations and the method's own
+    solve, stopped by its tolerance or after ``iterations``: what one more iteration of a
+    real solve costs (iterations past convergence cost about the same: on 2026-12-21
+    MSD-REG's slope was 0.509 ms over its 13 real iterations and 0.527 over 100 without a
+    stop at T = 50 / N_a = 3, 5.36 and 5.90 ms over 13 and 30 at T = 500 / N_a = 7).  A
+    solve that stops within 4 iterations is timed over ``iterations`` without a stop.
+    ``setup_ms`` is what a solve costs besides its iterations (the targets' checks, the
+    covariance support, the exact mean, the final reward, policy and marginals): the
+    2-iteration solve minus 2 slopes.  ``ms_per_iteration_with_setup`` divides the long
+    solve, set-up included, by its iterations.  Each run is the best of 3.
     """
-    def best(count: int):
-        runs = [run_method(task, targets, method, max_iterations=count, tolerance=1e-300)
-                for _ in range(3)]
+    def best(**values):
+        runs = [run_method(task, targets, method, **values) for _ in range(3)]
         return runs[0][0].iterations, min(seconds for _, seconds in runs)
 
     run_method(task, targets, method, max_iterations=2, tolerance=1e-300)   # warm-up
-    short_count, short = best(2)
-    long_count, long = best(iterations)
+    short_count, short = best(max_iterations=2, tolerance=1e-300)
+    long_count, long = best(max_iterations=iterations)
+    if long_count <= 4:
+        long_count, long = best(max_iterations=iterations, tolerance=1e-300)
     slope = (long - short) / max(long_count - short_count, 1)
     return {'ms_per_iteration': 1e3 * slope,
             'setup_ms': 1e3 * max(short - short_count * slope, 0.0),
-            'ms_per_iteration_with_setup': 1e3 * long / max(long_count, 1)}
+            'ms_per_iteration_with_setup': 1e3 * long / max(long_count, 1),
+            'timed_iterations': long_count}
 
 
 def evaluation_cost(task, targets, rates: dict) -> dict:

@@ -102,15 +102,24 @@ def test_the_iteration_cost_is_the_slope_and_the_set_up_the_rest(monkeypatch):
         def __init__(self, iterations):
             self.iterations = iterations
 
-    def fake_run(task, targets, method, *, max_iterations, tolerance):
-        # 7 ms of set-up, 0.5 ms per iteration
-        return _Result(max_iterations), 0.007 + 0.0005 * max_iterations
+    def fake_run(task, targets, method, *, max_iterations, tolerance=None):
+        # 7 ms of set-up, 0.5 ms per iteration up to convergence at 13 (tolerance None:
+        # the method's own), 0.1 ms per iteration past it
+        count = max_iterations if tolerance is not None else min(max_iterations, converges)
+        past = max(count - 13, 0)
+        return _Result(count), 0.007 + 0.0005 * (count - past) + 0.0001 * past
 
     monkeypatch.setattr(bench_core, 'run_method', fake_run)
+    converges = 13
     cost = bench_core.iteration_cost(None, None, 'msd-reg', 100)
-    assert cost['ms_per_iteration'] == pytest.approx(0.5)
+    assert cost['ms_per_iteration'] == pytest.approx(0.5)      # iterations 3..13 only
     assert cost['setup_ms'] == pytest.approx(7.0)
-    assert cost['ms_per_iteration_with_setup'] == pytest.approx(0.57)
+    assert cost['timed_iterations'] == 13
+    assert cost['ms_per_iteration_with_setup'] == pytest.approx((7.0 + 6.5) / 13)
+    converges = 3        # stops at once: timed over 100 iterations without a stop
+    cost = bench_core.iteration_cost(None, None, 'msd-reg', 100)
+    assert cost['timed_iterations'] == 100
+    assert cost['ms_per_iteration'] == pytest.approx((0.5 * 11 + 0.1 * 87) / 98)
 
 
 def test_a_missed_ratio_and_a_cell_that_did_not_converge_are_reported():
