@@ -59,8 +59,8 @@ report: $(STAMP)
 
 # The evaluation suite (irl-msd evaluate): every method and matching on 14 tasks, N = 5,
 # 10, 20, 50 (and 7 on up to 4 joints), 10 seeds, known statistics.  Writes
-# docs/evaluation/README.md, results.json and suite.png.  98 minutes on 2 cores of an
-# earlier host, an estimated 2.5 h on a slower one (README, "Evaluation suite").
+# docs/evaluation/README.md, results.json and suite.png.  108.8 minutes on 2 cores in
+# the latest run, 98.4 on an earlier host (README, "Evaluation suite").
 quality: $(STAMP)
 	$(VENV)/bin/irl-msd evaluate --out docs/evaluation
 

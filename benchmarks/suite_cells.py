@@ -20,7 +20,7 @@ Prints, per number of demonstrations and matching, how many cells got better, wo
 (by more than ``--margin``, in points of the gap) or stayed, then every worse cell, so
 that a default can be checked against "at least as good on every cell".  Seconds.
 
-    python benchmarks/suite_cells.py docs/evaluation/parts/msd-reg/results.json NEW.json
+    python benchmarks/suite_cells.py docs/evaluation/results.json NEW.json
 """
 
 import argparse
