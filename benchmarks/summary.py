@@ -54,8 +54,15 @@ def measured_values(core: dict, bags: dict, latency: dict, soak: dict | None) ->
     cells = {(r['horizon'], r['joints']): r for r in core['grid']}
 
     def ms(size):
+        # every iteration runs at least one evaluation, so a slope below the evaluation's
+        # own time is the slope's noise (a few iterations on a drifting host): the target
+        # reads the larger of the two
         row = cells.get(size)
-        return row['methods']['msd-reg']['ms_per_iteration'] if row else None
+        if not row:
+            return None
+        slope = row['methods']['msd-reg']['ms_per_iteration']
+        evaluation = row.get('msd_reg_evaluation', {}).get('evaluation_ms')
+        return slope if evaluation is None else max(slope, evaluation)
 
     online = {(r['task'], r['matching']): r['median_ms'] for r in latency['online']}
     builtin = [online[k] for k in (('builtin', 'positions'), ('builtin', 'full'))
@@ -101,7 +108,9 @@ def build(core: dict, bags: dict, latency: dict, soak: dict | None = None
              f"matrices, {rates['large_1024_gflops']:.1f} GFLOP/s on 1024 x 1024.", '',
              '## Per (T, N_a): known expert statistics, default options', '',
              'ms/it is what one more iteration costs (the slope between a 2-iteration '
-             'and a long solve); set-up is the rest of a solve (`bench_core.iteration_cost`).',
+             "solve and the method's own); set-up is the rest of a solve "
+             '(`bench_core.iteration_cost`). The targets read the larger of the slope and '
+             'the evaluation (an iteration runs at least one).',
              '',
              '| T | N_a | MSD-REG ms/it | set-up ms | to converged | MSD-ACL ms/it | '
              'to converged | MaxCausalEnt ms/it | to converged | evaluation ms | GFLOP/s | '

@@ -122,6 +122,15 @@ def test_the_iteration_cost_is_the_slope_and_the_set_up_the_rest(monkeypatch):
     assert cost['ms_per_iteration'] == pytest.approx((0.5 * 11 + 0.1 * 87) / 98)
 
 
+def test_a_per_iteration_slope_below_its_evaluation_reads_the_evaluation():
+    core, bags, latency, soak = _inputs(0.3, 20.0, 0.005)
+    core['grid'][0]['msd_reg_evaluation']['evaluation_ms'] = 0.5     # above the 0.3 slope
+    goals = summary.build(core, bags, latency, soak)[0]['goals']
+    assert goals['ms_per_iteration_50x3']['measured'] == pytest.approx(0.5)
+    assert not goals['ms_per_iteration_50x3']['met']
+    assert goals['ms_per_iteration_1000x7']['measured'] == pytest.approx(20.0)
+
+
 def test_a_missed_ratio_and_a_cell_that_did_not_converge_are_reported():
     merged, table = summary.build(*_inputs(2.0, 10.0, 0.02, converged=False))
     goals = merged['goals']
