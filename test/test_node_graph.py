@@ -73,14 +73,19 @@ def test_demonstrator_inference_controller(graph):
     from irl_msd_ros.nodes.controller import ControllerNode
     from irl_msd_ros.nodes.demonstrator import DemonstratorNode
     from irl_msd_ros.nodes.inference import InferenceNode
-    inference = graph.add(InferenceNode, matching='positions', **LATE_JOINER)
+    # Both solves stop at a tolerance far below the comparison's 1e-5: the online one
+    # starts from the previous update's answer, and which updates ran depends on timing,
+    # so at the default 1e-6 the two stopping points differed by up to 4.9e-5 in the
+    # weakly determined entries off the covariance support (a CI run of 69863c7).
+    inference = graph.add(InferenceNode, matching='positions', tolerance=1e-10,
+                          **LATE_JOINER)
     controller = graph.add(ControllerNode, rate=0.0, seed=1)
     demonstrator = graph.add(DemonstratorNode, num_demos=20, period=0.02, seed=3)
     update = inference.wait_for_update(received=20)
     assert update.demonstrations == 20 and update.result.converged
     # the online result is the offline result on the same demonstrations
     states = sample_demonstrations(make_expert(DEFAULT_TASK), 20, seed=3).states
-    assert_same_reward(update.result, offline(states, matching='positions'))
+    assert_same_reward(update.result, offline(states, matching='positions', tolerance=1e-10))
     for step, true in TRUE_GOALS.items():
         assert np.linalg.norm(update.goals.goals_task[step - 1] - true) / \
             np.linalg.norm(true) < 0.05
