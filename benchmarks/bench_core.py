@@ -187,8 +187,9 @@ def grid(sizes, iterations: int, rates: dict, log) -> list:
     for horizon, joints in sizes:
         task = make_task(horizon, joints)
         targets = make_expert(task).marginals
-        # the slope needs the long run well above the short one: at T = 1000 / N_a = 7 the
-        # set-up (about 55 ms) is several iterations, so no size runs fewer than 30
+        # the cap of the long run (a method that stops on its tolerance stops earlier):
+        # non-stopping methods need enough iterations for the slope to rise above the
+        # set-up's noise (at T = 1000 / N_a = 7 the set-up is about 5 iterations' worth)
         count = max(30, iterations * 50 // horizon)
         row = {'horizon': horizon, 'joints': joints, 'methods': {}}
         for method in METHODS:
