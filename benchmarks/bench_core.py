@@ -141,7 +141,7 @@ def evaluation_cost(task, targets, rates: dict) -> dict:
     evaluation = problem.evaluate(theta)
     repeat = max(3, int(200 * 50 / task.horizon / max(task.joints, 1)))
     seconds = best_of(lambda: problem.evaluate(theta), repeat)
-    clipped = int(problem.covariance_terms(evaluation.payload)[3].sum())
+    clipped = int(problem.covariance_terms(evaluation.payload[0])[3].sum())
     flops = kernel_reference.evaluation_flops(task.horizon, problem.transition,
                                               task.dynamics().B, problem.D, clipped)
     size = theta.size

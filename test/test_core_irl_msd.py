@@ -24,7 +24,8 @@ point).
 from irl_msd_ros.core.containers import GaussianSequence
 from irl_msd_ros.core.expert import sample_demonstrations
 from irl_msd_ros.core.extraction import extract_goals
-from irl_msd_ros.core.irl_msd import irl_msd, msd_reward, reference_policy
+from irl_msd_ros.core.irl_msd import (irl_msd, make_problem, msd_reward, reference_policy,
+                                      reference_terms)
 from irl_msd_ros.core.lqg import soft_backward_pass, state_marginals
 from irl_msd_ros.core.options import SolverConfig
 from irl_msd_ros.core.targets import estimate_targets
@@ -85,6 +86,50 @@ def test_msd_reward_is_log_density_difference(task, expert):
                 for i in range(5)])
     np.testing.assert_allclose(reward.evaluate(states, actions), expected, rtol=1e-9,
                                atol=1e-6)
+
+
+def test_reference_terms_from_the_cholesky_factor_of_q_aa(task):
+    """MSD-ACL's reference from ``Q_aa = L L'`` equals the one from the policy's covariance."""
+    alpha = 0.7
+    policy = soft_backward_pass(task.dynamics(), task.true_reward(), alpha).policy
+    chol = np.linalg.cholesky(0.5 * alpha * np.linalg.inv(policy.cov))   # Q_aa = L L'
+    plain = reference_terms(policy, alpha, task.n_state)
+    factored = reference_terms(policy, alpha, task.n_state, chol)
+    scale = np.abs(plain.M).max()
+    np.testing.assert_allclose(factored.M, plain.M, rtol=0, atol=1e-11 * scale)
+    np.testing.assert_allclose(factored.precision, plain.precision, rtol=1e-10)
+    np.testing.assert_allclose(factored.logdet, plain.logdet, rtol=1e-12, atol=1e-12)
+
+
+@pytest.mark.parametrize('method', ['msd-reg', 'msd-acl'])
+@pytest.mark.parametrize('matching', ['positions', 'full'])
+def test_final_state_terms_equal_the_log_density_difference_at_the_model_mean(
+        task, expert, method, matching):
+    """``-mu'S mu + l'mu + c = log q~(mu) - log p~(mu)`` at ``mu = mu_p~`` (math.md 4)."""
+    targets = estimate_targets(sample_demonstrations(expert, 12, 3).states)
+    config = SolverConfig(method=method, matching=matching)
+    problem = make_problem(task.dynamics(), task.initial_mean, task.initial_cov, targets,
+                           config, None, task.projection)
+    current = problem.evaluate(problem.initial_theta(None))
+    for _ in range(3):   # an iterate with a non-zero, clipped state cost
+        current = problem.evaluate(problem.damped(current, 1.0))
+        problem.advance(current)
+    S = problem.unpack_cost(current.theta)
+    cov = current.payload[0] if method == 'msd-reg' else current.payload[3]
+    mean = problem.mean_path if method == 'msd-reg' else current.payload[2]
+    D = problem.D
+    mean_p = mean @ D.T
+    logdet_p = np.linalg.slogdet(D @ cov @ D.T)[1]
+    lin, c = problem.final_terms(S, mean_p, logdet_p)
+    value = (-np.einsum('ti,tij,tj->t', mean_p, S, mean_p)
+             + np.einsum('ti,ti->t', lin, mean_p) + c)
+    q = targets.project(D)
+    expected = [scipy.stats.multivariate_normal(q.mean[t], q.cov[t]).logpdf(mean_p[t])
+                - scipy.stats.multivariate_normal(mean_p[t], D @ cov[t] @ D.T).logpdf(mean_p[t])
+                for t in range(1, task.horizon)]
+    assert c[0] == 0.0     # step 1 is fixed: its terms are constants of J
+    assert np.abs(S[1:]).max() > 0
+    np.testing.assert_allclose(value[1:], expected, rtol=1e-9, atol=1e-9)
 
 
 def test_literal_msd_reg_first_iterate_then_divergence(task, expert):
@@ -157,7 +202,6 @@ def test_split_mean_path_is_the_tracking_solution(task, expert):
     for iterations in (1, 3, 200):
         result = solve(task, targets, exact_mean=True, matching='positions',
                        max_iterations=iterations, **DEFAULT_CLIP)
-        from irl_msd_ros.core.irl_msd import make_problem
         problem = make_problem(task.dynamics(), task.initial_mean, task.initial_cov,
                                targets, SolverConfig(matching='positions'))
         np.testing.assert_allclose(result.marginals.mean, problem.mean_path, rtol=1e-10,

@@ -18,12 +18,16 @@ The backward and forward kernels are tested through :mod:`irl_msd_ros.core.lqg` 
 closed-form truths (``test_core_lqg.py``: the DARE, Monte Carlo).  Here the clipping:
 ``S_t = 1/2 (Sigma_q~^{-1} - Sigma_p~^{-1})`` where nothing is clipped, the smooth clip
 ``f(e) = eps exp(e / eps - 1)`` on the whitened eigenvalues below ``eps``, the hard floor
-on the eigenvalues of ``S`` itself, and the log-determinants and traces.
+on the eigenvalues of ``S`` itself, and the log-determinants and traces.  MSD-ACL's
+two policy kernels: a soft policy's ``alpha log pi(a|s)`` against scipy's density, and
+``E_p KL(pi || q0)`` against a Monte Carlo average of the closed-form KL.
 """
 
 from irl_msd_ros.core import kernels
+from irl_msd_ros.core.lqg import action_first, LOG_2PI
 import numpy as np
 import pytest
+import scipy.stats
 
 
 def random_spd(rng, k, scale=1.0):
@@ -162,7 +166,8 @@ def test_solves_use_the_specialisations_warm_up_compiled():
     from irl_msd_ros.core.task import DEFAULT_TASK
     kernels.warm_up()
     compiled = [kernels._riccati, kernels._propagate, kernels._covariance_state_terms,
-                kernels._psd_projection]
+                kernels._psd_projection, kernels._policy_log_density,
+                kernels._expected_policy_kl]
     before = [len(kernel.signatures) for kernel in compiled]
     targets = make_expert(DEFAULT_TASK).marginals
     for method in ('msd-reg', 'msd-acl', 'maxcausalent'):
@@ -170,3 +175,51 @@ def test_solves_use_the_specialisations_warm_up_compiled():
             solve(DEFAULT_TASK, targets, SolverConfig(method=method, matching=matching,
                                                       max_iterations=5))
     assert [len(kernel.signatures) for kernel in compiled] == before
+
+
+def random_policy(rng, T=5, m=2, n=4):
+    """Gains, offsets and the Cholesky factors of ``Q_aa`` of a soft policy."""
+    K = rng.standard_normal((T - 1, m, n))
+    k = rng.standard_normal((T - 1, m))
+    chol = np.linalg.cholesky(np.array([random_spd(rng, m) for _ in range(T - 1)]))
+    return K, k, chol
+
+
+def test_policy_log_density_is_alpha_log_pi_pointwise():
+    rng = np.random.default_rng(4)
+    alpha, n, m = 0.3, 4, 2
+    K, k, chol = random_policy(rng, m=m, n=n)
+    M, M_af, precision, logdet = kernels.policy_log_density(K, k, chol, alpha, LOG_2PI)
+    cov = 0.5 * alpha * np.linalg.inv(chol @ np.swapaxes(chol, 1, 2))
+    np.testing.assert_allclose(precision, np.linalg.inv(cov), rtol=1e-10)
+    np.testing.assert_allclose(logdet, np.linalg.slogdet(cov)[1], rtol=1e-12, atol=1e-12)
+    np.testing.assert_array_equal(M_af, action_first(M, n))
+    assert np.all(M[-1] == 0.0)
+    for t in range(K.shape[0]):
+        s, a = rng.standard_normal(n), rng.standard_normal(m)
+        z = np.concatenate([s, a, [1.0]])
+        expected = alpha * scipy.stats.multivariate_normal(K[t] @ s + k[t], cov[t]).logpdf(a)
+        assert -z @ M[t] @ z == pytest.approx(expected, rel=1e-10)
+
+
+def test_expected_policy_kl_against_monte_carlo():
+    rng = np.random.default_rng(5)
+    T, m, n = 4, 2, 3
+    K, k, chol = random_policy(rng, T, m, n)
+    K0, k0, chol0 = random_policy(rng, T, m, n)
+    cov_pi = np.linalg.inv(chol @ np.swapaxes(chol, 1, 2))
+    cov0 = np.linalg.inv(chol0 @ np.swapaxes(chol0, 1, 2))
+    mean = rng.standard_normal((T, n))
+    cov = np.array([random_spd(rng, n, 0.2) for _ in range(T)])
+    logdet_pi, logdet0 = np.linalg.slogdet(cov_pi)[1], np.linalg.slogdet(cov0)[1]
+    kl = kernels.expected_policy_kl(K, k, cov_pi, logdet_pi, K0, k0, np.linalg.inv(cov0),
+                                    logdet0, mean, cov)
+    for t in range(T - 1):
+        states = rng.multivariate_normal(mean[t], cov[t], size=200_000)
+        # KL of two Gaussians with the same covariances at every state: only the mean moves
+        d = states @ (K[t] - K0[t]).T + k[t] - k0[t]
+        p0 = np.linalg.inv(cov0[t])
+        per_state = 0.5 * (np.trace(p0 @ cov_pi[t]) - m + logdet0[t] - logdet_pi[t]
+                           + np.einsum('si,ij,sj->s', d, p0, d))
+        error = 4 * per_state.std() / np.sqrt(len(states))
+        assert abs(kl[t] - per_state.mean()) < error

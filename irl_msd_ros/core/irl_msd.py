@@ -54,6 +54,7 @@ to the limit with the observed rate, is.
 """
 
 from dataclasses import dataclass
+import statistics
 from typing import Callable
 
 from irl_msd_ros.core import kernels
@@ -131,40 +132,47 @@ class ReferenceTerms:
     policy: LinearGaussianPolicy
     M: FloatArray
     """``alpha log q0`` as ``-z'Mz``, shape ``(T, n+m+1, n+m+1)`` (zero at step ``T``)."""
+    M_af: FloatArray
+    """``M`` in the backward pass' action-first order ``[a; s; 1]``."""
     precision: FloatArray
     """``Sigma_0^{-1}``, shape ``(T-1, m, m)``."""
     logdet: FloatArray
     """``log|Sigma_0|``, shape ``(T-1,)``."""
 
 
-def reference_terms(reference: LinearGaussianPolicy, alpha: float,
-                    n_state: int) -> ReferenceTerms:
+def reference_terms(reference: LinearGaussianPolicy, alpha: float, n_state: int,
+                    chol_qaa: FloatArray | None = None) -> ReferenceTerms:
     """
     ``alpha log q0(a|s)`` as a quadratic (``docs/math.md`` section 3).
 
     ``H = (alpha/2) Sigma_0^{-1}``, ``F = -(alpha/2) K0' Sigma_0^{-1}``,
     ``h = alpha Sigma_0^{-1} k0``, ``R += (alpha/2) K0' Sigma_0^{-1} K0``,
-    ``r -= alpha K0' Sigma_0^{-1} k0`` (thesis eq. 4.6a-e with the sign of 4.6d corrected).
+    ``r -= alpha K0' Sigma_0^{-1} k0`` (thesis eq. 4.6a-e with the sign of 4.6d corrected):
+    together ``M = (alpha/2) E' Sigma_0^{-1} E`` with ``E = [-K0, I, -k0]``, since
+    ``a - K0 s - k0 = E [s; a; 1]``, plus the normaliser in the constant.
+
+    :param chol_qaa: for a soft policy (MSD-ACL's reference), the lower Cholesky factors
+        ``L`` of its ``Q_aa``, ``(T-1, m, m)``: its covariance is ``(alpha/2) Q_aa^{-1}``,
+        so ``Sigma_0^{-1} = (2/alpha) L L'`` and ``M`` follows without an inversion.
     """
+    if chol_qaa is not None:
+        # every iteration of MSD-ACL: one compiled pass
+        M, M_af, precision0, logdet = kernels.policy_log_density(
+            reference.K, reference.k, chol_qaa, alpha, LOG_2PI)
+        return ReferenceTerms(reference, M, M_af, precision0, logdet)
     T = reference.horizon
     m = reference.K.shape[1]
     n = n_state
+    E = np.empty((T - 1, m, n + m + 1))
+    E[:, :, :n] = -reference.K
+    E[:, :, n:-1] = np.eye(m)
+    E[:, :, -1] = -reference.k
     precision0, logdet = precision_and_logdet(reference.cov, 'reference policy')
-    K0, k0 = reference.K, reference.k
-    PK = precision0 @ K0                                   # (T-1, m, n)
-    Pk = np.einsum('tij,tj->ti', precision0, k0)           # (T-1, m)
     M = np.zeros((T, n + m + 1, n + m + 1))
-    M[:-1, :n, :n] = 0.5 * alpha * np.swapaxes(K0, 1, 2) @ PK
-    linear = -alpha * np.einsum('tji,tj->ti', K0, Pk)
-    M[:-1, :n, -1] = M[:-1, -1, :n] = -0.5 * linear
-    F = -0.5 * alpha * np.swapaxes(PK, 1, 2)               # (T-1, n, m)
-    M[:-1, :n, n:-1] = F
-    M[:-1, n:-1, :n] = np.swapaxes(F, 1, 2)
-    M[:-1, n:-1, n:-1] = 0.5 * alpha * precision0
-    M[:-1, n:-1, -1] = M[:-1, -1, n:-1] = -0.5 * alpha * Pk
-    M[:-1, -1, -1] = alpha * (0.5 * (m * LOG_2PI + logdet)
-                              + 0.5 * np.einsum('ti,ti->t', k0, Pk))
-    return ReferenceTerms(reference, symmetrize(M), precision0, logdet)
+    M[:-1] = (0.5 * alpha) * (np.swapaxes(E, 1, 2) @ (precision0 @ E))
+    M[:-1, -1, -1] += alpha * (0.5 * (m * LOG_2PI + logdet))
+    M = symmetrize(M)
+    return ReferenceTerms(reference, M, action_first(M, n), precision0, logdet)
 
 
 def build_reward(S: FloatArray, lin: FloatArray, c: FloatArray, D: FloatArray,
@@ -275,14 +283,14 @@ class _MsdProblem:
         self.zero_k = np.zeros((self.T - 1, self.m))
 
     def soft_policy(self, reward_af: FloatArray, S: FloatArray, lin: FloatArray):
-        """Gains, noise and ``log|Q_aa|`` of the soft policy, or a failure reason."""
-        solution, _, policy_cov, logdet_qaa, W, bad = kernels.riccati(
+        """Gains, noise, ``log|Q_aa|`` and ``Q_aa``'s Cholesky factors, or a failure reason."""
+        solution, chol_qaa, policy_cov, logdet_qaa, _, bad = kernels.riccati(
             reward_af, S, lin, self.D, self.transition, self.m, self.alpha, True)
         if bad >= 0:
             return None, f'Q_aa is not positive definite at step {bad + 1}'
         if not np.all(np.isfinite(solution)):
             return None, 'the gains are not finite'
-        return (-solution, policy_cov, logdet_qaa, W), ''
+        return (-solution, policy_cov, logdet_qaa, chol_qaa), ''
 
     def forward(self, K: FloatArray, k: FloatArray, policy_cov: FloatArray):
         """Means, covariances and feedback power of ``p_t``."""
@@ -318,17 +326,21 @@ class _MsdProblem:
         return self.with_cost(theta, S)
 
     def final_terms(self, S: FloatArray, mean_p: FloatArray,
-                    cov_p: FloatArray) -> tuple[FloatArray, FloatArray]:
+                    logdet_p: FloatArray) -> tuple[FloatArray, FloatArray]:
         """
         ``l_t`` and ``c_t`` that go with ``S_t`` at the model mean ``mu_p~`` (module docstring).
 
         ``l = 2 S mu_p + Sigma_q~^{-1}(mu_q~ - mu_p~)`` keeps the log-density difference's
-        gradient at ``mu_p``; ``c`` is its constant, shifted like ``l``.
+        gradient at ``mu_p``; ``c`` makes the state reward equal ``log q~ - log p~`` there
+        (``docs/math.md`` section 4), which needs ``log|Sigma_p~|`` ``(T,)`` and no inverse.
         """
         t = self.targets
-        S_raw, _, c = log_density_terms(t, mean_p, cov_p)
         lin = self.linear_terms(S, mean_p)
-        c = c - np.einsum('ti,tij,tj->t', mean_p, S - S_raw, mean_p)
+        diff = t.mean - mean_p
+        maha = np.einsum('ti,tij,tj->t', diff, t.precision, diff)
+        log_ratio = 0.5 * (logdet_p - t.logdet - maha)
+        c = log_ratio - (np.einsum('ti,ti->t', lin, mean_p) -
+                         np.einsum('ti,tij,tj->t', mean_p, S, mean_p))
         c[~self.influenced.any(axis=1)] = 0.0
         return lin, c
 
@@ -353,7 +365,7 @@ class SplitMsd(_MsdProblem):
         """``(T,)``: the weight of each step's covariance match; ``None``: 1 everywhere."""
         self.reference = reference_terms(
             reference_policy(self.T, self.n, self.m, self.sigma0_sq), self.alpha, self.n)
-        self.reference_af = action_first(self.reference.M, self.n)
+        self.reference_af = self.reference.M_af
         self._solve_mean()
 
     def _solve_mean(self) -> None:
@@ -450,7 +462,7 @@ class SplitMsd(_MsdProblem):
             # the covariance is matched on the support (weight 1), barely elsewhere
             proposal *= self.support[:, None, None]
         ev.proposal = proposal.ravel()
-        ev.payload = cov
+        ev.payload = (cov, logdet_p)
         return ev
 
     def advance(self, ev: Evaluation) -> None:
@@ -459,8 +471,7 @@ class SplitMsd(_MsdProblem):
     def reward_of(self, ev: Evaluation) -> tuple[QuadraticReward, FloatArray, FloatArray]:
         """Return the complete learned reward of an evaluated iterate and its state terms."""
         S = ev.theta.reshape(self.T, self.k, self.k)
-        cov_p = symmetrize(self.D @ ev.payload @ self.D.T)
-        lin, c = self.final_terms(S, self.mean_kept, cov_p)
+        lin, c = self.final_terms(S, self.mean_kept, ev.payload[1])
         return build_reward(S, lin, c, self.D, self.reference, self.n), S, lin
 
     def warm_start(self, ev: Evaluation) -> WarmStart:
@@ -486,9 +497,10 @@ class CoupledMsd(_MsdProblem):
         self._set_reference(reference)
         self.size = self.T * self.k * self.k
 
-    def _set_reference(self, policy: LinearGaussianPolicy) -> None:
-        self.reference = reference_terms(policy, self.alpha, self.n)
-        self.reference_af = action_first(self.reference.M, self.n)
+    def _set_reference(self, policy: LinearGaussianPolicy,
+                       chol_qaa: FloatArray | None = None) -> None:
+        self.reference = reference_terms(policy, self.alpha, self.n, chol_qaa)
+        self.reference_af = self.reference.M_af
 
     def initial_theta(self, warm_start: WarmStart | None) -> FloatArray:
         """Zero state terms, or the warm start's."""
@@ -545,7 +557,7 @@ class CoupledMsd(_MsdProblem):
         if policy is None:
             ev.error = error
             return ev
-        gains, policy_cov, logdet_qaa, _ = policy
+        gains, policy_cov, logdet_qaa, chol_qaa = policy
         K, k = gains[:, :, :self.n], gains[:, :, self.n]
         mean, cov, _ = self.forward(K, k, policy_cov)
         S_new, logdet_p, trace_qp, _, bad = self.covariance_terms(cov)
@@ -564,21 +576,20 @@ class CoupledMsd(_MsdProblem):
             return ev
         ev.proposal = np.concatenate([S_new.ravel(), l_new.ravel()])
         self._scale = (np.linalg.norm(S_new), np.linalg.norm(l_new))
-        ev.payload = (LinearGaussianPolicy.trusted(K, k, policy_cov), mean, cov,
-                      self.reference)
+        ev.payload = (LinearGaussianPolicy.trusted(K, k, policy_cov), chol_qaa, mean, cov,
+                      logdet_p, self.reference)
         return ev
 
     def advance(self, ev: Evaluation) -> None:
         """MSD-ACL: the next reference policy is the policy of the accepted iterate."""
         if self.acl:
-            self._set_reference(ev.payload[0])
+            self._set_reference(ev.payload[0], ev.payload[1])
 
     def reward_of(self, ev: Evaluation) -> tuple[QuadraticReward, FloatArray, FloatArray]:
         """Return the complete learned reward of an evaluated iterate and its state terms."""
         S, lin = self._split(ev.theta)
-        _, mean, cov, reference = ev.payload
-        mean_p, cov_p = mean @ self.D.T, symmetrize(self.D @ cov @ self.D.T)
-        _, c = self.final_terms(S, mean_p, cov_p)
+        _, _, mean, _, logdet_p, reference = ev.payload
+        _, c = self.final_terms(S, mean @ self.D.T, logdet_p)
         return build_reward(S, lin, c, self.D, reference, self.n), S, lin
 
     def warm_start(self, ev: Evaluation) -> WarmStart:
@@ -588,17 +599,12 @@ class CoupledMsd(_MsdProblem):
 
 
 def _policy_kl(K, k, policy_cov, logdet_qaa, alpha, mean, cov, reference: ReferenceTerms):
-    """``sum_{t<T} E_p KL(pi_t || q0_t)`` in closed form."""
-    m = K.shape[1]
+    """``sum_{t<T} E_p KL(pi_t || q0_t)`` in closed form (:func:`kernels.expected_policy_kl`)."""
     q0 = reference.policy
-    dK = K - q0.K
-    dmean = np.einsum('tij,tj->ti', dK, mean[:-1]) + k - q0.k
-    spread = dK @ cov[:-1] @ np.swapaxes(dK, 1, 2)
-    logdet_pi = m * np.log(0.5 * alpha) - logdet_qaa
-    kl = 0.5 * (np.einsum('tij,tji->t', reference.precision, policy_cov + spread)
-                + np.einsum('ti,tij,tj->t', dmean, reference.precision, dmean) - m
-                + reference.logdet - logdet_pi)
-    return float(kl.sum())
+    logdet_pi = K.shape[1] * np.log(0.5 * alpha) - logdet_qaa
+    return float(kernels.expected_policy_kl(K, k, policy_cov, logdet_pi, q0.K, q0.k,
+                                            reference.precision, reference.logdet, mean,
+                                            cov).sum())
 
 
 def _relative_change(new: FloatArray, old: FloatArray) -> float:
@@ -713,7 +719,8 @@ class _RateEstimate:
         ratios = [b / a for a, b in zip(recent, recent[1:]) if a > 0]
         if not ratios:
             return 0.0
-        rate = min(float(np.median(ratios)), MAX_RATE)
+        # a handful of floats: statistics.median is the same number as numpy's, 20x faster
+        rate = min(statistics.median(ratios), MAX_RATE)
         return np.inf if rate >= MAX_RATE else change * max(rate, 0.0) / (1.0 - rate) + \
             change
 

@@ -540,6 +540,118 @@ def _psd_projection(S, tolerance):
     return out
 
 
+@numba.njit(**_JIT)
+def _policy_log_density(K, k, chol, alpha, log_2pi):
+    """
+    ``alpha log pi_t(a|s)`` of a soft policy as ``-z' M_t z``, in both coordinate orders.
+
+    The policy is ``N(K_t s + k_t, (alpha/2) Q_aa^{-1})`` with ``Q_aa = L L'``, so
+    ``alpha log pi = -(L'E z)'(L'E z) - alpha/2 (m log 2 pi + log|Sigma_pi|)`` with
+    ``E = [-K, I, -k]`` on ``z = [s; a; 1]`` (``docs/math.md`` section 3): no inverse.
+
+    :param K: ``(T-1, m, n)``; :param k: ``(T-1, m)``; :param chol: ``L``, ``(T-1, m, m)``,
+        lower triangular.
+    :return: ``(M, M_af, precision, logdet)``: ``M`` ``(T, n+m+1, n+m+1)`` on ``[s; a; 1]``
+        and ``M_af`` on ``[a; s; 1]`` (zero at step ``T``), ``Sigma_pi^{-1} = (2/alpha) L L'``
+        ``(T-1, m, m)`` and ``log|Sigma_pi|`` ``(T-1,)``.
+    """
+    T1, m, n = K.shape
+    size = n + m + 1
+    M = np.zeros((T1 + 1, size, size))
+    M_af = np.zeros((T1 + 1, size, size))
+    precision = np.empty((T1, m, m))
+    logdet = np.empty(T1)
+    C = np.empty((m, size))
+    # position of each [s; a; 1] coordinate in [a; s; 1]
+    order = np.empty(size, dtype=np.int64)
+    for i in range(n):
+        order[i] = m + i
+    for i in range(m):
+        order[n + i] = i
+    order[size - 1] = size - 1
+    for t in range(T1):
+        L = chol[t]
+        # C = L' E: row i of L' holds L[c, i] for c >= i
+        for i in range(m):
+            for j in range(n):
+                value = 0.0
+                for c in range(i, m):
+                    value -= L[c, i] * K[t, c, j]
+                C[i, j] = value
+            for j in range(m):
+                C[i, n + j] = L[j, i] if j >= i else 0.0
+            value = 0.0
+            for c in range(i, m):
+                value -= L[c, i] * k[t, c]
+            C[i, size - 1] = value
+        total = 0.0
+        for i in range(m):
+            total += math.log(L[i, i])
+        logdet[t] = m * math.log(0.5 * alpha) - 2.0 * total
+        for a in range(size):
+            for b in range(a, size):
+                value = 0.0
+                for c in range(m):
+                    value += C[c, a] * C[c, b]
+                if a == size - 1:
+                    value += alpha * (0.5 * (m * log_2pi + logdet[t]))
+                M[t, a, b] = value
+                M[t, b, a] = value
+                M_af[t, order[a], order[b]] = value
+                M_af[t, order[b], order[a]] = value
+        for i in range(m):
+            for j in range(i + 1):
+                value = 0.0
+                for c in range(j + 1):
+                    value += L[i, c] * L[j, c]
+                precision[t, i, j] = 2.0 / alpha * value
+                precision[t, j, i] = 2.0 / alpha * value
+    return M, M_af, precision, logdet
+
+
+@numba.njit(**_JIT)
+def _expected_policy_kl(K, k, policy_cov, logdet_pi, K0, k0, precision0, logdet0, mean, cov):
+    """
+    ``E_{p_t} KL(pi_t || q0_t)`` per step, both policies linear-Gaussian in the state.
+
+    ``1/2 (tr(P0 (Sigma_pi + dK Sigma_t dK')) + d' P0 d - m + log|Sigma_0| - log|Sigma_pi|)``
+    with ``dK = K - K0``, ``d = dK mu_t + k - k0`` and ``P0 = Sigma_0^{-1}``.
+
+    :param K, K0: ``(T-1, m, n)``; :param k, k0: ``(T-1, m)``; :param policy_cov:
+        ``Sigma_pi`` ``(T-1, m, m)``; :param logdet_pi, logdet0: ``(T-1,)``;
+        :param precision0: ``(T-1, m, m)``; :param mean: ``(T, n)``; :param cov:
+        ``(T, n, n)`` (step ``T``'s unused).
+    :return: ``(T-1,)``.
+    """
+    T1, m, n = K.shape
+    out = np.empty(T1)
+    dK = np.empty((m, n))
+    d = np.empty(m)
+    dKS = np.empty((m, n))
+    for t in range(T1):
+        for i in range(m):
+            value = k[t, i] - k0[t, i]
+            for j in range(n):
+                dK[i, j] = K[t, i, j] - K0[t, i, j]
+                value += dK[i, j] * mean[t, j]
+            d[i] = value
+        for i in range(m):
+            for j in range(n):
+                value = 0.0
+                for c in range(n):
+                    value += dK[i, c] * cov[t, c, j]
+                dKS[i, j] = value
+        total = 0.0
+        for i in range(m):
+            for j in range(m):
+                spread = policy_cov[t, i, j]
+                for c in range(n):
+                    spread += dKS[i, c] * dK[j, c]
+                total += precision0[t, j, i] * spread + d[i] * precision0[t, i, j] * d[j]
+        out[t] = 0.5 * (total - m + logdet0[t] - logdet_pi[t])
+    return out
+
+
 def as_kernel_array(value):
     """
     Return ``value`` as the kernels take it: a C-contiguous, writeable float64 array.
@@ -582,6 +694,18 @@ def psd_projection(S, tolerance: float):
     return _psd_projection(_array(S), float(tolerance))
 
 
+def policy_log_density(K, k, chol, alpha: float, log_2pi: float):
+    """Return a soft policy's ``alpha log pi`` (:func:`_policy_log_density`: shapes, results)."""
+    return _policy_log_density(_array(K), _array(k), _array(chol), float(alpha),
+                               float(log_2pi))
+
+
+def expected_policy_kl(K, k, policy_cov, logdet_pi, K0, k0, precision0, logdet0, mean, cov):
+    """``E_p KL(pi || q0)`` per step (:func:`_expected_policy_kl`: shapes and results)."""
+    return _expected_policy_kl(*(_array(value) for value in (
+        K, k, policy_cov, logdet_pi, K0, k0, precision0, logdet0, mean, cov)))
+
+
 def warm_up() -> None:
     """Compile (or load from the cache) every kernel on tiny inputs."""
     m, n, T = 1, 2, 3
@@ -600,3 +724,8 @@ def warm_up() -> None:
         covariance_state_terms(chol, D, chol, chol, 1e-3, np.full(T, 1e-3), mode,
                                np.ones((T, n)))
     psd_projection(chol, 1e-12)
+    gains, offsets = np.zeros((T - 1, m, n)), np.zeros((T - 1, m))
+    unit = np.broadcast_to(np.eye(m), (T - 1, m, m)).copy()
+    policy_log_density(gains, offsets, unit, 1.0, 1.0)
+    expected_policy_kl(gains, offsets, unit, np.zeros(T - 1), gains, offsets, unit,
+                       np.zeros(T - 1), np.zeros((T, n)), chol[:, :n, :n])
