@@ -25,7 +25,7 @@ from irl_msd_ros.core.containers import GaussianSequence
 from irl_msd_ros.core.expert import sample_demonstrations
 from irl_msd_ros.core.extraction import extract_goals
 from irl_msd_ros.core.irl_msd import (irl_msd, make_problem, msd_reward, reference_policy,
-                                      reference_terms)
+                                      reference_terms, regulariser_terms)
 from irl_msd_ros.core.lqg import soft_backward_pass, state_marginals
 from irl_msd_ros.core.options import SolverConfig
 from irl_msd_ros.core.targets import estimate_targets
@@ -99,6 +99,19 @@ def test_reference_terms_from_the_cholesky_factor_of_q_aa(task):
     np.testing.assert_allclose(factored.M, plain.M, rtol=0, atol=1e-11 * scale)
     np.testing.assert_allclose(factored.precision, plain.precision, rtol=1e-10)
     np.testing.assert_allclose(factored.logdet, plain.logdet, rtol=1e-12, atol=1e-12)
+
+
+def test_regulariser_terms_are_computed_once_and_shared_read_only(task):
+    """The cached ``alpha log q0`` of ``N(0, sigma0^2 I)`` is the uncached one, frozen."""
+    T, n, m = task.horizon, task.n_state, task.joints
+    cached = regulariser_terms(T, n, m, 1e3, 0.5)
+    plain = reference_terms(reference_policy(T, n, m, 1e3), 0.5, n)
+    assert regulariser_terms(T, n, m, 1e3, 0.5) is cached
+    for name in ('M', 'M_af', 'precision', 'logdet'):
+        np.testing.assert_array_equal(getattr(cached, name), getattr(plain, name))
+        with pytest.raises(ValueError):
+            getattr(cached, name)[0] += 1.0
+    assert regulariser_terms(T, n, m, 1e5, 0.5) is not cached
 
 
 @pytest.mark.parametrize('method', ['msd-reg', 'msd-acl'])

@@ -11,11 +11,13 @@
 # WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
 # See the License for the specific language governing permissions and
 # limitations under the License.
-"""Target estimation: incremental equals batch, shrinkage and floor."""
+"""Target estimation: incremental equals batch, shrinkage and floor, the noise raise."""
 
 from hypothesis import given, strategies as st
+from irl_msd_ros.core.containers import GaussianSequence, LinearGaussianDynamics
 from irl_msd_ros.core.targets import (
-    estimate_targets, oas_shrinkage, regularize_covariances, TargetEstimator)
+    estimate_targets, oas_shrinkage, reachable_targets, regularize_covariances,
+    TargetEstimator)
 import numpy as np
 import pytest
 
@@ -86,3 +88,37 @@ def test_invalid_inputs():
         estimator.targets()
     with pytest.raises(ValueError, match='covariance'):
         regularize_covariances(np.eye(2)[None], 3, covariance='lots')
+
+
+@pytest.mark.parametrize('position_noise', [0.0, 0.3])
+def test_reachable_targets_raise_covariances_to_the_dynamics_noise(position_noise):
+    """Whitened by the noise, ``R^+ Sigma_t R^+' >= I`` from step 2 on; the rest is kept."""
+    rng = np.random.default_rng(8)
+    n = 4
+    noise = np.diag([position_noise, position_noise, 0.5, 2.0])
+    dynamics = LinearGaussianDynamics(np.eye(n), np.ones((n, 2)), np.zeros(n), noise)
+    root, inverse = dynamics.noise_factor
+    np.testing.assert_allclose(root @ root.T, noise, atol=1e-14)
+    np.testing.assert_allclose(inverse @ root, np.eye(root.shape[1]), atol=1e-12)
+    assert not root.flags.writeable and dynamics.noise_factor[0] is root   # computed once
+    samples = rng.standard_normal((6, 5, n)) * np.array([1.0, 1.0, 0.1, 3.0])
+    targets = estimate_targets(samples)
+    raised = reachable_targets(targets, dynamics)
+    np.testing.assert_array_equal(raised.mean, targets.mean)
+    np.testing.assert_array_equal(raised.cov[0], targets.cov[0])
+    for cov, before in zip(raised.cov[1:], targets.cov[1:]):
+        # at least the noise where it has any, never below what was there
+        assert np.linalg.eigvalsh(inverse @ cov @ inverse.T)[0] > 1.0 - 1e-12
+        assert np.linalg.eigvalsh(cov - before)[0] > -1e-12
+        if position_noise > 0:
+            assert np.linalg.eigvalsh(cov - noise)[0] > -1e-12
+    wide = GaussianSequence(targets.mean, targets.cov + 10.0 * np.eye(n))
+    np.testing.assert_allclose(reachable_targets(wide, dynamics).cov, wide.cov, rtol=1e-14)
+
+
+def test_reachable_targets_without_noise_are_the_targets():
+    dynamics = LinearGaussianDynamics(np.eye(2), np.ones((2, 1)), np.zeros(2),
+                                      np.zeros((2, 2)))
+    assert dynamics.noise_factor is None
+    targets = estimate_targets(np.random.default_rng(1).standard_normal((4, 3, 2)))
+    assert reachable_targets(targets, dynamics) is targets

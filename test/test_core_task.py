@@ -17,6 +17,7 @@ import json
 from pathlib import Path
 
 from irl_msd_ros.core.expert import make_expert, sample_demonstrations
+from irl_msd_ros.core.matching import influenced_coordinates
 from irl_msd_ros.core.task import (
     DEFAULT_TASK, DEFAULT_TASK_DICT, load_task, task_from_dict)
 import numpy as np
@@ -118,3 +119,13 @@ def test_dynamics_are_built_once_and_cannot_be_changed_through_a_caller():
     for array in (dynamics.A, dynamics.B, dynamics.b, dynamics.noise):
         with pytest.raises(ValueError, match='read-only'):
             array[...] = 0.0
+
+
+def test_reachable_positions_are_read_once_per_task(task):
+    """Steps 1 and 2 of the double integrator: no action reaches the positions yet."""
+    reachable = task.reachable_positions
+    positions = np.eye(task.n_state)[:task.joints]
+    np.testing.assert_array_equal(
+        reachable, influenced_coordinates(task.dynamics(), task.horizon, positions).all(axis=1))
+    assert not reachable[0] and not reachable[1] and reachable[2:].all()
+    assert task.reachable_positions is reachable and not reachable.flags.writeable

@@ -22,6 +22,7 @@ arrays have ``T - 1`` entries.  Every container validates its shapes and finiten
 """
 
 from dataclasses import dataclass
+import functools
 
 import numpy as np
 from numpy.typing import NDArray
@@ -140,6 +141,24 @@ class LinearGaussianDynamics:
     def n_action(self) -> int:
         """Return the action dimension ``m``."""
         return self.B.shape[1]
+
+    @functools.cached_property
+    def noise_factor(self) -> tuple[FloatArray, FloatArray] | None:
+        """
+        ``(R, R^+)`` with ``noise = R R'`` on the noise's support, or ``None`` without noise.
+
+        ``R`` is ``(n, r)``, ``r`` the number of eigenvalues above ``1e-12`` of the largest;
+        computed once per dynamics (read-only, like the dynamics' arrays).
+        """
+        values, vectors = np.linalg.eigh(symmetrize(self.noise))
+        active = values > 1e-12 * max(values.max(), 1e-300)
+        if not np.any(active):
+            return None
+        root = vectors[:, active] * np.sqrt(values[active])
+        inverse = np.linalg.pinv(root)
+        root.setflags(write=False)
+        inverse.setflags(write=False)
+        return root, inverse
 
 
 @dataclass(frozen=True)

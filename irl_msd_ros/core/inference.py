@@ -25,7 +25,6 @@ from typing import Callable
 from irl_msd_ros.core.containers import FloatArray, GaussianSequence, QuadraticReward
 from irl_msd_ros.core.extraction import extract_goals, GOAL_READ_WEIGHT, Goals
 from irl_msd_ros.core.irl_msd import irl_msd
-from irl_msd_ros.core.matching import influenced_coordinates
 from irl_msd_ros.core.maxent_irl import maxent_irl
 from irl_msd_ros.core.options import SolverConfig
 from irl_msd_ros.core.results import SolverResult
@@ -77,8 +76,7 @@ def summarize(task: Task, targets: GaussianSequence, result: SolverResult,
     weight elsewhere only keeps missed via points controlled, and read as a goal it would
     be the mean-tracking term amplified by ``1 / off_support_weight``.
     """
-    positions = np.eye(task.n_state)[:task.joints]
-    read = influenced_coordinates(task.dynamics(), task.horizon, positions).all(axis=1)
+    read = task.reachable_positions
     weights = result.extras.get('support_weights')
     if weights is not None:
         read = read & (np.asarray(weights) >= GOAL_READ_WEIGHT)

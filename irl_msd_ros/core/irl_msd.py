@@ -54,6 +54,7 @@ to the limit with the observed rate, is.
 """
 
 from dataclasses import dataclass
+import functools
 import statistics
 from typing import Callable
 
@@ -173,6 +174,23 @@ def reference_terms(reference: LinearGaussianPolicy, alpha: float, n_state: int,
     M[:-1, -1, -1] += alpha * (0.5 * (m * LOG_2PI + logdet))
     M = symmetrize(M)
     return ReferenceTerms(reference, M, action_first(M, n), precision0, logdet)
+
+
+@functools.lru_cache(maxsize=32)
+def regulariser_terms(horizon: int, n_state: int, n_action: int, sigma0_sq: float,
+                      alpha: float) -> ReferenceTerms:
+    """
+    :func:`reference_terms` of ``q0 = N(0, sigma0^2 I)``, once per shape and constants.
+
+    Every MSD-REG solve and every MSD-ACL start uses it, and an online node solves the
+    same problem sizes again and again.  Its arrays are read-only (shared).
+    """
+    terms = reference_terms(reference_policy(horizon, n_state, n_action, sigma0_sq), alpha,
+                            n_state)
+    for array in (terms.M, terms.M_af, terms.precision, terms.logdet, terms.policy.K,
+                  terms.policy.k):
+        array.setflags(write=False)
+    return terms
 
 
 def build_reward(S: FloatArray, lin: FloatArray, c: FloatArray, D: FloatArray,
@@ -363,9 +381,8 @@ class SplitMsd(_MsdProblem):
         self.sigma0_sq = float(config.sigma0_sq)
         self.support = support
         """``(T,)``: the weight of each step's covariance match; ``None``: 1 everywhere."""
-        self.reference = reference_terms(
-            reference_policy(self.T, self.n, self.m, self.sigma0_sq), self.alpha, self.n)
-        self.reference_af = self.reference.M_af
+        self.reference = regulariser_terms(self.T, self.n, self.m, self.sigma0_sq, self.alpha)
+        self.reference_af = kernels.as_kernel_array(self.reference.M_af)
         self._solve_mean()
 
     def _solve_mean(self) -> None:
@@ -491,16 +508,17 @@ class CoupledMsd(_MsdProblem):
                  config: SolverConfig, warm_start: WarmStart | None = None):
         super().__init__(dynamics, initial_mean, initial_cov, targets, config)
         self.acl = config.method == 'msd-acl'
-        reference = reference_policy(self.T, self.n, self.m, float(config.sigma0_sq))
         if self.acl and warm_start is not None and warm_start.reference is not None:
-            reference = warm_start.reference
-        self._set_reference(reference)
+            self._set_reference(reference_terms(warm_start.reference, self.alpha, self.n))
+        else:
+            self._set_reference(regulariser_terms(self.T, self.n, self.m,
+                                                  float(config.sigma0_sq), self.alpha))
         self.size = self.T * self.k * self.k
 
-    def _set_reference(self, policy: LinearGaussianPolicy,
-                       chol_qaa: FloatArray | None = None) -> None:
-        self.reference = reference_terms(policy, self.alpha, self.n, chol_qaa)
-        self.reference_af = self.reference.M_af
+    def _set_reference(self, reference: ReferenceTerms) -> None:
+        self.reference = reference
+        # the kernels take writeable arrays: a cached (read-only) one is copied once here
+        self.reference_af = kernels.as_kernel_array(reference.M_af)
 
     def initial_theta(self, warm_start: WarmStart | None) -> FloatArray:
         """Zero state terms, or the warm start's."""
@@ -583,7 +601,8 @@ class CoupledMsd(_MsdProblem):
     def advance(self, ev: Evaluation) -> None:
         """MSD-ACL: the next reference policy is the policy of the accepted iterate."""
         if self.acl:
-            self._set_reference(ev.payload[0], ev.payload[1])
+            self._set_reference(reference_terms(ev.payload[0], self.alpha, self.n,
+                                                ev.payload[1]))
 
     def reward_of(self, ev: Evaluation) -> tuple[QuadraticReward, FloatArray, FloatArray]:
         """Return the complete learned reward of an evaluated iterate and its state terms."""

@@ -210,17 +210,15 @@ def reachable_targets(targets: GaussianSequence,
     In ``Sigma_dyn``-whitened coordinates every eigenvalue below 1 becomes 1 (directions
     without noise are left as they are); means are unchanged.
     """
-    noise = symmetrize(dynamics.noise)
-    values, vectors = np.linalg.eigh(noise)
-    active = values > 1e-12 * max(values.max(), 1e-300)
-    if not np.any(active):
+    factor = dynamics.noise_factor
+    if factor is None:
         return targets
-    root = vectors[:, active] * np.sqrt(values[active])        # noise = root root'
-    inverse = np.linalg.pinv(root)                              # (r, n)
+    root, inverse = factor                                      # noise = root root'
     cov = targets.cov.copy()
     whitened = inverse @ cov[1:] @ inverse.T                    # (T-1, r, r)
     w_values, w_vectors = np.linalg.eigh(symmetrize(whitened))
     raise_by = np.maximum(1.0 - w_values, 0.0)
     lift = (w_vectors * raise_by[:, None, :]) @ np.swapaxes(w_vectors, 1, 2)
     cov[1:] = symmetrize(cov[1:] + root @ lift @ root.T)
-    return GaussianSequence(targets.mean, cov)
+    # a positive definite covariance plus a positive semi-definite lift: no check needed
+    return GaussianSequence.trusted(targets.mean, cov)

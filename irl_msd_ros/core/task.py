@@ -42,6 +42,7 @@ from pathlib import Path
 
 from irl_msd_ros.core.containers import (
     as_float_array, check_positive_definite, FloatArray, LinearGaussianDynamics, QuadraticReward)
+from irl_msd_ros.core.matching import influenced_coordinates
 import numpy as np
 
 _KNOWN_KEYS = {'joints', 'dt', 'horizon', 'action_cost', 'position_variance',
@@ -115,6 +116,21 @@ class Task:
         B = np.vstack([np.zeros((N, N)), dt * eye])
         noise = np.diag(np.concatenate([self.position_variance, self.velocity_variance]))
         return LinearGaussianDynamics(A, B, np.zeros(2 * N), noise)
+
+    @functools.cached_property
+    def reachable_positions(self) -> np.ndarray:
+        """
+        ``(T,)`` bool: whether the actions before step ``t`` reach every joint position.
+
+        False at steps 1 and 2 of the double integrator
+        (:func:`~irl_msd_ros.core.matching.influenced_coordinates`).  Computed once per
+        task (read-only): goal extraction asks for it at every update.
+        """
+        positions = np.eye(self.n_state)[:self.joints]
+        reachable = influenced_coordinates(self.dynamics(), self.horizon,
+                                           positions).all(axis=1)
+        reachable.setflags(write=False)
+        return reachable
 
     def true_reward(self) -> QuadraticReward:
         """Return the demonstrator's reward; raises ``ValueError`` if there are no via points."""
