@@ -32,6 +32,7 @@ from irl_msd_ros.core.inference import solve, summarize
 from irl_msd_ros.core.options import SolverConfig
 from irl_msd_ros.core.results import hard_controller_scores, relative_gap
 from irl_msd_ros.evaluation import report
+from irl_msd_ros.evaluation.metrics import weight_sparsity
 from irl_msd_ros.evaluation.report import combine, plot, QUICK_SPEC, targets_table, write_report
 from irl_msd_ros.evaluation.suite import aggregate, check_targets, run
 from irl_msd_ros.evaluation.tasks import generated_task
@@ -253,3 +254,15 @@ def test_bias_on_a_long_stretch_without_via_points_is_the_soft_policys_noise():
     # less policy noise at the same action cost: less weight there and a smaller gap
     assert gaps[1] < 0.5 * gaps[0]
     assert weight_before_via[1] < 0.6 * weight_before_via[0]
+
+
+def test_sparsity_is_the_via_point_share_and_nan_where_the_weights_are_rounding():
+    state_cost = np.tile(np.diag([2.0, 1.0, 0.5, 0.5]), (4, 1, 1))
+    trace = np.array([0.0, 3.0, -1.0, 1.0])
+    assert weight_sparsity(trace, [2], state_cost) == pytest.approx(0.6)
+    assert weight_sparsity(trace, [2, 4], state_cost) == pytest.approx(0.8)
+    # every weight cancelled in the velocity maximisation: a ratio of rounding errors
+    rounding = np.array([0.0, 3e-12, 1e-12, 1e-12])
+    assert np.isnan(weight_sparsity(rounding, [2], state_cost))
+    assert weight_sparsity(rounding, [2], 1e-6 * state_cost) == pytest.approx(0.6)
+    assert np.isnan(weight_sparsity(np.zeros(4), [2], state_cost))

@@ -24,7 +24,11 @@ Scores of one inference on a task with a known true reward.
   in the critical-step recall.  ``mean_error`` is the same for the demonstrated mean
   itself: the sampling error no goal read from the demonstrations escapes.
 - critical steps: true positives, detections and via points, for precision and recall.
-- ``sparsity``: the share of the total task-space weight trace at the via-point steps.
+- ``sparsity``: the share of the total task-space weight trace at the via-point steps;
+  NaN where there is no weight or where that total is rounding (below
+  :data:`ROUNDING_TRACE` times the largest state weight), as when MSD-ACL with full
+  matching puts every weight on ``x + dt v``: the share would be a ratio of rounding
+  errors.
 - ``goal_ratio``: the largest finite goal norm over all steps divided by the largest true
   goal norm (the "no goal larger than 100x" check).
 """
@@ -32,6 +36,7 @@ Scores of one inference on a task with a known true reward.
 import dataclasses
 from dataclasses import asdict, dataclass
 
+from irl_msd_ros.core.containers import symmetrize
 from irl_msd_ros.core.expert import Expert
 from irl_msd_ros.core.extraction import Goals
 from irl_msd_ros.core.lqg import hard_backward_pass
@@ -41,6 +46,11 @@ import numpy as np
 
 REACHED = 0.05
 """A via point is goal-scored when the expert's mean misses its goal by less than this."""
+
+ROUNDING_TRACE = 1e-9
+"""A total task-space weight trace below this times the largest eigenvalue of the state
+cost over all steps is rounding of the velocity maximisation (its floor,
+:data:`~irl_msd_ros.core.extraction.SCHUR_ROUNDOFF`, is the same 1e-9 per step)."""
 
 
 @dataclass(frozen=True)
@@ -90,6 +100,22 @@ def oracle_gap(task: Task, expert: Expert, demonstrated_mean: np.ndarray) -> flo
     return relative_gap(value, expert.expected_reward)
 
 
+def weight_sparsity(weight_trace: np.ndarray, via_steps: list[int],
+                    state_cost: np.ndarray) -> float:
+    """
+    Return the share of ``sum_t |tr R^TS_t|`` at the via points (module docstring), or NaN.
+
+    :param weight_trace: ``(T,)``; :param via_steps: 1-based; :param state_cost: the learned
+        ``R_t``, ``(T, n, n)``, whose largest eigenvalue sets the rounding level.
+    """
+    weights = np.abs(np.asarray(weight_trace, dtype=np.float64))
+    total = float(weights.sum())
+    scale = float(np.abs(np.linalg.eigvalsh(symmetrize(state_cost))).max(initial=0.0))
+    if not total > ROUNDING_TRACE * scale:
+        return np.nan
+    return float(weights[[s - 1 for s in via_steps]].sum() / total)
+
+
 def score(task: Task, expert: Expert, result: SolverResult, goals: Goals | None,
           demonstrated_mean: np.ndarray, wall_time: float, oracle: float) -> Score:
     """Score one solve (module docstring); a failed solve scores ``inf``/NaN."""
@@ -112,9 +138,7 @@ def score(task: Task, expert: Expert, result: SolverResult, goals: Goals | None,
                                   by_step[step]) / np.linalg.norm(by_step[step])
                    for step in scored]
     detected = set(goals.critical_steps)
-    weights = np.abs(goals.weight_trace)
-    total = float(weights.sum())
-    sparsity = float(weights[[s - 1 for s in vias]].sum() / total) if total > 0 else 0.0
+    sparsity = weight_sparsity(goals.weight_trace, vias, result.state_cost)
     norms = np.linalg.norm(goals.goals_task, axis=1)
     largest_true = max(np.linalg.norm(via.goal) for via in task.via_points)
     finite_norms = norms[np.isfinite(norms)]
