@@ -15,8 +15,8 @@
 
 from irl_msd_ros.core.expert import make_expert, sample_demonstrations
 from irl_msd_ros.core.extraction import (
-    critical_steps, extract_goals, goals_from_mean, position_terms, roundoff_floors,
-    spread_profile)
+    critical_steps, demonstrated_extent, extract_goals, GOAL_REACH, goals_from_mean,
+    position_terms, roundoff_floors, spread_profile)
 from irl_msd_ros.core.targets import estimate_targets
 from irl_msd_ros.core.task import DEFAULT_TASK_DICT, task_from_dict
 import numpy as np
@@ -50,6 +50,56 @@ def test_goals_above_the_threshold_are_w_inverse_w_and_below_stay_at_the_mean():
     np.testing.assert_allclose(goals[1], [goal[0], mean[1, 1]])   # weak direction: mean
     assert np.all(np.isnan(goals[2]))                        # no weight at all: no goal
     np.testing.assert_array_equal(count, [2, 1, 0])
+
+
+def test_a_goal_beyond_the_reach_stays_at_the_mean_and_is_not_determined():
+    mean = np.array([[1.0, 2.0], [3.0, 4.0]])
+    W = np.tile(np.diag([4.0, 2.0]), (2, 1, 1))
+    goals_wanted = np.array([[1.5, 2.0 - 2.9], [3.0 + 3.1, 4.0 + 0.5]])
+    w = 2.0 * np.einsum('tij,tj->ti', W, goals_wanted)
+    goals, count = goals_from_mean(W, w, mean, 1e-3, reach=3.0)
+    np.testing.assert_allclose(goals[0], goals_wanted[0])          # both within 3
+    np.testing.assert_allclose(goals[1], [mean[1, 0], goals_wanted[1, 1]])   # 3.1 > 3
+    np.testing.assert_array_equal(count, [2, 1])
+    # a step whose every direction lies beyond has no goal
+    goals, count = goals_from_mean(W, w, mean, 1e-3, reach=0.4)
+    assert np.all(np.isnan(goals)) and np.all(count == 0)
+    unlimited, _ = goals_from_mean(W, w, mean, 1e-3)
+    np.testing.assert_allclose(unlimited, goals_wanted)
+
+
+def test_demonstrated_extent_is_the_box_diagonal_plus_the_largest_deviation():
+    t = np.linspace(0.0, 1.0, 11)[:, None]
+    mean = np.hstack([3.0 * t, 4.0 * np.sin(np.pi * t)])   # x spans 3, y spans 4
+    cov = np.tile(np.eye(4), (11, 1, 1)) * 1e-4
+    cov[5, :2, :2] = [[0.05, 0.03], [0.03, 0.05]]           # largest eigenvalue 0.08
+    assert demonstrated_extent(mean, cov) == pytest.approx(5.0 + np.sqrt(0.08), rel=1e-12)
+    # demonstrations that hold still still have an extent
+    assert demonstrated_extent(np.ones((4, 2)), 0.09 * np.tile(np.eye(2), (4, 1, 1))) == \
+        pytest.approx(0.3)
+
+
+def test_a_weak_weight_far_from_the_demonstrations_has_no_goal():
+    """A push the data fix, over a weight too weak to place its centre: no 1e4 goals."""
+    T, joints = 4, 2
+    mean = np.linspace([0.0, 0.0], [1.0, 0.5], T)
+    cov = np.tile(np.eye(4), (T, 1, 1)) * 1e-2
+    S = np.zeros((T, 4, 4))
+    lin = np.zeros((T, 4))
+    S[:, :2, :2] = np.diag([2.0, 1.0])
+    lin[:, :2] = 2.0 * np.diag([2.0, 1.0]) @ np.array([0.9, 0.4])   # near the path
+    S[1, :2, :2] = np.diag([2.0, 1e-2])                  # above the threshold, but weak
+    lin[1, 1] = 2.0 * 1e-2 * 2e3                         # its goal 2000 rad out
+    goals = extract_goals(S, lin, np.eye(joints), mean, cov)
+    extent = demonstrated_extent(mean, cov)
+    assert np.abs(goals.goals_joint - mean).max() <= GOAL_REACH * extent
+    np.testing.assert_allclose(goals.goals_joint[1], [0.9, mean[1, 1]])
+    np.testing.assert_array_equal(goals.determined, [2, 1, 2, 2])
+    np.testing.assert_allclose(np.delete(goals.goals_joint, 1, axis=0),
+                               np.tile([0.9, 0.4], (T - 1, 1)))
+    # the thesis' reading (no reach) places it where the ratio says
+    literal = extract_goals(S, lin, np.eye(joints), mean, cov, reach=None)
+    assert literal.goals_joint[1, 1] == pytest.approx(2e3)
 
 
 def test_extract_goals_in_task_space_and_unreachable_steps():
@@ -107,7 +157,9 @@ def test_a_weight_that_cancels_in_the_schur_complement_has_no_goal():
     unfloored, count = goals_from_mean(*position_terms(S, lin, joints), mean, 1e-3)
     kept = count > 0
     assert kept.any() and np.all(np.abs(unfloored[kept] - mean[kept]).max(axis=1) > 1e-3)
-    # a step with a real weight beside them is still read, exactly
+    # a step with a real weight beside them is still read, exactly (the demonstrations
+    # go near its goal, as they do near a via point)
+    mean[2] = [9.0, -2.0]
     S[2] = 0.0
     S[2, :2, :2] = np.diag([4.0, 2.0])
     lin[2] = 0.0

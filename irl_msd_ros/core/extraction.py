@@ -101,7 +101,8 @@ def position_weights(S: FloatArray, joints: int, *, rcond: float = 1e-12) -> Flo
 
 
 def goals_from_mean(W: FloatArray, w: FloatArray, mean: FloatArray, threshold: float,
-                    floors: FloatArray | None = None) -> tuple[FloatArray, FloatArray]:
+                    floors: FloatArray | None = None, reach: float | None = None
+                    ) -> tuple[FloatArray, FloatArray]:
     """
     ``g_t = mu_t + (2 W_t)^+_tau (w_t - 2 W_t mu_t)`` (module docstring).
 
@@ -110,8 +111,12 @@ def goals_from_mean(W: FloatArray, w: FloatArray, mean: FloatArray, threshold: f
     :param floors: ``(T,)``: per step, the weight below which an eigenvalue of ``W_t`` is
         rounding error (:func:`roundoff_floors`); such a direction is never kept, whatever
         ``tau`` says.  None: no floor.
-    :return: goals ``(T, N_a)`` (NaN rows where no direction is above the threshold) and
-        the number of determined directions per step ``(T,)``.
+    :param reach: the largest distance, in joint units (rad), a goal may lie from ``mu_t``
+        along one eigen-direction (:data:`GOAL_REACH` times :func:`demonstrated_extent`);
+        a direction whose goal lies farther is left at the mean and not counted as
+        determined.  None: no limit.
+    :return: goals ``(T, N_a)`` (NaN rows where no direction is determined) and the number
+        of determined directions per step ``(T,)``.
     """
     values, vectors = np.linalg.eigh(symmetrize(W))
     largest = float(values.max()) if values.size else 0.0
@@ -122,6 +127,9 @@ def goals_from_mean(W: FloatArray, w: FloatArray, mean: FloatArray, threshold: f
     inverse = np.where(keep, 1.0 / np.where(keep, 2.0 * values, 1.0), 0.0)
     residual = w - 2.0 * np.einsum('tij,tj->ti', W, mean)
     projected = np.einsum('tji,tj->ti', vectors, residual) * inverse
+    if reach is not None:
+        keep &= np.abs(projected) <= reach
+        projected = np.where(keep, projected, 0.0)
     goals = mean + np.einsum('tij,tj->ti', vectors, projected)
     count = keep.sum(axis=1)
     goals[count == 0] = np.nan
@@ -173,6 +181,17 @@ def roundoff_floors(S: FloatArray, joints: int | None = None, *,
         np.linalg.norm(gain, 2, axis=(1, 2))
     return np.maximum(floors, solve)
 
+
+GOAL_REACH = 2.0
+"""A goal direction whose goal lies farther than this many demonstrated extents
+(:func:`demonstrated_extent`) from the demonstrated mean is undetermined.  Over the
+region the demonstrations visit, ``-w (x - g)^2`` with ``|g - mu| = k`` extents differs from
+the linear push ``2 w (g - mu) x`` by a curvature term ``1 / (2 k)`` of its size or less, so
+the data fix the push, not the goal: ``g`` is that push over a weight the solve
+determines only up to its tolerance and sampling noise, and comes out at up to 7.6e6 times
+the largest true goal (MSD-ACL with full matching, on the suite).  Where a solve
+locates a via point, its goal lies a small fraction of an extent from the mean (docs/math.md
+section 8 gives the measurement; README, "Evaluation suite")."""
 
 CRITICAL_Z = 2.5
 """A funnel must be deeper than this many noise levels to make a step critical."""
@@ -312,9 +331,28 @@ def covariance_support(cov: FloatArray, projection: FloatArray, margin: int,
     return weights
 
 
+def demonstrated_extent(mean: FloatArray, cov: FloatArray) -> float:
+    """
+    Return the size of the joint-space region the demonstrations visit, in joint units.
+
+    ``|max_t mu_t - min_t mu_t| + max_t sqrt(lambda_max(Sigma_x,t))``: the diagonal of the box
+    the demonstrated mean path spans, plus the largest demonstrated standard deviation
+    (so that demonstrations that hold still still have an extent).
+
+    :param mean: ``mu_t``, ``(T, N_a)``; :param cov: ``(T, n, n)`` with the joint positions
+        first (or ``(T, N_a, N_a)``).
+    """
+    mean = np.asarray(mean, dtype=np.float64)
+    joints = mean.shape[1]
+    spread = np.linalg.eigvalsh(symmetrize(np.asarray(cov)[:, :joints, :joints]))[:, -1]
+    return float(np.linalg.norm(mean.max(axis=0) - mean.min(axis=0)) +
+                 np.sqrt(max(float(spread.max(initial=0.0)), 0.0)))
+
+
 def extract_goals(S: FloatArray, lin: FloatArray, projection: FloatArray,
                   demonstrated_mean: FloatArray, demonstrated_cov: FloatArray, *,
-                  threshold: float = 1e-3, reachable: FloatArray | None = None) -> Goals:
+                  threshold: float = 1e-3, reachable: FloatArray | None = None,
+                  reach: float | None = GOAL_REACH) -> Goals:
     """
     Goals and weights of the state reward ``-s'S_t s + s'l_t`` (module docstring).
 
@@ -331,9 +369,13 @@ def extract_goals(S: FloatArray, lin: FloatArray, projection: FloatArray,
         (:func:`~irl_msd_ros.core.matching.influenced_coordinates`: the weight learned at
         the others only reports sampling noise); the weight at the others is dropped.  All
         steps when ``None``.
+    :param reach: :data:`GOAL_REACH`, in extents of the demonstrations
+        (:func:`demonstrated_extent`); ``None``: goals may lie anywhere (the thesis' reading,
+        which the report reproduces).
     :return: :class:`Goals`.
     """
     joints = projection.shape[1]
+    mean = np.asarray(demonstrated_mean)[:, :joints]
     S = symmetrize(S)
     gain = velocity_gain(S, joints) if S.shape[1] == 2 * joints else None
     W, w = position_terms(S, lin, joints, gain=gain)
@@ -341,8 +383,9 @@ def extract_goals(S: FloatArray, lin: FloatArray, projection: FloatArray,
         keep = np.asarray(reachable, dtype=np.float64)
         W = W * keep[:, None, None]
         w = w * keep[:, None]
-    goals, determined = goals_from_mean(W, w, np.asarray(demonstrated_mean)[:, :joints],
-                                        threshold, roundoff_floors(S, joints, gain=gain))
+    limit = None if reach is None else reach * demonstrated_extent(mean, demonstrated_cov)
+    goals, determined = goals_from_mean(W, w, mean, threshold,
+                                        roundoff_floors(S, joints, gain=gain), limit)
     pinv = np.linalg.pinv(projection)
     weights_task = symmetrize(pinv.T @ W @ pinv)
     goals_task = goals @ projection.T

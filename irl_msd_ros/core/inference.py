@@ -82,4 +82,5 @@ def summarize(task: Task, targets: GaussianSequence, result: SolverResult,
         read = read & (np.asarray(weights) >= GOAL_READ_WEIGHT)
     return extract_goals(result.state_cost, result.state_linear, task.projection,
                          targets.mean[:, :task.joints], targets.cov,
-                         threshold=config.goal_threshold, reachable=read)
+                         threshold=config.goal_threshold, reachable=read,
+                         reach=config.goal_reach)

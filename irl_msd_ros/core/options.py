@@ -29,7 +29,7 @@ The defaults were chosen on the evaluation suite (``irl-msd evaluate``, README s
 from dataclasses import dataclass, field, fields, replace
 import math
 
-from irl_msd_ros.core.extraction import SUPPORT_SHOULDER
+from irl_msd_ros.core.extraction import GOAL_REACH, SUPPORT_SHOULDER
 from irl_msd_ros.core.steps import RULES
 
 METHODS = ('msd-reg', 'msd-acl', 'maxcausalent')
@@ -187,6 +187,11 @@ PARAMETERS = (
     Parameter('goal_threshold', 1e-3, 'A goal direction whose weight is below this fraction '
               'of the largest weight over all steps stays at the demonstrated mean; a step '
               'below it in every direction has no goal (NaN)', low=0.0, high=1.0),
+    Parameter('goal_reach', GOAL_REACH, 'A goal direction whose goal lies farther than this '
+              'many extents of the demonstrations (the diagonal of the box their mean path '
+              'spans, plus their largest standard deviation) from the demonstrated mean '
+              'stays at the mean: the data fix a push there, not a goal (docs/math.md '
+              'section 8)', low=0.0, low_open=True, high=1e6),
 )
 """Every option, in the order the CLI and the node list them."""
 
@@ -218,6 +223,7 @@ class SolverConfig:
     basis: int = BY_NAME['basis'].default
     covariance: str = BY_NAME['covariance'].default
     goal_threshold: float = BY_NAME['goal_threshold'].default
+    goal_reach: float = BY_NAME['goal_reach'].default
     extras: dict = field(default_factory=dict, compare=False, repr=False)
     """Core-only settings that are not user parameters (tests use them)."""
 

@@ -177,7 +177,7 @@ def _goal_rows(task: Task, state_cost, state_linear, targets) -> dict:
     position error has zero weight in the first sense and a large one in the second.
     """
     goals = extract_goals(state_cost, state_linear, task.projection, targets.mean,
-                          targets.cov, threshold=0.0)
+                          targets.cov, threshold=0.0, reach=None)
     pinv = np.linalg.pinv(task.projection)
     joints = task.joints
     block = np.einsum('ji,tjk,kl->til', pinv, state_cost[:, :joints, :joints], pinv)
@@ -243,7 +243,7 @@ def known_statistics(task: Task, expert: Expert, config: ReportConfig, log) -> d
         literal = _scored_msd(task, targets, thesis_config(sigma0_sq=sigma, step='literal',
                                                            max_iterations=1))
         goals = extract_goals(literal.state_cost, literal.state_linear, task.projection,
-                              targets.mean, targets.cov, threshold=0.0)
+                              targets.mean, targets.cov, threshold=0.0, reach=None)
         out['literal_iteration_1'].append({
             'sigma0_sq': sigma,
             'gap': float(gap_of(literal.history['expected_true_reward'][1],
