@@ -99,6 +99,11 @@
     # steps stays at the demonstrated mean; a step below it in every direction has no goal
     # (NaN) (default 0.001)
     goal_threshold: 0.001
+    # A goal direction whose goal lies farther than this many extents of the demonstrations
+    # (the diagonal of the box their mean path spans, plus their largest standard deviation)
+    # from the demonstrated mean stays at the mean: the data fix a push there, not a goal
+    # (docs/math.md section 8) (default 2.0)
+    goal_reach: 2.0
 
 /**/controller:
   ros__parameters:
