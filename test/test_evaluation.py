@@ -34,7 +34,7 @@ from irl_msd_ros.core.results import hard_controller_scores, relative_gap
 from irl_msd_ros.evaluation import report
 from irl_msd_ros.evaluation.metrics import weight_sparsity
 from irl_msd_ros.evaluation.report import combine, plot, QUICK_SPEC, targets_table, write_report
-from irl_msd_ros.evaluation.suite import aggregate, check_targets, run
+from irl_msd_ros.evaluation.suite import aggregate, check_targets, run, summarize_records
 from irl_msd_ros.evaluation.tasks import generated_task
 import numpy as np
 import pytest
@@ -266,3 +266,12 @@ def test_sparsity_is_the_via_point_share_and_nan_where_the_weights_are_rounding(
     assert np.isnan(weight_sparsity(rounding, [2], state_cost))
     assert weight_sparsity(rounding, [2], 1e-6 * state_cost) == pytest.approx(0.6)
     assert np.isnan(weight_sparsity(np.zeros(4), [2], state_cost))
+
+
+def test_a_cell_whose_sparsities_are_all_rounding_has_none(records):
+    cell = [dict(r, sparsity=np.nan) for r in records[:3]]
+    assert summarize_records(cell)['sparsity_mean'] is None
+    mixed = [dict(r, sparsity=s) for r, s in zip(records[:3], (np.nan, 0.25, 0.75))]
+    assert summarize_records(mixed)['sparsity_mean'] == pytest.approx(0.5)
+    row = dict(summarize_records(cell), count=20, method='msd-acl', matching='full')
+    assert '| - |' in report.summary_table([row])

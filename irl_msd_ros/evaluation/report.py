@@ -61,7 +61,7 @@ def summary_table(by_count: list[dict]) -> str:
             f"| {_percent(row['gap_worst'])} | {_percent(row['oracle_gap_worst'])} "
             f"| {_percent(row['goal_error_worst'])} | {_percent(row['mean_error_worst'])} "
             f"| {_ratio(row['precision'])} | {_ratio(row['recall'])} "
-            f"| {row['sparsity_mean']:.2f} | {row['iterations_mean']:.0f}/"
+            f"| {_ratio(row['sparsity_mean'])} | {row['iterations_mean']:.0f}/"
             f"{row['iterations_max']} | {1e3 * row['wall_time_mean']:.0f}/"
             f"{1e3 * row['wall_time_max']:.0f} ms | {row['converged']}/{row['solves']} |")
     return '\n'.join(lines)

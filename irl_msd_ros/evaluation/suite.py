@@ -181,6 +181,8 @@ def summarize_records(records: list[dict]) -> dict:
     gaps = np.array([r['gap'] for r in records], dtype=np.float64)
     goal = _finite([r.get('goal_error', np.nan) for r in records])
     floor = _finite([r.get('mean_error', np.nan) for r in records])
+    # NaN where a solve's weights are all rounding (metrics.weight_sparsity)
+    sparsity = _finite([r.get('sparsity', np.nan) for r in records])
     oracle = np.array([r['oracle_gap'] for r in records], dtype=np.float64)
     tp = sum(r.get('true_positives', 0) for r in records)
     detections = sum(r.get('detections', 0) for r in records)
@@ -194,7 +196,7 @@ def summarize_records(records: list[dict]) -> dict:
         'mean_error_worst': float(floor.max()) if floor.size else None,
         'precision': tp / detections if detections else None,
         'recall': tp / vias if vias else None,
-        'sparsity_mean': float(np.nanmean([r.get('sparsity', np.nan) for r in records])),
+        'sparsity_mean': float(sparsity.mean()) if sparsity.size else None,
         'goal_ratio_worst': float(np.nanmax([r.get('goal_ratio', np.nan) for r in records])),
         'iterations_mean': float(np.mean([r.get('iterations', 0) for r in records])),
         'iterations_max': int(max(r.get('iterations', 0) for r in records)),
