@@ -38,7 +38,7 @@ from dataclasses import asdict, dataclass
 
 from irl_msd_ros.core.containers import symmetrize
 from irl_msd_ros.core.expert import Expert
-from irl_msd_ros.core.extraction import Goals
+from irl_msd_ros.core.extraction import Goals, SCHUR_ROUNDOFF
 from irl_msd_ros.core.lqg import hard_backward_pass
 from irl_msd_ros.core.results import hard_controller_scores, relative_gap, SolverResult
 from irl_msd_ros.core.task import Task
@@ -47,10 +47,11 @@ import numpy as np
 REACHED = 0.05
 """A via point is goal-scored when the expert's mean misses its goal by less than this."""
 
-ROUNDING_TRACE = 1e-9
+ROUNDING_TRACE = SCHUR_ROUNDOFF
 """A total task-space weight trace below this times the largest eigenvalue of the state
-cost over all steps is rounding of the velocity maximisation (its floor,
-:data:`~irl_msd_ros.core.extraction.SCHUR_ROUNDOFF`, is the same 1e-9 per step)."""
+cost over all steps is rounding of the velocity maximisation: the extraction's floor on
+one step's weight (:data:`~irl_msd_ros.core.extraction.SCHUR_ROUNDOFF`, 1e-9), applied to
+the whole trace."""
 
 
 @dataclass(frozen=True)
