@@ -20,7 +20,8 @@ script loads a second ``kernels.py`` (e.g. from a worktree of the commit before 
 change), swaps its four kernels in and out of ``irl_msd_ros.core.kernels``, and times
 an MSD-REG solve of ``bench_core``'s task with known statistics (fixed iterations, no
 early stop) under each, alternating, ``--rounds`` times.  Prints the best ms per
-iteration of each and their ratio, and checks both give the same reward.
+iteration of each and their ratio, and whether both give the same reward (else their
+largest difference relative to the reward's largest entry).
 
     git worktree add /tmp/before HEAD~1
     python benchmarks/kernel_ab.py /tmp/before/irl_msd_ros/core/kernels.py
@@ -80,10 +81,15 @@ def main(argv=None) -> int:
                                     / max(result.iterations, 1))
         use(versions['this'])
         best = {label: min(values) for label, values in times.items()}
-        same = np.array_equal(rewards['this'], rewards['other'])
+        this, other = rewards['this'], rewards['other']
+        if np.array_equal(this, other):
+            same = 'equal to the last bit'
+        else:
+            change = np.max(np.abs(this - other)) / max(np.max(np.abs(other)), 1e-300)
+            same = f'largest difference {change:.1e} of the largest entry'
         print(f'T = {horizon}, N_a = {joints}, {iterations} iterations, best of '
               f'{args.rounds}: other {best["other"]:.3f} ms/it, this {best["this"]:.3f} '
-              f'ms/it, ratio {best["this"] / best["other"]:.2f}; same reward: {same}')
+              f'ms/it, ratio {best["this"] / best["other"]:.2f}; reward: {same}')
     return 0
 
 

@@ -61,16 +61,17 @@ def backward_flops(T: int, G: np.ndarray, m: int, D: np.ndarray) -> int:
     return (T - 1) * per_step + terminal
 
 
-def forward_flops(T: int, n: int, B: np.ndarray) -> int:
-    """``kernels.propagate`` with the control matrix ``B`` (n x m)."""
-    m = B.shape[1]
-    nonzero = int(np.count_nonzero(B))
-    per_step = (2 * m * n * n + 2 * m * n            # K S, tr(K S K')
-                + 2 * nonzero * n                    # A + B K (B's nonzeros)
-                + 2 * n * (m + n)                    # the mean
-                + 2 * n * n * n                      # Acl S
-                + 2 * nonzero * m                    # B Sigma_pi (B's nonzeros)
-                + 2 * (n + m) * n * n)               # the covariance, whole rows
+def forward_flops(T: int, A: np.ndarray, B: np.ndarray) -> int:
+    """``kernels.propagate`` with the dynamics ``A`` (n x n) and control matrix ``B`` (n x m)."""
+    n, m = B.shape
+    sparse = int(np.count_nonzero(A)) + int(np.count_nonzero(B))
+    per_step = (2 * m * n * n                      # K S
+                + 2 * m * n + 2 * m * n            # tr(K S K'), K mean
+                + 2 * sparse                       # the mean: A mean + B (K mean + k)
+                + 2 * sparse * n                   # Acl S = A S + B (K S), nonzeros of A, B
+                + 2 * m * n * n                    # K H
+                + 2 * int(np.count_nonzero(B)) * m   # Sigma_pi B'
+                + 2 * sparse * n)                  # S' = A H + B F, whole rows
     return (T - 1) * per_step
 
 
@@ -92,8 +93,9 @@ def state_terms_flops(T: int, D: np.ndarray, clipped: int) -> int:
 def evaluation_flops(T: int, G: np.ndarray, B: np.ndarray, D: np.ndarray,
                      clipped: int) -> dict:
     """Flops of one split-MSD evaluation, by kernel, and their total."""
-    m, n = B.shape[1], B.shape[0]
-    parts = {'backward': backward_flops(T, G, m, D), 'forward': forward_flops(T, n, B),
+    n, m = B.shape
+    A = G[:n, m:m + n]
+    parts = {'backward': backward_flops(T, G, m, D), 'forward': forward_flops(T, A, B),
              'state_terms': state_terms_flops(T, D, clipped)}
     parts['total'] = sum(parts.values())
     return parts

@@ -43,7 +43,8 @@ def _propagate(*args):
 
 def _rows(out: str) -> list[re.Match]:
     pattern = (r'T = (\d+), N_a = (\d+), (\d+) iterations, best of (\d+): other ([\d.]+) '
-               r'ms/it, this ([\d.]+) ms/it, ratio ([\d.]+); same reward: (True|False)')
+               r'ms/it, this ([\d.]+) ms/it, ratio ([\d.]+); reward: '
+               r'(equal to the last bit|largest difference ([\d.e+-]+) of the largest entry)')
     return [m for m in (re.match(pattern, line) for line in out.splitlines()) if m]
 
 
@@ -51,7 +52,7 @@ def test_the_same_kernels_give_the_same_reward(capsys):
     original = {name: getattr(kernels, name) for name in kernel_ab.KERNELS}
     assert kernel_ab.main([str(THIS), '--grid', '20x2', '--rounds', '2']) == 0
     (row,) = _rows(capsys.readouterr().out)
-    assert row.group(1, 2, 4) == ('20', '2', '2') and row.group(8) == 'True'
+    assert row.group(1, 2, 4) == ('20', '2', '2') and row.group(8) == 'equal to the last bit'
     assert float(row.group(7)) > 0
     # the product's kernels are back in place afterwards
     assert all(getattr(kernels, name) is kernel for name, kernel in original.items())
@@ -63,5 +64,6 @@ def test_a_changed_kernel_is_swapped_in_and_reported(tmp_path, capsys):
     original = kernels._propagate
     assert kernel_ab.main([str(other), '--grid', '20x2', '--rounds', '1']) == 0
     (row,) = _rows(capsys.readouterr().out)
-    assert row.group(8) == 'False'
+    # the perturbation scales every covariance by 1 + 1e-9: the reward moves, at that order
+    assert 1e-12 < float(row.group(9)) < 1e-6
     assert kernels._propagate is original

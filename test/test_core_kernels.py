@@ -15,12 +15,13 @@
 The compiled state-terms kernel against numpy formulas (``docs/math.md`` sections 3-4).
 
 The backward and forward kernels are tested through :mod:`irl_msd_ros.core.lqg` against
-closed-form truths (``test_core_lqg.py``: the DARE, Monte Carlo).  Here the clipping:
-``S_t = 1/2 (Sigma_q~^{-1} - Sigma_p~^{-1})`` where nothing is clipped, the smooth clip
-``f(e) = eps exp(e / eps - 1)`` on the whitened eigenvalues below ``eps``, the hard floor
-on the eigenvalues of ``S`` itself, and the log-determinants and traces.  MSD-ACL's
-two policy kernels: a soft policy's ``alpha log pi(a|s)`` against scipy's density, and
-``E_p KL(pi || q0)`` against a Monte Carlo average of the closed-form KL.
+closed-form truths (``test_core_lqg.py``: the DARE, the stationary Lyapunov solution,
+Monte Carlo).  Here the clipping: ``S_t = 1/2 (Sigma_q~^{-1} - Sigma_p~^{-1})`` where
+nothing is clipped, the smooth clip ``f(e) = eps exp(e / eps - 1)`` on the whitened
+eigenvalues below ``eps``, the hard floor on the eigenvalues of ``S`` itself, and the
+log-determinants and traces.  MSD-ACL's two policy kernels: a soft policy's
+``alpha log pi(a|s)`` against scipy's density, and ``E_p KL(pi || q0)`` against a
+Monte Carlo average of the closed-form KL.
 """
 
 from irl_msd_ros.core import kernels

@@ -14,6 +14,7 @@
 """LQG passes against closed-form truths: DARE, entropy identity, Monte Carlo."""
 
 from hypothesis import given, strategies as st
+from irl_msd_ros.core import kernels
 from irl_msd_ros.core.containers import LinearGaussianDynamics, QuadraticReward
 from irl_msd_ros.core.expert import simulate
 from irl_msd_ros.core.lqg import (
@@ -136,6 +137,34 @@ def test_forward_pass_and_expected_reward_match_monte_carlo(system):
     sampled = reward.evaluate(demos.states, demos.actions).sum(axis=1)
     closed = expected_rewards(reward, marginals, policy).sum()
     assert abs(sampled.mean() - closed) < 5 * sampled.std() / np.sqrt(N)
+
+
+@pytest.mark.parametrize('system', SYSTEMS)
+@pytest.mark.parametrize('n, m', [(4, 2), (14, 7)])
+def test_forward_pass_settles_at_the_stationary_lyapunov_solution(system, n, m):
+    """A fixed stabilising gain: the marginals approach the closed-loop fixed point."""
+    rng = np.random.default_rng(n)
+    dyn = SYSTEMS[system](rng, n, m)
+    P = scipy.linalg.solve_discrete_are(dyn.A, dyn.B, np.eye(n), np.eye(m))
+    K = -np.linalg.solve(np.eye(m) + dyn.B.T @ P @ dyn.B, dyn.B.T @ P @ dyn.A)
+    Acl = dyn.A + dyn.B @ K
+    T = 3000
+    k = 0.3 * np.ones(m)
+    Y = rng.standard_normal((m, m))
+    policy_cov = 0.01 * (Y @ Y.T)
+    mean, cov, power = kernels.propagate(
+        dyn.A, dyn.B, dyn.b, dyn.noise, np.repeat(K[None], T - 1, axis=0),
+        np.repeat(k[None], T - 1, axis=0), np.repeat(policy_cov[None], T - 1, axis=0),
+        rng.standard_normal(n), np.eye(n))
+    stationary = scipy.linalg.solve_discrete_lyapunov(
+        Acl, dyn.B @ policy_cov @ dyn.B.T + dyn.noise)
+    fixed_point = np.linalg.solve(np.eye(n) - Acl, dyn.B @ k + dyn.b)
+    assert np.abs(np.linalg.eigvals(Acl)).max() ** T < 1e-14   # transients have died out
+    np.testing.assert_allclose(cov[-1], stationary, rtol=1e-9,
+                               atol=1e-12 * np.abs(stationary).max())
+    np.testing.assert_allclose(mean[-1], fixed_point, rtol=1e-9, atol=1e-12)
+    assert np.array_equal(cov, np.swapaxes(cov, 1, 2))
+    np.testing.assert_allclose(power[-1], np.trace(K @ stationary @ K.T), rtol=1e-9)
 
 
 def test_rejects_reward_not_concave_in_action():

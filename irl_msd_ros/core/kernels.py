@@ -275,20 +275,26 @@ def _propagate(A, B, b, noise, K, k, policy_cov, mean0, cov0):
     cov = np.empty((T, n, n))
     power = np.empty(T - 1)
     KS = np.empty((m, n))
-    Acl = np.empty((n, n))
-    AclT = np.empty((n, n))
-    AS = np.empty((n, n))
-    BS = np.empty((n, m))
-    BT = np.ascontiguousarray(B.T)
+    AclS = np.empty((n, n))
+    H = np.empty((n, n))
+    F = np.empty((m, n))
+    action = np.empty(m)
+    # Acl S Acl' is never formed from A + B K: both products go through the nonzeros of
+    # A and B (a double integrator's are 3 and 1 per row of 2 N_a) and the dense K.
+    #   Acl S = A S + B (K S),  S' = Acl (Acl S)' + ... = A H + B (K H + Sigma_pi B'),
+    # with H = (Acl S)'.  This is the textbook product with the sum over A + B K split
+    # into its two parts (docs/math.md section 2), so its rounding is of the same order:
+    # each factor of Acl contributes eps |A| |S| |Acl|, as rounding A + B K did.
+    a_start, a_column, a_value = _nonzeros_by_row(A)
+    b_start, b_column, b_value = _nonzeros_by_row(B)
     mean[0] = mean0
     for i in range(n):
         for j in range(n):
             cov[0, i, j] = 0.5 * (cov0[i, j] + cov0[j, i])
-    # Every product runs its innermost loop along whole rows (so it vectorises) and skips
-    # B's zeros; each entry sums the same terms in the same order as the textbook loop.
     for t in range(T - 1):
         Kt = K[t]
         St = cov[t]
+        Pt = policy_cov[t]
         for i in range(m):
             for j in range(n):
                 KS[i, j] = 0.0
@@ -298,55 +304,68 @@ def _propagate(A, B, b, noise, K, k, policy_cov, mean0, cov0):
                     KS[i, j] += weight * St[c, j]
         total = 0.0
         for i in range(m):
+            value = k[t, i]
             for j in range(n):
                 total += KS[i, j] * Kt[i, j]
+                value += Kt[i, j] * mean[t, j]
+            action[i] = value
         power[t] = total
         for i in range(n):
-            for j in range(n):
-                Acl[i, j] = A[i, j]
-            for c in range(m):
-                weight = B[i, c]
-                if weight != 0.0:
-                    for j in range(n):
-                        Acl[i, j] += weight * Kt[c, j]
-            for j in range(n):
-                AclT[j, i] = Acl[i, j]
-        for i in range(n):
             value = b[i]
-            for c in range(m):
-                value += B[i, c] * k[t, c]
-            for j in range(n):
-                value += Acl[i, j] * mean[t, j]
+            for p in range(a_start[i], a_start[i + 1]):
+                value += a_value[p] * mean[t, a_column[p]]
+            for p in range(b_start[i], b_start[i + 1]):
+                value += b_value[p] * action[b_column[p]]
             mean[t + 1, i] = value
+        # Acl S = A S + B (K S), row by row, then H = (Acl S)'
+        for i in range(n):
+            row = AclS[i]
+            for j in range(n):
+                row[j] = 0.0
+            for p in range(a_start[i], a_start[i + 1]):
+                weight = a_value[p]
+                source = St[a_column[p]]
+                for j in range(n):
+                    row[j] += weight * source[j]
+            for p in range(b_start[i], b_start[i + 1]):
+                weight = b_value[p]
+                source = KS[b_column[p]]
+                for j in range(n):
+                    row[j] += weight * source[j]
         for i in range(n):
             for j in range(n):
-                AS[i, j] = 0.0
+                H[j, i] = AclS[i, j]
+        # F = K H + Sigma_pi B'
+        for i in range(m):
+            for j in range(n):
+                F[i, j] = 0.0
             for c in range(n):
-                weight = Acl[i, c]
+                weight = Kt[i, c]
+                source = H[c]
                 for j in range(n):
-                    AS[i, j] += weight * St[c, j]
-        for i in range(n):
-            for j in range(m):
-                BS[i, j] = 0.0
-            for c in range(m):
-                weight = B[i, c]
-                if weight != 0.0:
-                    for j in range(m):
-                        BS[i, j] += weight * policy_cov[t, c, j]
-        # S' = noise + AS Acl' + BS B' by whole rows (regular loops are faster than the
-        # triangle), then the upper triangle mirrored, as the textbook loop does
+                    F[i, j] += weight * source[j]
+        for r in range(n):
+            for p in range(b_start[r], b_start[r + 1]):
+                weight = b_value[p]
+                c = b_column[p]
+                for i in range(m):
+                    F[i, r] += Pt[i, c] * weight
+        # S' = noise + A H + B F by whole rows, then the upper triangle mirrored
         Sn = cov[t + 1]
         for i in range(n):
+            row = Sn[i]
             for j in range(n):
-                Sn[i, j] = noise[i, j]
-            for c in range(n):
-                weight = AS[i, c]
+                row[j] = noise[i, j]
+            for p in range(a_start[i], a_start[i + 1]):
+                weight = a_value[p]
+                source = H[a_column[p]]
                 for j in range(n):
-                    Sn[i, j] += weight * AclT[c, j]
-            for c in range(m):
-                weight = BS[i, c]
+                    row[j] += weight * source[j]
+            for p in range(b_start[i], b_start[i + 1]):
+                weight = b_value[p]
+                source = F[b_column[p]]
                 for j in range(n):
-                    Sn[i, j] += weight * BT[c, j]
+                    row[j] += weight * source[j]
         for i in range(n):
             for j in range(i + 1, n):
                 Sn[j, i] = Sn[i, j]
