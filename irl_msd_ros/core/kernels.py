@@ -111,6 +111,7 @@ def _riccati(reward_af, state_cost, linear, D, transition, m, alpha, soft):
     W = np.empty((T, nh, nh))
     Q = np.empty((size, size))
     WG = np.empty((nh, size))
+    GW = np.empty((size, nh))
     L = np.empty((m, m))
     Linv = np.empty((m, m))
     Y = np.empty((m, nh))
@@ -135,13 +136,21 @@ def _riccati(reward_af, state_cost, linear, D, transition, m, alpha, soft):
             W[T - 1, n, i] -= 0.5 * extra_linear[i]
     for t in range(T - 2, -1, -1):
         Wn = W[t + 1]
-        # W G: WG[i, j] = sum_c Wn[i, c] G[c, j] over the nonzeros of column j
+        # W G over the nonzeros of each column j of G, computed as the rows of G' W (W is
+        # exactly symmetric, so GW[j, i] sums the same products as (W G)[i, j], in the
+        # same order) so that the innermost loop runs along whole rows, then transposed
+        for j in range(size):
+            target = GW[j]
+            for i in range(nh):
+                target[i] = 0.0
+            for p in range(column_start[j], column_start[j + 1]):
+                weight = column_value[p]
+                source = Wn[column_row[p]]
+                for i in range(nh):
+                    target[i] += source[i] * weight
         for i in range(nh):
             for j in range(size):
-                value = 0.0
-                for p in range(column_start[j], column_start[j + 1]):
-                    value += Wn[i, column_row[p]] * column_value[p]
-                WG[i, j] = value
+                WG[i, j] = GW[j, i]
         # Q = M_t + G' (W G), upper triangle: Q[i, j] = M[i, j] + sum_c G[c, i] WG[c, j]
         Mt = reward_af[t]
         for i in range(size):
