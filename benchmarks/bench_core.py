@@ -137,7 +137,8 @@ def evaluation_cost(task, targets, rates: dict) -> dict:
     result = solve(task, targets, config)
     problem = make_problem(task.dynamics(), task.initial_mean, task.initial_cov, targets,
                            config, None, task.projection)
-    theta = result.warm_start.theta
+    # the warm start stores the cost whitened (L_q' S L_q); the problem unwhitens it
+    theta = problem.initial_theta(result.warm_start)
     evaluation = problem.evaluate(theta)
     repeat = max(3, int(200 * 50 / task.horizon / max(task.joints, 1)))
     seconds = best_of(lambda: problem.evaluate(theta), repeat)
@@ -151,6 +152,7 @@ def evaluation_cost(task, targets, rates: dict) -> dict:
     return {'evaluation_ms': 1e3 * seconds, 'numpy_evaluation_ms': 1e3 * numpy_seconds,
             'numba_speedup': numpy_seconds / seconds, 'flops': flops,
             'clipped_steps': clipped, 'gflops': gflops,
+            'fixed_point_residual': problem.residual(evaluation),
             'fraction_of_batched_matmul': gflops / rates['batched_22_gflops'],
             'fraction_of_large_matmul': gflops / rates['large_1024_gflops']}
 
