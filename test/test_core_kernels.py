@@ -144,6 +144,55 @@ def test_reports_the_first_step_without_a_positive_definite_model_covariance():
     assert run(D, cov_p, chol, inv_chol)[4] == 3
 
 
+def _eigen(M):
+    k = M.shape[0]
+    values, vectors, work = np.empty(k), np.empty((k, k)), np.empty((k, k))
+    kept = M.copy()
+    kernels._symmetric_eigen(M, k, values, vectors, work)
+    np.testing.assert_array_equal(M, kept)                    # the input is not touched
+    return values, vectors
+
+
+def symmetric_cases(rng, k):
+    X = rng.standard_normal((k, k))
+    Q = np.linalg.qr(X)[0]
+    spread = (Q * np.logspace(-12, 3, k)) @ Q.T               # 15 decades
+    repeated = (Q * np.r_[np.ones(k - k // 2), -np.ones(k // 2)]) @ Q.T
+    return {'random': X + X.T, 'spread': 0.5 * (spread + spread.T),
+            'repeated': 0.5 * (repeated + repeated.T), 'diagonal': np.diag(np.arange(k) - 1.0),
+            'zero': np.zeros((k, k)), 'tiny': 1e-300 * (X + X.T)}
+
+
+@pytest.mark.parametrize('k', range(1, kernels.JACOBI_MAX_SIZE + 3))
+def test_symmetric_eigen_is_an_orthonormal_decomposition(k):
+    """Jacobi rotations up to JACOBI_MAX_SIZE, LAPACK above: both against numpy's eigvalsh."""
+    rng = np.random.default_rng(k)
+    for name, M in symmetric_cases(rng, k).items():
+        values, V = _eigen(M)
+        scale = max(np.abs(M).max(), 1e-300)
+        np.testing.assert_allclose(V.T @ V, np.eye(k), atol=1e-14, err_msg=name)
+        np.testing.assert_allclose((V * values) @ V.T, M, atol=1e-14 * scale, err_msg=name)
+        np.testing.assert_allclose(np.sort(values), np.linalg.eigvalsh(M),
+                                   atol=1e-14 * scale, err_msg=name)
+
+
+@pytest.mark.parametrize('k', [3, kernels.JACOBI_MAX_SIZE + 1])
+def test_smooth_and_hard_clips_agree_with_numpy_on_both_eigen_paths(k):
+    rng = np.random.default_rng(10 + k)
+    D, cov_q, cov_pm, cov_p, chol, inv_chol = inputs(rng, k=k, n=k + 2)
+    S, _, _, clipped, bad = run(D, cov_p, chol, inv_chol, eps=0.05)
+    assert bad == -1 and clipped.any()
+    np.testing.assert_allclose(S, smooth_clip_reference(cov_q, cov_pm, 0.05), rtol=1e-8,
+                               atol=1e-12)
+    floors = np.full(len(cov_q), 0.01)
+    S, _, _, clipped, bad = run(D, cov_p, chol, inv_chol, floors=floors, mode=kernels.HARD)
+    assert bad == -1 and clipped.any()
+    for s, q, p in zip(S, cov_q, cov_pm):
+        e, V = np.linalg.eigh(0.5 * (np.linalg.inv(q) - np.linalg.inv(p)))
+        np.testing.assert_allclose(s, (V * np.maximum(e, 0.01)) @ V.T, rtol=1e-8,
+                                   atol=1e-12)
+
+
 def test_psd_projection_floors_negative_eigenvalues_and_keeps_the_rest():
     rng = np.random.default_rng(5)
     positive = np.array([random_spd(rng, 3) for _ in range(4)])

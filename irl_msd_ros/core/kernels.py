@@ -386,17 +386,117 @@ SMOOTH, HARD = 0, 1
 or the thesis' floor on the eigenvalues of ``S``."""
 
 
+JACOBI_MAX_SIZE = 6
+"""Largest matrix :func:`_symmetric_eigen` decomposes by Jacobi rotations, not LAPACK.
+
+``python benchmarks/eigen_sizes.py`` (1000 random symmetric matrices per size, one
+process, 2026-12-21): Jacobi took 0.30x LAPACK's ``dsyevd`` time at size 3, 0.46x at 4,
+0.83x at 6, 1.00x at 7 and 1.14x at 8.  At these sizes ``dsyevd``'s cost is its own
+set-up, not its arithmetic (a one-off probe calling it directly with preallocated work
+arrays saved only 5-15%)."""
+
+
 @numba.njit(**_JIT)
-def _symmetric_clip(M, size, floor, values_out):
-    """Raise the eigenvalues of the symmetric ``M`` below ``floor`` to ``floor``, in place."""
-    values, vectors = np.linalg.eigh(M)
+def _jacobi_eigen(a, size, values, vectors):
+    """
+    Eigenvalues and eigenvectors of the symmetric ``a[:size, :size]`` (destroyed).
+
+    Cyclic Jacobi: each rotation zeroes one off-diagonal entry; an entry too small to
+    change either diagonal entry it couples (``100 |a_pq|`` below their last bit) is set
+    to zero, so the sweeps end when every off-diagonal entry is zero.  Convergence is
+    quadratic (a few sweeps at these sizes); 50 sweeps is a cap that is not reached.
+    Rounding: the eigenvectors are orthonormal and ``V diag(values) V'`` reproduces ``a``
+    to a few units of its largest entry's last bit.  ``values`` is not sorted; column
+    ``c`` of ``vectors`` belongs to ``values[c]``.
+    """
+    for i in range(size):
+        for j in range(size):
+            vectors[i, j] = 0.0
+        vectors[i, i] = 1.0
+    for _ in range(50):
+        nonzero = False
+        for p in range(size - 1):
+            for q in range(p + 1, size):
+                if a[p, q] != 0.0:
+                    nonzero = True
+        if not nonzero:
+            break
+        for p in range(size - 1):
+            for q in range(p + 1, size):
+                apq = a[p, q]
+                if apq == 0.0:
+                    continue
+                app = a[p, p]
+                aqq = a[q, q]
+                small = 100.0 * abs(apq)
+                if abs(app) + small == abs(app) and abs(aqq) + small == abs(aqq):
+                    a[p, q] = 0.0
+                    a[q, p] = 0.0
+                    continue
+                # the rotation angle's tangent, the smaller root (Rutishauser's form)
+                theta = 0.5 * (aqq - app) / apq
+                tangent = 1.0 / (abs(theta) + math.sqrt(theta * theta + 1.0))
+                if theta < 0.0:
+                    tangent = -tangent
+                cosine = 1.0 / math.sqrt(tangent * tangent + 1.0)
+                sine = tangent * cosine
+                a[p, p] = app - tangent * apq
+                a[q, q] = aqq + tangent * apq
+                a[p, q] = 0.0
+                a[q, p] = 0.0
+                for r in range(size):
+                    if r != p and r != q:
+                        arp = a[r, p]
+                        arq = a[r, q]
+                        a[r, p] = cosine * arp - sine * arq
+                        a[p, r] = a[r, p]
+                        a[r, q] = sine * arp + cosine * arq
+                        a[q, r] = a[r, q]
+                for r in range(size):
+                    vrp = vectors[r, p]
+                    vrq = vectors[r, q]
+                    vectors[r, p] = cosine * vrp - sine * vrq
+                    vectors[r, q] = sine * vrp + cosine * vrq
+    for i in range(size):
+        values[i] = a[i, i]
+
+
+@numba.njit(**_JIT)
+def _symmetric_eigen(M, size, values, vectors, work):
+    """
+    Eigen-decompose the symmetric ``M`` (``size x size``, kept) into ``values``, ``vectors``.
+
+    Column ``c`` of ``vectors`` belongs to ``values[c]``; not sorted.  Jacobi rotations up
+    to :data:`JACOBI_MAX_SIZE` (``work``: a ``size x size`` scratch array), LAPACK above.
+    """
+    if size <= JACOBI_MAX_SIZE:
+        for i in range(size):
+            for j in range(size):
+                work[i, j] = M[i, j]
+        _jacobi_eigen(work, size, values, vectors)
+        return
+    eigenvalues, eigenvectors = np.linalg.eigh(M)
+    for i in range(size):
+        values[i] = eigenvalues[i]
+        for j in range(size):
+            vectors[i, j] = eigenvectors[i, j]
+
+
+@numba.njit(**_JIT)
+def _symmetric_clip(M, size, floor, values, vectors, work):
+    """
+    Raise the eigenvalues of the symmetric ``M`` below ``floor`` to ``floor``, in place.
+
+    ``values`` ``(size,)``, ``vectors`` and ``work`` ``(size, size)``: scratch arrays.
+    """
+    _symmetric_eigen(M, size, values, vectors, work)
     for c in range(size):
-        values_out[c] = max(values[c], floor)
+        values[c] = max(values[c], floor)
     for i in range(size):
         for j in range(i, size):
             entry = 0.0
             for c in range(size):
-                entry += vectors[i, c] * values_out[c] * vectors[j, c]
+                entry += vectors[i, c] * values[c] * vectors[j, c]
             M[i, j] = entry
             M[j, i] = entry
 
@@ -438,6 +538,9 @@ def _covariance_state_terms(cov, D, chol_q, inv_chol_q, eps, floors, mode, influ
     shifted = np.empty((k, k))
     Z = np.empty((k, k))
     values = np.empty(k)
+    eigenvalues = np.empty(k)
+    vectors = np.empty((k, k))
+    work = np.empty((k, k))
     for t in range(T):
         # D Sigma by whole rows, skipping D's zeros (the same sums in the same order)
         St = cov[t]
@@ -500,7 +603,7 @@ def _covariance_state_terms(cov, D, chol_q, inv_chol_q, eps, floors, mode, influ
                 shifted[i, i] -= eps
             if not _cholesky_inplace(shifted, k):
                 clipped[t] = True
-                eigenvalues, vectors = np.linalg.eigh(Sw)
+                _symmetric_eigen(Sw, k, eigenvalues, vectors, work)
                 for c in range(k):
                     e = eigenvalues[c]
                     values[c] = e if e >= eps else eps * math.exp(e / eps - 1.0)
@@ -532,7 +635,7 @@ def _covariance_state_terms(cov, D, chol_q, inv_chol_q, eps, floors, mode, influ
                 shifted[i, i] -= floors[t]
             if not _cholesky_inplace(shifted, k):
                 clipped[t] = True
-                _symmetric_clip(S[t], k, floors[t], values)
+                _symmetric_clip(S[t], k, floors[t], values, vectors, work)
         for i in range(k):
             for j in range(k):
                 # only the block between two excluded coordinates is a constant of J
@@ -555,6 +658,8 @@ def _psd_projection(S, tolerance):
     out = S.copy()
     trial = np.empty((k, k))
     values = np.empty(k)
+    vectors = np.empty((k, k))
+    work = np.empty((k, k))
     for t in range(T):
         scale = 0.0
         for i in range(k):
@@ -564,7 +669,7 @@ def _psd_projection(S, tolerance):
                 trial[i, j] = S[t, i, j]
             trial[i, i] += tolerance * scale + 1e-300
         if not _cholesky_inplace(trial, k):
-            _symmetric_clip(out[t], k, 0.0, values)
+            _symmetric_clip(out[t], k, 0.0, values, vectors, work)
     return out
 
 
