@@ -151,8 +151,8 @@ def policy_of_state_cost(problem: SplitMsd, S: np.ndarray) -> LinearGaussianPoli
     policy, error = problem.soft_policy(problem.reference_af, S, problem.zero_linear)
     if policy is None:
         raise ValueError(error)
-    K = policy[0][:, :, :problem.n]
-    return LinearGaussianPolicy(K, mean_path_offsets(problem, K), policy[1])
+    K = policy[0]
+    return LinearGaussianPolicy(K, mean_path_offsets(problem, K), policy[2])
 
 
 def compare(task, targets, config: SolverConfig, *, program: bool = True) -> dict:

@@ -44,7 +44,7 @@ def solved(**options):
 def objective_of(problem, S):
     policy, error = problem.soft_policy(problem.reference_af, S, problem.zero_linear)
     assert policy is not None, error
-    return covariance_objective(problem, policy[0][:, :, :problem.n], policy[1])
+    return covariance_objective(problem, policy[0], policy[2])
 
 
 @pytest.fixture(scope='module')
@@ -120,7 +120,7 @@ def test_the_ascent_finds_the_fixed_point_where_no_clip_acts(default):
     assert np.abs(ascent.S[1]).max() <= 1e-9 * np.abs(S[1]).max()
     policy, _ = problem.soft_policy(problem.reference_af, ascent.S, problem.zero_linear)
     K = np.asarray(result.policy.K)
-    assert np.linalg.norm(policy[0][:, :, :problem.n] - K) <= 1e-6 * np.linalg.norm(K)
+    assert np.linalg.norm(policy[0] - K) <= 1e-6 * np.linalg.norm(K)
     assert ascent.value == pytest.approx(objective_of(problem, ascent.S), rel=1e-9)
 
 

@@ -301,14 +301,22 @@ class _MsdProblem:
         self.zero_k = np.zeros((self.T - 1, self.m))
 
     def soft_policy(self, reward_af: FloatArray, S: FloatArray, lin: FloatArray):
-        """Gains, noise, ``log|Q_aa|`` and ``Q_aa``'s Cholesky factors, or a failure reason."""
+        """
+        Gains, noise, ``log|Q_aa|`` and ``Q_aa``'s Cholesky factors, or a failure reason.
+
+        :return: ``((K, k, policy_cov, logdet_qaa, chol_qaa), '')`` with ``K`` ``(T-1, m, n)``
+            and ``k`` ``(T-1, m)`` contiguous (every kernel that takes them would copy a
+            slice again), or ``(None, reason)``.
+        """
         solution, chol_qaa, policy_cov, logdet_qaa, _, bad = kernels.riccati(
             reward_af, S, lin, self.D, self.transition, self.m, self.alpha, True)
         if bad >= 0:
             return None, f'Q_aa is not positive definite at step {bad + 1}'
         if not np.all(np.isfinite(solution)):
             return None, 'the gains are not finite'
-        return (-solution, policy_cov, logdet_qaa, chol_qaa), ''
+        K = np.negative(solution[:, :, :self.n], order='C')
+        k = np.negative(solution[:, :, self.n], order='C')
+        return (K, k, policy_cov, logdet_qaa, chol_qaa), ''
 
     def forward(self, K: FloatArray, k: FloatArray, policy_cov: FloatArray):
         """Means, covariances and feedback power of ``p_t``."""
@@ -457,8 +465,7 @@ class SplitMsd(_MsdProblem):
         if policy is None:
             ev.error = error
             return ev
-        gains, policy_cov, logdet_qaa, _ = policy
-        K = gains[:, :, :self.n]
+        K, _, policy_cov, logdet_qaa, _ = policy
         _, cov, power = self.forward(K, self.zero_k, policy_cov)
         proposal, logdet_p, trace_qp, _, bad = self.covariance_terms(cov)
         if bad >= 0 or not np.all(np.isfinite(proposal)):
@@ -575,8 +582,7 @@ class CoupledMsd(_MsdProblem):
         if policy is None:
             ev.error = error
             return ev
-        gains, policy_cov, logdet_qaa, chol_qaa = policy
-        K, k = gains[:, :, :self.n], gains[:, :, self.n]
+        K, k, policy_cov, logdet_qaa, chol_qaa = policy
         mean, cov, _ = self.forward(K, k, policy_cov)
         S_new, logdet_p, trace_qp, _, bad = self.covariance_terms(cov)
         if bad >= 0 or not np.all(np.isfinite(S_new)):

@@ -797,7 +797,8 @@ def as_kernel_array(value):
         flags = value.flags
         if flags.c_contiguous and flags.writeable:
             return value
-    return np.require(value, np.float64, ('C', 'W'))
+    # a fresh C-ordered copy is writeable; np.require takes twice as long to make it
+    return np.array(value, dtype=np.float64, order='C')
 
 
 _array = as_kernel_array
