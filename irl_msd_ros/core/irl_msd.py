@@ -295,8 +295,10 @@ class _MsdProblem:
                          kernels.as_kernel_array(initial_cov))
         self.clip_mode = kernels.SMOOTH if config.clip == 'smooth' else kernels.HARD
         self.clip_level = float(config.clip_level)
-        # the thesis' floor: relative to the largest target precision of each step
-        self.floors = self.clip_level * np.linalg.eigvalsh(targets.precision)[:, -1]
+        # the thesis' floor: relative to the largest target precision of each step (the
+        # smooth clip does not read it, and an online update need not eigendecompose)
+        self.floors = (self.clip_level * np.linalg.eigvalsh(targets.precision)[:, -1]
+                       if self.clip_mode == kernels.HARD else np.zeros(self.T))
         self.zero_linear = np.zeros((self.T, self.k))
         self.zero_k = np.zeros((self.T - 1, self.m))
 
