@@ -342,15 +342,20 @@ class _BoundedFile:
     def __init__(self, stream, size: int):
         self._stream = stream
         self._size = size
+        # reads are sequential, so the position is counted here rather than asked of the
+        # stream for every read (mcap reads a record in several pieces)
+        self._position = stream.tell()
 
     def read(self, n: int = -1) -> bytes:
-        left = self._size - self._stream.tell()
+        left = self._size - self._position
         if n is None or n < 0 or n > left:
             n = max(left, 0)
-        return self._stream.read(n)
+        data = self._stream.read(n)
+        self._position += len(data)
+        return data
 
     def tell(self) -> int:
-        return self._stream.tell()
+        return self._position
 
 
 def bag_files(path: str | Path) -> list[Path]:

@@ -337,7 +337,7 @@ def _decode_canonical(data: bytes, joints: int, horizon: int, dt):
         return np.ascontiguousarray(row[:, start:start + size]).view(dtype)
 
     counts = take(0, 16, '<u4')
-    if np.any(counts[:, :3] != joints) or np.any(counts[:, 3] != 0):
+    if (counts[:, :3] != joints).any() or counts[:, 3].any():
         raise _NotCanonical
     states = np.empty((horizon, 2 * joints))
     if joints:
@@ -360,6 +360,6 @@ def _decode_canonical(data: bytes, joints: int, horizon: int, dt):
             raise ValueError(f'point {t}: time_from_start is not increasing')
         raise ValueError(f'point {t}: time_from_start {elapsed[t]:.9g} s, expected '
                          f'{t * dt:.9g} s (dt = {dt})')
-    if not (np.all(np.isfinite(states)) and np.all(np.isfinite(actions))):
+    if not (np.isfinite(states).all() and np.isfinite(actions).all()):
         raise ValueError('positions, velocities or accelerations contain NaN or Inf')
     return states, actions[:-1].copy()
