@@ -404,7 +404,8 @@ def _jacobi_eigen(a, size, values, vectors):
     Cyclic Jacobi: each rotation zeroes one off-diagonal entry; an entry too small to
     change either diagonal entry it couples (``100 |a_pq|`` below their last bit) is set
     to zero, so the sweeps end when every off-diagonal entry is zero.  Convergence is
-    quadratic (a few sweeps at these sizes); 50 sweeps is a cap that is not reached.
+    quadratic (a few sweeps at these sizes); the 50-sweep cap ends input that cannot
+    converge (NaN), whose result the callers' finiteness checks reject.
     Rounding: the eigenvectors are orthonormal and ``V diag(values) V'`` reproduces ``a``
     to a few units of its largest entry's last bit.  ``values`` is not sorted; column
     ``c`` of ``vectors`` belongs to ``values[c]``.
@@ -797,7 +798,7 @@ def as_kernel_array(value):
         flags = value.flags
         if flags.c_contiguous and flags.writeable:
             return value
-    # a fresh C-ordered copy is writeable; np.require takes twice as long to make it
+    # a fresh C-ordered copy is writeable, and cheaper to make than np.require's
     return np.array(value, dtype=np.float64, order='C')
 
 
