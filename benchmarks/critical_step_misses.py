@@ -18,9 +18,11 @@ The rule (``extraction.critical_steps``, docs/math.md section 9) reads only the
 demonstrations, so this needs no solve: for every suite task and seed it draws the
 suite's demonstrations, applies the rule, and prints per via point its relative weight,
 its neighbours and how often it was missed, then the false detections and the
-precision and recall for each ``z``, and the rule's recall on the exact expert statistics
-(what no amount of demonstrations improves).  33 s for the suite's tasks, 51 s for
-``--generated 100 130`` (while a test run shared the machine).
+precision and recall for each funnel depth ``z``, of the funnels alone
+(``extraction.funnel_steps``) and of the product's rule, funnels and the bends of the
+mean path at ``--kink-z`` (``extraction.kink_steps``), and both on the exact expert
+statistics (what no amount of demonstrations improves).  About 11 s for the suite's
+tasks, 20 s for ``--generated 100 130``.
 
 ``--generated 100 130`` runs generated tasks the suite does not hold (seeds 100-129)
 instead: the check that a rule chosen on the suite holds on tasks it was not chosen on.
@@ -29,6 +31,7 @@ instead: the check that a rule chosen on the suite holds on tasks it was not cho
     python benchmarks/critical_step_misses.py --demos 20 --generated 100 130
     python benchmarks/critical_step_misses.py --demos 20 --generated 100 130 --longest 2
     python benchmarks/critical_step_misses.py --demos 20 --z 2.5 --flat-z 5
+    python benchmarks/critical_step_misses.py --demos 20 --z 2.5 --kink-z 4 5 6
 """
 
 import argparse
@@ -36,7 +39,7 @@ from collections import Counter
 
 from irl_msd_ros.core.expert import make_expert, sample_demonstrations
 from irl_msd_ros.core.extraction import (
-    CRITICAL_RUN, critical_steps, CRITICAL_Z, spread_profile)
+    CRITICAL_RUN, CRITICAL_Z, funnel_steps, kink_steps, KINK_Z, spread_profile)
 from irl_msd_ros.core.inference import targets_from_states
 from irl_msd_ros.core.options import SolverConfig
 from irl_msd_ros.evaluation.suite import demonstration_seed
@@ -46,6 +49,16 @@ import numpy as np
 
 def weight_of(via) -> float:
     return float(np.trace(np.atleast_2d(via.weight)))
+
+
+def _rule(z: float, kink_z: float | None, args):
+    """Return the critical-step rule of funnels at ``z`` and bends at ``kink_z`` (or none)."""
+    def rule(profile, mean, projection) -> set:
+        found = set(funnel_steps(profile, z=z, longest=args.longest, flat_z=args.flat_z))
+        if kink_z is not None:
+            found.update(kink_steps(mean, projection, z=kink_z))
+        return found
+    return rule
 
 
 def main(argv=None) -> int:
@@ -58,6 +71,9 @@ def main(argv=None) -> int:
                         'rule before c645b1d: 2, with z = 3)')
     parser.add_argument('--flat-z', type=float, default=None,
                         help='flatness tolerance of a run, in noise levels (default: z)')
+    parser.add_argument('--kink-z', type=float, nargs='*', default=[KINK_Z],
+                        help='bend thresholds of the mean path, in noise levels (default '
+                        '%(default)s; the product rule joins these bends to the funnels)')
     parser.add_argument('--generated', type=int, nargs=2, metavar=('FIRST', 'STOP'),
                         help='generated tasks of seeds FIRST..STOP-1 instead of the suite')
     args = parser.parse_args(argv)
@@ -67,21 +83,24 @@ def main(argv=None) -> int:
     for suite_task in tasks:
         expert = make_expert(suite_task.task)
         exact_profiles.append((suite_task, spread_profile(expert.marginals.cov,
-                                                          suite_task.task.projection)))
+                                                          suite_task.task.projection),
+                               expert.marginals.mean))
         for seed in range(args.seeds):
             states = sample_demonstrations(
                 expert, max(args.demos, 50), demonstration_seed(suite_task.name, seed)
             ).states[:args.demos]
             # the targets the suite's solves (and so their critical steps) are built from
-            cov = targets_from_states(states, SolverConfig()).cov
-            profiles.append((suite_task, spread_profile(cov, suite_task.task.projection)))
-    for z in args.z:
+            targets = targets_from_states(states, SolverConfig())
+            profiles.append((suite_task, spread_profile(targets.cov, suite_task.task.projection),
+                             targets.mean))
+    for z, kink_z in [(z, None) for z in args.z] + \
+            [(CRITICAL_Z, kink_z) for kink_z in args.kink_z]:
+        rule = _rule(z, kink_z, args)
         missed, total, wrong = Counter(), Counter(), Counter()
         hits = detections = 0
-        for suite_task, profile in profiles:
+        for suite_task, profile, mean in profiles:
             vias = {via.step: via for via in suite_task.task.via_points}
-            found = set(critical_steps(profile, z=z, longest=args.longest,
-                                       flat_z=args.flat_z))
+            found = rule(profile, mean, suite_task.task.projection)
             hits += len(found & set(vias))
             detections += len(found)
             strongest = max(weight_of(v) for v in vias.values())
@@ -99,17 +118,17 @@ def main(argv=None) -> int:
                           f'{1 - sum(m for m, _ in builtin) / sum(n for _, n in builtin):.2f}'
                           if builtin else '')
         exact_hits = exact_found = exact_total = 0
-        for suite_task, profile in exact_profiles:
-            found = set(critical_steps(profile, z=z, longest=args.longest,
-                                       flat_z=args.flat_z))
+        for suite_task, profile, mean in exact_profiles:
+            found = rule(profile, mean, suite_task.task.projection)
             truth = {via.step for via in suite_task.task.via_points}
             exact_hits += len(found & truth)
             exact_found += len(found)
             exact_total += len(truth)
-        print(f'z = {z:g}, N = {args.demos}: precision {hits / max(detections, 1):.3f}, '
+        label = 'funnels' if kink_z is None else f'funnels and bends at {kink_z:g}'
+        print(f'{label}, z = {z:g}, N = {args.demos}: precision {hits / max(detections, 1):.3f}, '
               f'recall {hits / via_count:.3f}{builtin_recall}; exact statistics: precision '
               f'{exact_hits / max(exact_found, 1):.3f}, recall {exact_hits / exact_total:.3f}')
-        if z == CRITICAL_Z:
+        if z == CRITICAL_Z and kink_z == KINK_Z:
             print('  missed via points (task, step, weight / strongest, other via points '
                   'within 2 steps): missed / seeds')
             for key in sorted(total):

@@ -103,8 +103,7 @@ def velocity_thresholded_goals(S, lin, projection, mean, cov, threshold: float,
     weights_task = symmetrize(pinv.T @ W @ pinv)
     return extraction.Goals(goals, W, goals @ projection.T, weights_task,
                             np.einsum('tii->t', weights_task), determined,
-                            extraction.critical_steps(
-                                extraction.spread_profile(cov, projection)))
+                            extraction.critical_steps(mean, cov, projection))
 
 
 def compare(job: tuple) -> dict:

@@ -15,10 +15,11 @@
 
 from irl_msd_ros.core.expert import make_expert, sample_demonstrations
 from irl_msd_ros.core.extraction import (
-    critical_steps, demonstrated_extent, extract_goals, GOAL_REACH, goals_from_mean,
-    position_terms, roundoff_floors, spread_profile)
+    critical_steps, demonstrated_extent, extract_goals, funnel_steps, GOAL_REACH,
+    goals_from_mean, kink_steps, position_terms, roundoff_floors, spread_profile)
 from irl_msd_ros.core.targets import estimate_targets
 from irl_msd_ros.core.task import DEFAULT_TASK_DICT, task_from_dict
+from irl_msd_ros.evaluation.tasks import generated_task
 import numpy as np
 import pytest
 
@@ -205,9 +206,9 @@ def test_a_position_weight_beside_an_ill_conditioned_velocity_weight_is_kept():
     np.testing.assert_allclose(goals.goals_task, np.tile(goal, (T, 1)), rtol=1e-12)
 
 
-def test_critical_steps_of_the_default_task_with_known_statistics(task, expert):
+def test_funnel_steps_of_the_default_task_with_known_statistics(task, expert):
     profile = spread_profile(expert.marginals.cov, task.projection)
-    assert critical_steps(profile) == (25, 50)
+    assert funnel_steps(profile) == (25, 50)
 
 
 def test_adjacent_via_points_form_a_plateau():
@@ -217,7 +218,7 @@ def test_adjacent_via_points_form_a_plateau():
                        {'step': 31, 'goal': [5.5, 0, 2], 'weight': 1e4},
                        {'step': 60, 'goal': [0, 4, 1], 'weight': 1e4}]})
     expert = make_expert(task)
-    found = critical_steps(spread_profile(expert.marginals.cov, task.projection))
+    found = funnel_steps(spread_profile(expert.marginals.cov, task.projection))
     assert {30, 31, 60} <= set(found)
 
 
@@ -230,30 +231,30 @@ def test_three_adjacent_via_points_form_a_flat_run():
                        {'step': 60, 'goal': [0, 4, 1], 'weight': 1e4}]})
     expert = make_expert(task)
     profile = spread_profile(expert.marginals.cov, task.projection)
-    assert {30, 31, 32, 60} <= set(critical_steps(profile))
+    assert {30, 31, 32, 60} <= set(funnel_steps(profile))
     # a run of two cannot hold it: the pair rule alone misses the middle of the funnel
-    assert not {30, 31, 32} <= set(critical_steps(profile, longest=2))
+    assert not {30, 31, 32} <= set(funnel_steps(profile, longest=2))
 
 
 def test_a_flat_run_must_be_flat_and_below_both_sides():
     noise = 0.01 * np.sin(np.arange(20) * 1.7)       # a noise level for the threshold
     v = np.linspace(0.0, 3.0, 20) + noise
     v[9:12] = -2.0 + noise[9:12]                      # a flat run of three at steps 10-12
-    assert set(critical_steps(v)) == {10, 11, 12}
+    assert set(funnel_steps(v)) == {10, 11, 12}
     v[10] = -1.0                                      # no longer flat: the middle sticks up
-    assert not {10, 11, 12} <= set(critical_steps(v))
+    assert not {10, 11, 12} <= set(funnel_steps(v))
 
 
-def test_critical_steps_from_samples_ignore_the_first_two_steps(task, expert):
+def test_funnel_steps_from_samples_ignore_the_first_two_steps(task, expert):
     demos = sample_demonstrations(expert, 50, seed=3)
     targets = estimate_targets(demos.states)
-    found = critical_steps(spread_profile(targets.cov, task.projection))
+    found = funnel_steps(spread_profile(targets.cov, task.projection))
     assert set(found) == {25, 50}
-    assert critical_steps(np.array([0.0, -5.0, 1.0, 2.0, 3.0])) == ()
+    assert funnel_steps(np.array([0.0, -5.0, 1.0, 2.0, 3.0])) == ()
 
 
-def _critical_steps_by_definition(v, z, longest=4, flat_z=None):
-    """Apply the rule of ``critical_steps``' docstring, run by run (slow, plain)."""
+def _funnel_steps_by_definition(v, z, longest=4, flat_z=None):
+    """Apply the rule of ``funnel_steps``' docstring, run by run (slow, plain)."""
     T = len(v)
     if T < 4 or not np.all(np.isfinite(v[1:])):
         return ()
@@ -277,7 +278,7 @@ def _critical_steps_by_definition(v, z, longest=4, flat_z=None):
     return tuple(sorted(found))
 
 
-def test_critical_steps_follow_their_definition_on_random_profiles():
+def test_funnel_steps_follow_their_definition_on_random_profiles():
     rng = np.random.default_rng(5)
     nonempty = 0
     for _ in range(600):
@@ -288,8 +289,8 @@ def test_critical_steps_follow_their_definition_on_random_profiles():
             v[t:t + int(rng.integers(1, 6))] -= rng.uniform(0.0, 20.0)
         z = float(rng.choice([1.0, 2.5]))
         flat_z = [None, 1.0, 5.0][int(rng.integers(0, 3))]
-        expected = _critical_steps_by_definition(v, z, flat_z=flat_z)
-        assert critical_steps(v, z=z, flat_z=flat_z) == expected
+        expected = _funnel_steps_by_definition(v, z, flat_z=flat_z)
+        assert funnel_steps(v, z=z, flat_z=flat_z) == expected
         nonempty += bool(expected)
     assert nonempty > 200
 
@@ -300,9 +301,111 @@ def test_the_flatness_tolerance_decides_whether_an_uneven_pair_is_one_run():
     second = np.diff(v[1:], 2)
     level = 1.4826 * np.median(np.abs(second - np.median(second)))
     v[9:11] = -2.0, -2.0 + 1.5 * level        # a pair at steps 10-11, 1.5 levels apart
-    assert set(critical_steps(v)) == {10, 11}                 # flat within 2.5 levels
-    assert not {10, 11} & set(critical_steps(v, flat_z=1.0))  # a step, not a run, at 1.0
-    assert set(critical_steps(v, flat_z=1.0, z=1.0)) == {10}  # (alone it is 1.5 deep)
+    assert set(funnel_steps(v)) == {10, 11}                 # flat within 2.5 levels
+    assert not {10, 11} & set(funnel_steps(v, flat_z=1.0))  # a step, not a run, at 1.0
+    assert set(funnel_steps(v, flat_z=1.0, z=1.0)) == {10}  # (alone it is 1.5 deep)
     # the depth threshold does not move with it: a shallow pair stays undetected
     v[9:11] = v[8] - 0.5 * level, v[8] - 0.5 * level
-    assert not {10, 11} & set(critical_steps(v, flat_z=100.0))
+    assert not {10, 11} & set(funnel_steps(v, flat_z=100.0))
+
+
+def _adjacent_task():
+    return task_from_dict({
+        **DEFAULT_TASK_DICT, 'horizon': 60,
+        'via_points': [{'step': 20, 'goal': [3, 1, 2], 'weight': 1e2},
+                       {'step': 30, 'goal': [5, 0, 2], 'weight': 1e4},
+                       {'step': 31, 'goal': [5.5, 0, 2], 'weight': 1e4},
+                       {'step': 60, 'goal': [0, 4, 1], 'weight': 1e4}]})
+
+
+def test_the_fourth_difference_of_the_mean_path_is_the_bend_of_the_mean_acceleration():
+    """kappa_s = dt^2 (a_{s-2} - 2 a_{s-1} + a_s), zero except at via points (math.md 9)."""
+    task = _adjacent_task()
+    expert = make_expert(task)
+    x = expert.marginals.mean[:, :task.joints]
+    policy = expert.policy
+    actions = np.einsum('tij,tj->ti', policy.K, expert.marginals.mean[:-1]) + policy.k
+    kappa = x[:-4] - 4.0 * x[1:-3] + 6.0 * x[2:-2] - 4.0 * x[3:-1] + x[4:]   # s = 3..T-2
+    bend = task.dt ** 2 * (actions[:-2] - 2.0 * actions[1:-1] + actions[2:])  # a_{s-2..s}
+    np.testing.assert_allclose(kappa, bend[:kappa.shape[0]], rtol=0,
+                               atol=1e-9 * np.abs(bend).max())
+    size = np.linalg.norm(kappa, axis=1)
+    bent = set(np.flatnonzero(size > 1e-6 * size.max()) + 3)
+    assert bent == {20, 30, 31}     # 60 = T lies beyond the fourth difference's reach
+
+
+def test_kink_steps_of_known_statistics_are_the_via_points_before_the_last_two_steps(
+        task, expert):
+    assert kink_steps(expert.marginals.mean, task.projection) == (25,)   # 50 = T
+    adjacent = _adjacent_task()
+    assert kink_steps(make_expert(adjacent).marginals.mean, adjacent.projection) == \
+        (20, 30, 31)
+
+
+def _bent_path(rng, T, d, bends, noise):
+    """Positions whose acceleration is linear, its slope turned by 0.3 at ``bends`` (1-based)."""
+    slope = rng.standard_normal(d)
+    a = np.zeros((T, d))
+    a[0] = rng.standard_normal(d)
+    for t in range(1, T):
+        if t + 1 in bends:          # a_{s-1} (0-based s - 2) is where the slope changes
+            turn = rng.standard_normal(d)
+            slope = slope + 3.0 * turn / np.linalg.norm(turn)
+        a[t] = a[t - 1] + 0.1 * slope
+    x = np.zeros((T, d))
+    for t in range(T - 2):
+        x[t + 2] = 2.0 * x[t + 1] - x[t] + a[t]
+    return x + noise * rng.standard_normal((T, d))
+
+
+def test_kink_steps_find_bends_above_the_sampling_noise_and_nothing_in_noise_alone():
+    rng = np.random.default_rng(7)
+    projection = np.array([[1.0, 0.5, 0.0], [0.0, 1.0, -0.3], [0.2, 0.0, 1.0]])
+    bends = {12, 13, 40}        # each bend 0.3, the noise of kappa 0.008 per direction
+    for _ in range(20):
+        path = _bent_path(rng, 80, 3, bends, noise=1e-3)
+        assert set(kink_steps(path, projection)) == bends
+    alarms = sum(len(kink_steps(_bent_path(rng, 80, 3, set(), noise=1e-3), projection))
+                 for _ in range(200))
+    assert alarms == 0
+    # the same noise at a lower threshold does make false alarms: the test can fail
+    assert sum(len(kink_steps(_bent_path(rng, 80, 3, set(), noise=1e-3), projection,
+                              z=2.5)) for _ in range(200)) > 0
+
+
+def test_kink_steps_are_invariant_to_the_projection_of_one_row_space():
+    rng = np.random.default_rng(3)
+    path = _bent_path(rng, 60, 3, {25, 26}, noise=1e-3)
+    P = np.array([[1.0, 0.0, 0.0], [0.0, 1.0, 0.0]])
+    rank_deficient = np.vstack([P, P[0] + 2.0 * P[1]])          # the same row space
+    assert kink_steps(path, P) == kink_steps(path, rank_deficient) == (25, 26)
+    state_mean = np.hstack([path, np.zeros_like(path)])          # velocities are cut off
+    assert kink_steps(state_mean, P) == (25, 26)
+
+
+def test_kink_steps_without_enough_steps_or_finite_values_are_empty():
+    projection = np.eye(2)
+    assert kink_steps(np.zeros((4, 2)), projection) == ()
+    path = np.cumsum(np.ones((30, 2)), axis=0)
+    path[5, 1] = np.nan
+    assert kink_steps(path, projection) == ()
+    assert kink_steps(np.zeros((30, 2)), projection) == ()      # no motion, no bend
+
+
+def test_critical_steps_join_funnels_and_bends(task, expert):
+    mean, cov = expert.marginals.mean, expert.marginals.cov
+    assert critical_steps(mean, cov, task.projection) == (25, 50)
+    # gen-11 of the suite: two pairs of adjacent via points, 35-36 and 67-68; with these
+    # 20 demonstrations sampling noise breaks up the first pair's funnel
+    suite_task = generated_task(11)
+    projection = suite_task.task.projection
+    demos = sample_demonstrations(make_expert(suite_task.task), 20, seed=2)
+    targets = estimate_targets(demos.states)
+    funnels = set(funnel_steps(spread_profile(targets.cov, projection)))
+    bends = set(kink_steps(targets.mean, projection))
+    found = critical_steps(targets.mean, targets.cov, projection)
+    assert not {35, 36} & funnels and bends == {35, 36, 67, 68}
+    assert set(found) == funnels | bends == {35, 36, 67, 68}
+    T, n = targets.mean.shape
+    assert found == extract_goals(np.zeros((T, n, n)), np.zeros((T, n)), projection,
+                                  targets.mean, targets.cov).critical_steps

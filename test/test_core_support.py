@@ -24,7 +24,7 @@ restricted answer is close to the expert.
 from irl_msd_ros.core import extraction
 from irl_msd_ros.core.expert import make_expert, sample_demonstrations
 from irl_msd_ros.core.extraction import (
-    covariance_support, critical_steps, spread_profile, SUPPORT_SHOULDER, SUPPORT_Z)
+    covariance_support, funnel_steps, spread_profile, SUPPORT_SHOULDER, SUPPORT_Z)
 from irl_msd_ros.core.inference import solve, summarize, targets_from_states
 from irl_msd_ros.core.irl_msd import make_problem
 from irl_msd_ros.core.options import SolverConfig
@@ -41,9 +41,9 @@ def gap(task, expert, result) -> float:
     return relative_gap(value, expert.expected_reward)
 
 
-def test_support_is_the_critical_steps_and_their_neighbours(task, expert):
+def test_support_is_the_funnel_steps_and_their_neighbours(task, expert):
     cov = expert.marginals.cov
-    assert critical_steps(spread_profile(cov, task.projection), z=SUPPORT_Z) == (25, 50)
+    assert funnel_steps(spread_profile(cov, task.projection), z=SUPPORT_Z) == (25, 50)
     weights = covariance_support(cov, task.projection, 1, 1e-3)
     on = np.flatnonzero(weights == 1.0) + 1
     assert tuple(on) == (1, 2, 24, 25, 26, 49, 50)

@@ -36,7 +36,9 @@ only reports the sampling noise of the demonstrations; it is dropped, so those s
 have no goal.
 
 Critical steps come from the demonstrations themselves (:func:`critical_steps`): where
-the demonstrated task-space spread narrows into a funnel and widens again.
+the demonstrated task-space spread narrows into a funnel and widens again
+(:func:`funnel_steps`), or where the demonstrated mean acceleration bends
+(:func:`kink_steps`).
 """
 
 from dataclasses import dataclass
@@ -63,7 +65,8 @@ class Goals:
     determined: FloatArray
     """Number of goal directions above the threshold per step, shape ``(T,)`` (int)."""
     critical_steps: tuple[int, ...]
-    """1-based steps where the demonstrations funnel (:func:`critical_steps`)."""
+    """1-based steps where the demonstrations funnel or their mean bends
+    (:func:`critical_steps`)."""
 
 
 def velocity_gain(S: FloatArray, joints: int, *, rcond: float = 1e-12) -> FloatArray:
@@ -196,6 +199,20 @@ section 8 gives the measurement; README, "Evaluation suite")."""
 CRITICAL_Z = 2.5
 """A funnel must be deeper than this many noise levels to make a step critical."""
 
+KINK_Z = 5.0
+"""A bend of the mean acceleration must exceed this many noise levels to make a step
+critical (:func:`kink_steps`).  The sampling noise of the demonstrated mean is Gaussian,
+so alone it exceeds 5 robust standard deviations with probability 6e-7 per step and
+direction.  Measured on the suite's 14 tasks and 30 generated ones outside it (10 seeds
+each): no detection off a via point at 5, 10, 20 or 50 demonstrations, against 3-4 per
+count at 4 (docs/math.md section 9)."""
+
+KINK_ROUNDOFF = 1e-9
+"""The smallest bend :func:`kink_steps` resolves, relative to the largest coordinate of
+the mean path: exact statistics have no sampling noise, and the rounding error of a
+fourth difference is about 1e-12 of the path there (measured on the suite's tasks; the
+basis mixes the coordinates, so the floor is one for all directions)."""
+
 SUPPORT_Z = 1.0
 """The funnel depth, in noise levels, that puts a step on the covariance support
 (:func:`covariance_support`).  Lower than :data:`CRITICAL_Z`: a via point left off the
@@ -224,6 +241,13 @@ CRITICAL_RUN = 4
 """The longest run of adjacent steps one funnel may hold flat (adjacent via points)."""
 
 
+def _row_space_basis(projection: FloatArray) -> FloatArray:
+    """Return an orthonormal basis ``(r, N_a)`` of the row space of ``P`` (``r = rank P >= 1``)."""
+    _, values, rows = np.linalg.svd(projection, full_matrices=False)
+    rank = max(int(np.sum(values > 1e-10 * max(values.max(initial=0.0), 1e-300))), 1)
+    return rows[:rank]
+
+
 def spread_profile(cov: FloatArray, projection: FloatArray) -> FloatArray:
     """
     ``v_t``: the log geometric-mean variance of the task-space positions, shape ``(T,)``.
@@ -234,18 +258,17 @@ def spread_profile(cov: FloatArray, projection: FloatArray) -> FloatArray:
     :param cov: state covariances ``(T, n, n)`` (or joint positions ``(T, N_a, N_a)``).
     """
     joints = projection.shape[1]
-    _, values, rows = np.linalg.svd(projection, full_matrices=False)
-    rank = max(int(np.sum(values > 1e-10 * max(values.max(initial=0.0), 1e-300))), 1)
-    basis = rows[:rank]
+    basis = _row_space_basis(projection)
+    rank = basis.shape[0]
     task_cov = basis @ np.asarray(cov)[:, :joints, :joints] @ basis.T
     sign, logdet = np.linalg.slogdet(task_cov)
     logdet = np.where(sign > 0, logdet, -np.inf)
     return logdet / rank
 
 
-def critical_steps(profile: FloatArray, *, z: float = CRITICAL_Z,
-                   longest: int = CRITICAL_RUN, flat_z: float | None = None
-                   ) -> tuple[int, ...]:
+def funnel_steps(profile: FloatArray, *, z: float = CRITICAL_Z,
+                 longest: int = CRITICAL_RUN, flat_z: float | None = None
+                 ) -> tuple[int, ...]:
     """
     1-based steps where the demonstrated task-space spread has a significant funnel.
 
@@ -297,12 +320,72 @@ def critical_steps(profile: FloatArray, *, z: float = CRITICAL_Z,
     return tuple(sorted(found))
 
 
+def kink_steps(mean: FloatArray, projection: FloatArray, *, z: float = KINK_Z
+               ) -> tuple[int, ...]:
+    """
+    1-based steps where the demonstrated mean acceleration bends: via points.
+
+    The expert's mean path is the deterministic optimum of its reward (certainty
+    equivalence), and with costs only at via points the double integrator's optimal
+    acceleration ``a_t = -R^{-1} B' lambda_{t+1}`` is linear in time between them: there the
+    costate's position part is constant and its velocity part changes linearly.  A via
+    point at step ``s`` makes the position part jump, so the acceleration's slope changes
+    at ``a_{s-1}``, and the fourth difference of the task-space mean path ``y_t = B mu_t``
+    (``B`` an orthonormal basis of the row space of ``P``),
+
+        kappa_s = y_{s-2} - 4 y_{s-1} + 6 y_s - 4 y_{s+1} + y_{s+2}
+                = dt^2 (a_{s-2} - 2 a_{s-1} + a_s),
+
+    is zero at every other step (docs/math.md section 9).  The noise level of each
+    direction is the robust spread (1.4826 MAD) of ``kappa`` over all steps, which the few
+    via points do not move, with :data:`KINK_ROUNDOFF` as its floor; a step is a kink when
+    the root mean square over the directions of ``kappa_s`` (its median removed) in noise
+    levels exceeds ``z``.  ``kappa`` needs two steps either side: steps 3 to ``T - 2``.
+
+    Unlike :func:`funnel_steps` this sees each of several adjacent via points (each bends
+    the path at its own step), and a via point on a strong neighbour's slope; it cannot
+    see one in the last two steps, which the funnel rule reads.
+
+    :param mean: the demonstrated mean joint positions ``(T, N_a)`` (a ``(T, 2 N_a)`` state
+        mean is cut to its positions); :param projection: ``P``, ``(d, N_a)``.
+    """
+    joints = projection.shape[1]
+    y = np.asarray(mean, dtype=np.float64)[:, :joints] @ _row_space_basis(projection).T
+    if y.shape[0] < 5 or not np.all(np.isfinite(y)):
+        return ()
+    kappa = y[:-4] - 4.0 * y[1:-3] + 6.0 * y[2:-2] - 4.0 * y[3:-1] + y[4:]
+    centred = kappa - np.median(kappa, axis=0)
+    noise = 1.4826 * np.median(np.abs(centred), axis=0)
+    scale = np.maximum(noise, KINK_ROUNDOFF * float(np.abs(y).max()) + 1e-300)
+    level = np.sqrt(np.mean((centred / scale) ** 2, axis=1))
+    return tuple(int(s) + 3 for s in np.flatnonzero(level > z))
+
+
+def critical_steps(mean: FloatArray, cov: FloatArray, projection: FloatArray
+                   ) -> tuple[int, ...]:
+    """
+    1-based critical steps of demonstrations: funnels of the spread or bends of the mean.
+
+    The union of :func:`funnel_steps` on the spread of ``cov`` and :func:`kink_steps` on
+    ``mean``.  Each sees via points the other misses: the funnel rule the last steps, and
+    the kink rule adjacent via points whose joint funnel sampling noise breaks up.  Their
+    measured precision and recall: README, "Evaluation suite"
+    (``benchmarks/critical_step_misses.py``).
+
+    :param mean: demonstrated means ``(T, N_a)`` or ``(T, 2 N_a)``; :param cov: their
+        covariances ``(T, n, n)`` or ``(T, N_a, N_a)``; :param projection: ``P``, ``(d, N_a)``.
+    """
+    found = set(funnel_steps(spread_profile(cov, projection)))
+    found.update(kink_steps(mean, projection))
+    return tuple(sorted(found))
+
+
 def covariance_support(cov: FloatArray, projection: FloatArray, margin: int,
                        off_weight: float, *, z: float = SUPPORT_Z) -> FloatArray | None:
     """
     Per step, the weight of the covariance match of ``support = 'critical'``, ``(T,)``.
 
-    1 at every step :func:`critical_steps` finds in the spread of ``cov`` at ``z`` noise
+    1 at every step :func:`funnel_steps` finds in the spread of ``cov`` at ``z`` noise
     levels (:data:`SUPPORT_Z`, below the reported steps' :data:`CRITICAL_Z`: here a miss
     costs far more than a false alarm) and at the ``margin`` steps either side of it;
     :data:`SUPPORT_SHOULDER` on the next steps either side; ``off_weight`` at every other
@@ -317,7 +400,7 @@ def covariance_support(cov: FloatArray, projection: FloatArray, margin: int,
     :return: the weights, or ``None`` when no step is critical (every step is matched).
     """
     T = np.asarray(cov).shape[0]
-    found = critical_steps(spread_profile(cov, projection), z=z)
+    found = funnel_steps(spread_profile(cov, projection), z=z)
     if not found:
         return None
     weights = np.full(T, float(off_weight))
@@ -391,4 +474,4 @@ def extract_goals(S: FloatArray, lin: FloatArray, projection: FloatArray,
     goals_task = goals @ projection.T
     trace = np.einsum('tii->t', weights_task)
     return Goals(goals, W, goals_task, weights_task, trace, determined,
-                 critical_steps(spread_profile(demonstrated_cov, projection)))
+                 critical_steps(mean, demonstrated_cov, projection))
