@@ -202,8 +202,8 @@ CRITICAL_Z = 2.5
 KINK_Z = 5.0
 """A bend of the mean acceleration must exceed this many noise levels to make a step
 critical (:func:`kink_steps`).  The sampling noise of the demonstrated mean is Gaussian,
-so alone it exceeds 5 robust standard deviations with probability 6e-7 per step and
-direction.  Measured on the suite's 14 tasks and 30 generated ones outside it (10 seeds
+so alone it exceeds 5 robust standard deviations with probability 6e-7 per step in one
+direction, and far less as a root mean square over several.  Measured on the suite's 14 tasks and 30 generated ones outside it (10 seeds
 each): no detection off a via point at 5, 10, 20 or 50 demonstrations, against 3-4 per
 count at 4 (docs/math.md section 9)."""
 
@@ -343,8 +343,9 @@ def kink_steps(mean: FloatArray, projection: FloatArray, *, z: float = KINK_Z
     levels exceeds ``z``.  ``kappa`` needs two steps either side: steps 3 to ``T - 2``.
 
     Unlike :func:`funnel_steps` this sees each of several adjacent via points (each bends
-    the path at its own step), and a via point on a strong neighbour's slope; it cannot
-    see one in the last two steps, which the funnel rule reads.
+    the path at its own step) and, on exact statistics, a weak via point on a strong
+    neighbour's slope; it cannot see one in the last two steps, which the funnel rule
+    reads.
 
     :param mean: the demonstrated mean joint positions ``(T, N_a)`` (a ``(T, 2 N_a)`` state
         mean is cut to its positions); :param projection: ``P``, ``(d, N_a)``.
