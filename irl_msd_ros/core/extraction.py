@@ -382,7 +382,8 @@ def critical_steps(mean: FloatArray, cov: FloatArray, projection: FloatArray
 
 
 def covariance_support(cov: FloatArray, projection: FloatArray, margin: int,
-                       off_weight: float, *, z: float = SUPPORT_Z) -> FloatArray | None:
+                       off_weight: float, *, z: float = SUPPORT_Z,
+                       mean: FloatArray | None = None) -> FloatArray | None:
     """
     Per step, the weight of the covariance match of ``support = 'critical'``, ``(T,)``.
 
@@ -401,7 +402,9 @@ def covariance_support(cov: FloatArray, projection: FloatArray, margin: int,
     :return: the weights, or ``None`` when no step is critical (every step is matched).
     """
     T = np.asarray(cov).shape[0]
-    found = funnel_steps(spread_profile(cov, projection), z=z)
+    found = set(funnel_steps(spread_profile(cov, projection), z=z))
+    if mean is not None:
+        found.update(kink_steps(mean, projection))
     if not found:
         return None
     weights = np.full(T, float(off_weight))
