@@ -223,3 +223,20 @@ def test_the_shoulder_keeps_a_strong_neighbour_without_a_funnel(monkeypatch):
     error = np.linalg.norm(goals.goals_task[67] - via.goal) / np.linalg.norm(via.goal)
     assert goals.determined[67] == np.linalg.matrix_rank(task.projection)   # 4 of 7 joints
     assert error < 0.03   # measured 1.7%
+
+
+def test_support_adds_the_bends_of_the_mean_path():
+    # gen-11 of the suite, via points at 35, 36, 67 and 68; from these 5 demonstrations the
+    # spread at 1 noise level has its funnels nearest them at 33-34, 65 and 67, which
+    # leave 36 on the shoulder only; its bend puts it on the support
+    suite_task = generated_task(11)
+    task = suite_task.task
+    targets = targets_from_states(
+        sample_demonstrations(make_expert(task), 5, seed=4).states, SolverConfig())
+    funnels = covariance_support(targets.cov, task.projection, 1, 1e-3)
+    both = covariance_support(targets.cov, task.projection, 1, 1e-3, mean=targets.mean)
+    assert funnels[35] < 1.0 and all(both[t - 1] == 1.0 for t in (35, 36, 67, 68))
+    assert np.all(both >= funnels)
+    result = solve(task, targets, SolverConfig())
+    assert {35, 36, 67, 68} <= set(result.extras['support'])
+    np.testing.assert_array_equal(result.extras['support_weights'], both)

@@ -203,9 +203,9 @@ KINK_Z = 5.0
 """A bend of the mean acceleration must exceed this many noise levels to make a step
 critical (:func:`kink_steps`).  The sampling noise of the demonstrated mean is Gaussian,
 so alone it exceeds 5 robust standard deviations with probability 6e-7 per step in one
-direction, and far less as a root mean square over several.  Measured on the suite's 14 tasks and 30 generated ones outside it (10 seeds
-each): no detection off a via point at 5, 10, 20 or 50 demonstrations, against 3-4 per
-count at 4 (docs/math.md section 9)."""
+direction, and far less as a root mean square over several.  Measured on the suite's 14
+tasks and 30 generated ones outside it (10 seeds each): no detection off a via point at
+5, 10, 20 or 50 demonstrations, against 3-4 per count at 4 (docs/math.md section 9)."""
 
 KINK_ROUNDOFF = 1e-9
 """The smallest bend :func:`kink_steps` resolves, relative to the largest coordinate of
@@ -389,7 +389,8 @@ def covariance_support(cov: FloatArray, projection: FloatArray, margin: int,
 
     1 at every step :func:`funnel_steps` finds in the spread of ``cov`` at ``z`` noise
     levels (:data:`SUPPORT_Z`, below the reported steps' :data:`CRITICAL_Z`: here a miss
-    costs far more than a false alarm) and at the ``margin`` steps either side of it;
+    costs far more than a false alarm), at every bend :func:`kink_steps` finds in ``mean``
+    (when given), and at the ``margin`` steps either side of them;
     :data:`SUPPORT_SHOULDER` on the next steps either side; ``off_weight`` at every other
     step (never less than ``off_weight``).  The margin is there because a funnel found from
     samples can sit one step off its via point, and matching the wrong step alone leaves
@@ -399,11 +400,14 @@ def covariance_support(cov: FloatArray, projection: FloatArray, margin: int,
     no policy (the solver zeroes step 1).
 
     :param cov: state covariances ``(T, n, n)``; :param projection: ``P``, ``(d, N_a)``.
+    :param mean: the demonstrated means ``(T, n)`` or ``(T, N_a)``, for the bends; ``None``:
+        funnels alone.
     :return: the weights, or ``None`` when no step is critical (every step is matched).
     """
     T = np.asarray(cov).shape[0]
     found = set(funnel_steps(spread_profile(cov, projection), z=z))
     if mean is not None:
+        # a bend is found at its own threshold: its false alarms are rare at any count
         found.update(kink_steps(mean, projection))
     if not found:
         return None

@@ -649,8 +649,8 @@ def make_problem(dynamics: LinearGaussianDynamics, initial_mean, initial_cov,
     Validate the inputs and build the formulation the configuration asks for.
 
     ``spread_cov`` ``(T, n, n)``: the demonstrated covariances whose funnels choose the
-    steps of ``support = 'critical'`` (:func:`~irl_msd_ros.core.extraction.covariance_support`);
-    the targets' when ``None``.
+    steps of ``support = 'critical'``, with the bends of the targets' mean path
+    (:func:`~irl_msd_ros.core.extraction.covariance_support`); the targets' when ``None``.
 
     :raises ValueError: on inconsistent shapes, non-finite or non-PD inputs, or a warm
         start of another problem.

@@ -144,8 +144,9 @@ PARAMETERS = (
               'docs/math.md section 5) and iterate the covariance part only; false '
               "iterates both as in the thesis' Algorithm 1", methods=('msd-reg',)),
     Parameter('support', 'critical', 'Steps whose covariance msd-reg matches: critical (the '
-              "funnels of the demonstrations' task-space spread and support_margin steps "
-              f'either side; the next {len(SUPPORT_SHOULDER)} steps either side with weight '
+              "funnels of the demonstrations' task-space spread, the bends of their mean "
+              'path and support_margin steps either side; the next '
+              f'{len(SUPPORT_SHOULDER)} steps either side with weight '
               f'{", ".join(f"{w:g}" for w in SUPPORT_SHOULDER)}, the others with '
               'off_support_weight) or all (the thesis); the means are matched at every '
               'step; needs exact_mean (docs/math.md section 5)', choices=SUPPORTS,
