@@ -379,8 +379,20 @@ def test_kink_steps_are_invariant_to_the_projection_of_one_row_space():
     P = np.array([[1.0, 0.0, 0.0], [0.0, 1.0, 0.0]])
     rank_deficient = np.vstack([P, P[0] + 2.0 * P[1]])          # the same row space
     assert kink_steps(path, P) == kink_steps(path, rank_deficient) == (25, 26)
-    state_mean = np.hstack([path, np.zeros_like(path)])          # velocities are cut off
-    assert kink_steps(state_mean, P) == (25, 26)
+    velocities = np.vstack([np.diff(path, axis=0), path[-1:] - path[-2:-1]])   # dt = 1
+    assert kink_steps(np.hstack([path, velocities]), P) == (25, 26)
+
+
+def test_mean_velocities_show_bends_that_the_positions_own_noise_hides():
+    """``u_{s+1} - 3 u_s + 3 u_{s-1} - u_{s-2} = kappa_s / dt`` without the positions' noise."""
+    rng = np.random.default_rng(5)
+    projection = np.eye(3)
+    clean = _bent_path(rng, 80, 3, {20, 50}, noise=0.0)
+    velocities = np.vstack([np.diff(clean, axis=0), np.zeros((1, 3))])   # dt = 1
+    velocities += 1e-3 * rng.standard_normal(velocities.shape)
+    positions = clean + 0.05 * rng.standard_normal(clean.shape)          # kappa noise 0.4
+    assert not {20, 50} & set(kink_steps(positions, projection))
+    assert set(kink_steps(np.hstack([positions, velocities]), projection)) == {20, 50}
 
 
 def test_kink_steps_without_enough_steps_or_finite_values_are_empty():

@@ -199,13 +199,16 @@ section 8 gives the measurement; README, "Evaluation suite")."""
 CRITICAL_Z = 2.5
 """A funnel must be deeper than this many noise levels to make a step critical."""
 
-KINK_Z = 5.0
+KINK_Z = 6.0
 """A bend of the mean acceleration must exceed this many noise levels to make a step
 critical (:func:`kink_steps`).  The sampling noise of the demonstrated mean is Gaussian,
-so alone it exceeds 5 robust standard deviations with probability 6e-7 per step in one
-direction, and far less as a root mean square over several.  Measured on the suite's 14
-tasks and 30 generated ones outside it (10 seeds each): no detection off a via point at
-5, 10, 20 or 50 demonstrations, against 3-4 per count at 4 (docs/math.md section 9)."""
+so alone it exceeds 6 robust standard deviations with probability 2e-9 per step in one
+direction, and far less as a root mean square over several.  The mean velocities' noise is
+larger than its global level just before a via point, where the demonstrator corrects its
+position: measured on the suite's 14 tasks and 30 generated ones outside it (10 seeds
+each, 440 sets per count), 4-8 bends one step before a via point per count of 5, 10, 20
+and 50 demonstrations at 5 noise levels, 0-2 at 6, none elsewhere (docs/math.md
+section 9)."""
 
 KINK_ROUNDOFF = 1e-9
 """The smallest bend :func:`kink_steps` resolves, relative to the largest coordinate of
@@ -336,29 +339,41 @@ def kink_steps(mean: FloatArray, projection: FloatArray, *, z: float = KINK_Z
         kappa_s = y_{s-2} - 4 y_{s-1} + 6 y_s - 4 y_{s+1} + y_{s+2}
                 = dt^2 (a_{s-2} - 2 a_{s-1} + a_s),
 
-    is zero at every other step (docs/math.md section 9).  The noise level of each
-    direction is the robust spread (1.4826 MAD) of ``kappa`` over all steps, which the few
-    via points do not move, with :data:`KINK_ROUNDOFF` as its floor; a step is a kink when
-    the root mean square over the directions of ``kappa_s`` (its median removed) in noise
-    levels exceeds ``z``.  ``kappa`` needs two steps either side: steps 3 to ``T - 2``.
+    is zero at every other step (docs/math.md section 9).  With the mean velocities
+    ``u_t = B nu_t`` given too, their third difference
+    ``u_{s+1} - 3 u_s + 3 u_{s-1} - u_{s-2} = kappa_s / dt`` in exact means joins as further
+    directions: it carries the same bend without the positions' own noise.  The noise level
+    of each direction is the robust spread (1.4826 MAD) of its series over all steps,
+    which the few via points do not move, with :data:`KINK_ROUNDOFF` as its floor; a step
+    is a bend when the root mean square over the directions of its values (medians
+    removed) in noise levels exceeds ``z``.  Read at steps 3 to ``T - 2``: ``kappa`` needs
+    two steps either side.
 
     Unlike :func:`funnel_steps` this sees each of several adjacent via points (each bends
     the path at its own step) and, on exact statistics, a weak via point on a strong
     neighbour's slope; it cannot see one in the last two steps, which the funnel rule
     reads.
 
-    :param mean: the demonstrated mean joint positions ``(T, N_a)`` (a ``(T, 2 N_a)`` state
-        mean is cut to its positions); :param projection: ``P``, ``(d, N_a)``.
+    :param mean: the demonstrated means, states ``(T, 2 N_a)`` (positions, velocities) or
+        joint positions ``(T, N_a)``; :param projection: ``P``, ``(d, N_a)``.
     """
     joints = projection.shape[1]
-    y = np.asarray(mean, dtype=np.float64)[:, :joints] @ _row_space_basis(projection).T
-    if y.shape[0] < 5 or not np.all(np.isfinite(y)):
+    mean = np.asarray(mean, dtype=np.float64)
+    basis = _row_space_basis(projection)
+    if mean.shape[0] < 5 or not np.all(np.isfinite(mean)):
         return ()
-    kappa = y[:-4] - 4.0 * y[1:-3] + 6.0 * y[2:-2] - 4.0 * y[3:-1] + y[4:]
-    centred = kappa - np.median(kappa, axis=0)
-    noise = 1.4826 * np.median(np.abs(centred), axis=0)
-    scale = np.maximum(noise, KINK_ROUNDOFF * float(np.abs(y).max()) + 1e-300)
-    level = np.sqrt(np.mean((centred / scale) ** 2, axis=1))
+    y = mean[:, :joints] @ basis.T
+    series = [(y[:-4] - 4.0 * y[1:-3] + 6.0 * y[2:-2] - 4.0 * y[3:-1] + y[4:], y)]
+    if mean.shape[1] >= 2 * joints:
+        u = mean[:, joints:2 * joints] @ basis.T
+        series.append(((u[3:] - 3.0 * u[2:-1] + 3.0 * u[1:-2] - u[:-3])[:-1], u))
+    levels = []
+    for values, source in series:
+        centred = values - np.median(values, axis=0)
+        noise = 1.4826 * np.median(np.abs(centred), axis=0)
+        levels.append(centred / np.maximum(
+            noise, KINK_ROUNDOFF * float(np.abs(source).max()) + 1e-300))
+    level = np.sqrt(np.mean(np.hstack(levels) ** 2, axis=1))
     return tuple(int(s) + 3 for s in np.flatnonzero(level > z))
 
 
@@ -373,8 +388,9 @@ def critical_steps(mean: FloatArray, cov: FloatArray, projection: FloatArray
     measured precision and recall: README, "Evaluation suite"
     (``benchmarks/critical_step_misses.py``).
 
-    :param mean: demonstrated means ``(T, N_a)`` or ``(T, 2 N_a)``; :param cov: their
-        covariances ``(T, n, n)`` or ``(T, N_a, N_a)``; :param projection: ``P``, ``(d, N_a)``.
+    :param mean: demonstrated means ``(T, 2 N_a)`` (the velocities sharpen the bends) or
+        ``(T, N_a)``; :param cov: their covariances ``(T, n, n)`` or ``(T, N_a, N_a)``;
+        :param projection: ``P``, ``(d, N_a)``.
     """
     found = set(funnel_steps(spread_profile(cov, projection)))
     found.update(kink_steps(mean, projection))
@@ -450,8 +466,9 @@ def extract_goals(S: FloatArray, lin: FloatArray, projection: FloatArray,
     :param S: state cost, shape ``(T, n, n)`` with ``n = 2 N_a`` (or ``N_a``).
     :param lin: linear term, shape ``(T, n)``.
     :param projection: ``P_ts``, shape ``(d, N_a)``.
-    :param demonstrated_mean: the demonstrated mean joint positions ``mu_t``, ``(T, N_a)``
-        (a ``(T, 2 N_a)`` state mean is cut to its positions).
+    :param demonstrated_mean: the demonstrated mean states ``(T, 2 N_a)`` or joint positions
+        ``mu_t`` ``(T, N_a)``: goals are measured from the positions, and the critical steps
+        read the velocities too where they are given.
     :param demonstrated_cov: the demonstrated covariances, ``(T, n, n)`` or ``(T, N_a, N_a)``
         (for the critical steps).
     :param threshold: ``goal_threshold``.
@@ -466,7 +483,8 @@ def extract_goals(S: FloatArray, lin: FloatArray, projection: FloatArray,
     :return: :class:`Goals`.
     """
     joints = projection.shape[1]
-    mean = np.asarray(demonstrated_mean)[:, :joints]
+    full_mean = np.asarray(demonstrated_mean)
+    mean = full_mean[:, :joints]
     S = symmetrize(S)
     gain = velocity_gain(S, joints) if S.shape[1] == 2 * joints else None
     W, w = position_terms(S, lin, joints, gain=gain)
@@ -482,4 +500,4 @@ def extract_goals(S: FloatArray, lin: FloatArray, projection: FloatArray,
     goals_task = goals @ projection.T
     trace = np.einsum('tii->t', weights_task)
     return Goals(goals, W, goals_task, weights_task, trace, determined,
-                 critical_steps(mean, demonstrated_cov, projection))
+                 critical_steps(full_mean, demonstrated_cov, projection))

@@ -81,6 +81,6 @@ def summarize(task: Task, targets: GaussianSequence, result: SolverResult,
     if weights is not None:
         read = read & (np.asarray(weights) >= GOAL_READ_WEIGHT)
     return extract_goals(result.state_cost, result.state_linear, task.projection,
-                         targets.mean[:, :task.joints], targets.cov,
+                         targets.mean, targets.cov,
                          threshold=config.goal_threshold, reachable=read,
                          reach=config.goal_reach)
