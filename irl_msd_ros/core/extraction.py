@@ -203,12 +203,12 @@ KINK_Z = 6.0
 """A bend of the mean acceleration must exceed this many noise levels to make a step
 critical (:func:`kink_steps`).  The sampling noise of the demonstrated mean is Gaussian,
 so alone it exceeds 6 robust standard deviations with probability 2e-9 per step in one
-direction, and far less as a root mean square over several.  The mean velocities' noise is
-larger than its global level just before a via point, where the demonstrator corrects its
-position: measured on the suite's 14 tasks and 30 generated ones outside it (10 seeds
-each, 440 sets per count), 4-8 bends one step before a via point per count of 5, 10, 20
-and 50 demonstrations at 5 noise levels, 0-2 at 6, none elsewhere (docs/math.md
-section 9)."""
+direction, and far less as a root mean square over several.  Measured on the suite's 14
+tasks and 30 generated ones outside it (10 seeds each, 440 sets per count of 5, 10, 20
+and 50 demonstrations): 4-8 bends off a via point per count at 5 noise levels, 0-2 at 6,
+all one step before a via point, presumably where the velocities' noise is above its
+global level (the demonstrator corrects its position there); with the positions alone,
+none at 5 (docs/math.md section 9)."""
 
 KINK_ROUNDOFF = 1e-9
 """The smallest bend :func:`kink_steps` resolves, relative to the largest coordinate of
