@@ -21,8 +21,8 @@ its neighbours and how often it was missed, then the false detections and the
 precision and recall for each funnel depth ``z``, of the funnels alone
 (``extraction.funnel_steps``) and of the product's rule, funnels and the bends of the
 mean path at ``--kink-z`` (``extraction.kink_steps``), and both on the exact expert
-statistics (what no amount of demonstrations improves).  About 11 s for the suite's
-tasks, 20 s for ``--generated 100 130``.
+statistics (what no amount of demonstrations improves).  12 s for the suite's tasks,
+25 s for ``--generated 100 130`` (2026-12-22, while a test run shared the machine).
 
 ``--generated 100 130`` runs generated tasks the suite does not hold (seeds 100-129)
 instead: the check that a rule chosen on the suite holds on tasks it was not chosen on.

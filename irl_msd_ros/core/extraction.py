@@ -213,8 +213,8 @@ none at 5 (docs/math.md section 9)."""
 KINK_ROUNDOFF = 1e-9
 """The smallest bend :func:`kink_steps` resolves, relative to the largest coordinate of
 the mean path: exact statistics have no sampling noise, and the rounding error of a
-fourth difference is about 1e-12 of the path there (measured on the suite's tasks; the
-basis mixes the coordinates, so the floor is one for all directions)."""
+fourth difference is at most 1.1e-12 of the path there (measured on the suite's 14 tasks;
+the basis mixes the coordinates, so the floor is one for all directions)."""
 
 SUPPORT_Z = 1.0
 """The funnel depth, in noise levels, that puts a step on the covariance support
