@@ -271,21 +271,28 @@ def maxent_ratio(maxent_iterations: int) -> dict:
                                 max_iterations=maxent_iterations, tolerance=1e-300)[1]
     out = {'maxent_iterations': maxent_iterations, 'maxent_gap': goal,
            'maxent_seconds': maxent_seconds, 'methods': {}}
-    for method in ('msd-reg', 'msd-acl'):
-        for sigma0_sq in (1e3, 1e5):
-            values = {'method': method, 'sigma0_sq': sigma0_sq, 'max_iterations': 1000}
-            gaps = curve(values)
-            hits = np.flatnonzero(gaps <= goal)
-            key = f'{method} sigma0^2={sigma0_sq:g}'
-            if not hits.size:
-                out['methods'][key] = {'iterations': None, 'best_gap': float(gaps.min())}
-                continue
-            iterations = max(int(hits[0]), 1)
-            seconds = best_of(lambda: run_method(task, targets, method, sigma0_sq=sigma0_sq,
-                                                 max_iterations=iterations,
-                                                 tolerance=1e-300), 5)
-            out['methods'][key] = {'iterations': iterations, 'seconds': seconds,
-                                   'ratio': maxent_seconds / seconds}
+    runs = [(method, sigma0_sq, {}) for method in ('msd-reg', 'msd-acl')
+            for sigma0_sq in (1e3, 1e5)]
+    if SolverConfig().acl_step != 1.0:
+        # the thesis' step beside the default (docs/math.md section 6); the targets read
+        # the defaults' rows only (``summary.py``: keys ending in the sigma0^2)
+        runs += [('msd-acl', 1e3, {'acl_step': 1.0})]
+    for method, sigma0_sq, extra in runs:
+        values = {'method': method, 'sigma0_sq': sigma0_sq, 'max_iterations': 1000,
+                  **extra}
+        gaps = curve(values)
+        hits = np.flatnonzero(gaps <= goal)
+        key = f'{method} sigma0^2={sigma0_sq:g}' + ''.join(
+            f', {name}={value:g} (the thesis)' for name, value in extra.items())
+        if not hits.size:
+            out['methods'][key] = {'iterations': None, 'best_gap': float(gaps.min())}
+            continue
+        iterations = max(int(hits[0]), 1)
+        seconds = best_of(lambda: run_method(task, targets, method, sigma0_sq=sigma0_sq,
+                                             max_iterations=iterations,
+                                             tolerance=1e-300, **extra), 5)
+        out['methods'][key] = {'iterations': iterations, 'seconds': seconds,
+                               'ratio': maxent_seconds / seconds}
     return out
 
 

@@ -40,7 +40,7 @@ TRUE_GOALS = {25: np.array([10.0, -5.0, 3.0]), 50: np.array([20.0, 5.0, -4.0])}
 # eigenvalue floor and tolerance, every step's covariance matched (the default smooth clip
 # gives the same fixed points: tested below)
 THESIS = {'matching': 'full', 'exact_mean': False, 'clip': 'hard', 'clip_level': 1e-9,
-          'tolerance': 1e-8, 'support': 'all'}
+          'tolerance': 1e-8, 'support': 'all', 'acl_step': 1.0}
 DEFAULT_CLIP = {'clip': 'smooth', 'clip_level': 1e-3}
 
 
@@ -284,6 +284,38 @@ def test_msd_acl_reaches_expert_within_one_percent(task, expert, clip, first):
     # from iteration 2 on the state mismatch falls steadily
     mismatch = np.array(result.history['state_mismatch'])
     assert np.all(np.diff(mismatch[2:]) < 0)
+
+
+@pytest.mark.parametrize('matching', ['full', 'positions'])
+def test_msd_acl_step_is_the_proximal_weight(task, expert, matching):
+    """
+    ``acl_step = b`` with ``alpha`` is ``acl_step = 1`` with ``alpha / b`` (docs/math.md 6).
+
+    The reward ``alpha log pi_i + b F`` at temperature ``alpha`` is ``b`` times
+    ``alpha / b log pi_i + F`` at ``alpha / b``: the same policy at every iterate, the
+    reward scaled by ``b``.  So the step weighs the new state terms against the KL to the
+    previous policy, and its fixed points (``p = q``) do not depend on it (the limit the
+    iterates approach can: docs/math.md section 6).
+    """
+    common = {'method': 'msd-acl', 'sigma0_sq': 1e3, 'max_iterations': 12,
+              'tolerance': 1e-300, 'matching': matching, **DEFAULT_CLIP}
+    step = solve(task, expert.marginals, alpha=1.0, acl_step=3.0, **common)
+    weight = solve(task, expert.marginals, alpha=1.0 / 3.0, acl_step=1.0, **common)
+    for name in ('K', 'k', 'cov'):
+        a, b = getattr(step.policy, name), getattr(weight.policy, name)
+        np.testing.assert_allclose(a, b, rtol=1e-7, atol=1e-9 * np.abs(b).max())
+    # every entry but the constant, which is set to log q~ - log p~ at the model mean
+    # whatever the scale (final_terms) and moves no policy
+    scaled, reference = step.reward.M.copy(), 3.0 * weight.reward.M
+    scaled[:, -1, -1] = reference[:, -1, -1] = 0.0
+    np.testing.assert_allclose(scaled, reference, rtol=1e-7, atol=1e-9 * np.abs(scaled).max())
+    np.testing.assert_allclose(step.history['expected_true_reward'],
+                               weight.history['expected_true_reward'], rtol=1e-9)
+    # and the step matters: after 12 iterations the literal thesis step is further from
+    # the expert (measured: 1.03% against 1.96% full, 2.2% against 5.1% positions; the
+    # step of 3 at 12 iterations is about where the literal one is at 24)
+    literal = solve(task, expert.marginals, alpha=1.0, acl_step=1.0, **common)
+    assert abs(gaps(step, expert)[-1]) < 0.6 * abs(gaps(literal, expert)[-1])
 
 
 def test_rate_extrapolation_bounds_the_remaining_change():

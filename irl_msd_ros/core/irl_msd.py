@@ -517,6 +517,7 @@ class CoupledMsd(_MsdProblem):
                  config: SolverConfig, warm_start: WarmStart | None = None):
         super().__init__(dynamics, initial_mean, initial_cov, targets, config)
         self.acl = config.method == 'msd-acl'
+        self.acl_step = float(config.acl_step)
         if self.acl and warm_start is not None and warm_start.reference is not None:
             self._set_reference(reference_terms(warm_start.reference, self.alpha, self.n))
         else:
@@ -556,14 +557,15 @@ class CoupledMsd(_MsdProblem):
 
     def damped(self, current: Evaluation, beta: float) -> FloatArray:
         """
-        MSD-REG: ``theta + beta (F(theta) - theta)``.  MSD-ACL: ``beta F(theta)``.
+        MSD-REG: ``theta + beta (F(theta) - theta)``.  MSD-ACL: ``beta b F(theta)``.
 
         For MSD-ACL the reference policy moves to the current policy, so the step
         interpolates between keeping that policy (``beta = 0``: a reward that is
-        ``alpha log pi_i`` alone reproduces ``pi_i``) and the literal update (``beta = 1``).
+        ``alpha log pi_i`` alone reproduces ``pi_i``) and the update with its step
+        ``b = acl_step`` (``beta = 1``; ``b = 1`` is the thesis', docs/math.md section 6).
         """
         if self.acl:
-            return beta * current.proposal
+            return (beta * self.acl_step) * current.proposal
         return current.theta + beta * (current.proposal - current.theta)
 
     def residual(self, ev: Evaluation) -> float:

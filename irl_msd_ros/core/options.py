@@ -165,6 +165,11 @@ PARAMETERS = (
               'precision: the whitened eigenvalue of the smooth clip, or the floor of the '
               'hard clip as a fraction of the largest target precision of the step',
               low=0.0, low_open=True, high=0.25, methods=MSD_METHODS),
+    Parameter('acl_step', 0.25, 'Step of each msd-acl update: the weight of the new state '
+              'terms against the KL to the previous policy (1 = the thesis; a smaller step '
+              'follows the path to the answer more closely and needs more iterations; the '
+              "fixed rule's damping multiplies it; docs/math.md section 6)", low=0.0,
+              low_open=True, high=1e3, methods=('msd-acl',)),
     Parameter('damping', 0.05, 'Step of the fixed rule, first step of the adaptive rule',
               low=0.0, low_open=True, high=1.0, methods=MSD_METHODS),
     Parameter('min_step', 0.01, 'Adaptive rule: below this step take a damped fallback '
@@ -214,6 +219,7 @@ class SolverConfig:
     off_support_weight: float = BY_NAME['off_support_weight'].default
     clip: str = BY_NAME['clip'].default
     clip_level: float = BY_NAME['clip_level'].default
+    acl_step: float = BY_NAME['acl_step'].default
     damping: float = BY_NAME['damping'].default
     min_step: float = BY_NAME['min_step'].default
     anderson_depth: int = BY_NAME['anderson_depth'].default

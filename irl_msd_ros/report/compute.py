@@ -55,9 +55,10 @@ WINDOWS = ((20, 27), (45, 50))               # steps shown around the via points
 ACL_FIGURE_SIGMA = 10.0   # MSD-ACL's sigma0^2 in Figures 5.3 and 5.4, as in the thesis
 FULL_BUDGET = 1e-300      # a tolerance that never stops a run: fixed iteration budgets
 THESIS_SOLVER = {'matching': 'full', 'exact_mean': False, 'clip': 'hard', 'clip_level': 1e-9,
-                 'tolerance': 1e-8, 'sigma0_sq': 1e4, 'support': 'all'}
+                 'tolerance': 1e-8, 'sigma0_sq': 1e4, 'support': 'all', 'acl_step': 1.0}
 """Algorithm 1 as the thesis runs it: the coupled iteration on the full state with the
-eigenvalue floor (``docs/math.md`` sections 6-7); MSD-REG takes the adaptive step."""
+eigenvalue floor (``docs/math.md`` sections 6-7), MSD-ACL's literal step ``acl_step = 1``;
+MSD-REG takes the adaptive step."""
 
 
 def thesis_config(method: str = 'msd-reg', **values) -> SolverConfig:
