@@ -28,7 +28,8 @@ Prints, in one run, and writes ``--json``:
 3. the issue's case: 7 joints, T = 100, 30 demonstrations, positions only: a cold solve
    and warm-started online updates (iterations and time per update);
 4. on the default task: MaxCausalEnt-IRL's gap after ``--maxent-iterations`` and the
-   time MSD-REG / MSD-ACL need to reach it at sigma0^2 = 1e3 and 1e5, with the ratios;
+   time MSD-REG / MSD-ACL need to reach it at sigma0^2 = 1e3 and 1e5, with the ratios
+   (MSD-ACL also with the steps :data:`ACL_STEPS_SHOWN`);
 5. the kernels' compile cost in a fresh process (empty numba cache), their load time in
    a second process, and that second process's first solve against a warmed one.
 """
@@ -57,6 +58,9 @@ import numpy as np
 SIZES = ((50, 1), (50, 3), (50, 7), (200, 1), (200, 3), (200, 7), (500, 7), (1000, 1),
          (1000, 3), (1000, 7), (2000, 7))
 METHODS = ('msd-reg', 'msd-acl', 'maxcausalent')
+ACL_STEPS_SHOWN = (1.0, 3.0)
+"""MSD-ACL steps timed against MaxCausalEnt-IRL besides the default: the thesis' (1) and
+a larger one (3), which the suite rejects (README, defaults)."""
 CONVERGENCE_LIMITS = {'maxcausalent': 3000}
 """Iteration limit of the time-to-converged runs where the default (10,000) would take
 hours at T = 1000; the status says whether the run converged."""
@@ -273,17 +277,19 @@ def maxent_ratio(maxent_iterations: int) -> dict:
            'maxent_seconds': maxent_seconds, 'methods': {}}
     runs = [(method, sigma0_sq, {}) for method in ('msd-reg', 'msd-acl')
             for sigma0_sq in (1e3, 1e5)]
-    if SolverConfig().acl_step != 1.0:
-        # the thesis' step beside the default (docs/math.md section 6); the targets read
-        # the defaults' rows only (``summary.py``: keys ending in the sigma0^2)
-        runs += [('msd-acl', 1e3, {'acl_step': 1.0})]
+    # MSD-ACL's time to the gap is nearly inversely proportional to its step (docs/math.md
+    # section 6): the thesis' step and a larger one beside the default, which the suite
+    # chose; the targets read the defaults' rows only (``summary.py``: keys that end in
+    # the sigma0^2)
+    runs += [('msd-acl', 1e3, {'acl_step': step}) for step in ACL_STEPS_SHOWN
+             if step != SolverConfig().acl_step]
     for method, sigma0_sq, extra in runs:
         values = {'method': method, 'sigma0_sq': sigma0_sq, 'max_iterations': 1000,
                   **extra}
         gaps = curve(values)
         hits = np.flatnonzero(gaps <= goal)
         key = f'{method} sigma0^2={sigma0_sq:g}' + ''.join(
-            f', {name}={value:g} (the thesis)' for name, value in extra.items())
+            f', {name}={value:g}' for name, value in extra.items())
         if not hits.size:
             out['methods'][key] = {'iterations': None, 'best_gap': float(gaps.min())}
             continue

@@ -52,7 +52,11 @@ def _inputs(ms_50x3: float, ms_1000x7: float, acl_seconds: float, converged=True
                                                            'best_gap': 0.18},
                                  'msd-acl sigma0^2=1000': {
                                      'iterations': 5, 'seconds': acl_seconds,
-                                     'ratio': 10.0 / acl_seconds}}},
+                                     'ratio': 10.0 / acl_seconds},
+                                 # a non-default step is shown, not read by the target
+                                 'msd-acl sigma0^2=1000, acl_step=3': {
+                                     'iterations': 1, 'seconds': acl_seconds / 5,
+                                     'ratio': 50.0 / acl_seconds}}},
             'compile': {'first_process_warm_up_s': 8.0, 'first_process_first_solve_s': 0.02,
                         'second_process_warm_up_s': 0.5,
                         'second_process_first_solve_s': 0.011, 'warmed_solve_s': 0.01,
@@ -79,6 +83,7 @@ def test_targets_follow_the_measurements():
     assert goals['ms_per_iteration_1000x7']['factor_from_goal'] == pytest.approx(20 / 15)
     assert goals['maxent_ratio_1e3']['measured'] == pytest.approx(2000.0)
     assert goals['maxent_ratio_1e3']['met']
+    assert '| msd-acl sigma0^2=1000, acl_step=3 | 1 | 1.0 ms | 10000x |' in table
     # the slower of the two built-in variants decides
     assert goals['latency_builtin_median_ms']['measured'] == 25.0
     assert not goals['latency_builtin_median_ms']['met']
