@@ -17,7 +17,8 @@ Take some methods and matchings of an earlier suite run as a part (``evaluate --
 Writes the part's ``results.json``, ``README.md`` and figure into ``--out``, with the
 records unchanged (not re-scored) and labelled with the command and commit that computed
 them: the run's own where its file records them, else ``--command`` and ``--commit``
-(files written before ``irl-msd evaluate`` recorded them need both).  A part with every
+(files written before ``irl-msd evaluate`` recorded them need both); of a combination
+(``evaluate --combine``), the part's that computed them.  A part with every
 method and matching of the run keeps the run's wall time; a smaller one gets the sum of
 its solves' times (what one worker would take).  Seconds.
 
@@ -60,6 +61,28 @@ def take_part(data: dict, methods=None, matchings=None) -> tuple:
     return replace(spec, **chosen), records, seconds
 
 
+def origin_of(data: dict, methods, matchings) -> tuple:
+    """
+    Return ``(command, commit)`` that computed the chosen records, or ``(None, None)``.
+
+    A combination (``evaluate --combine``) was computed by its parts, not by its own
+    command: the chosen methods and matchings must then lie in one part, whose command and
+    commit are theirs.
+
+    :raises ValueError: when they come from more than one part of a combination.
+    """
+    parts = data.get('parts')
+    if not parts:
+        return data.get('command'), data.get('commit')
+    holding = [part for part in parts
+               if any(m in part['methods'] and g in part['matchings']
+                      for m in methods for g in matchings)]
+    if len(holding) != 1:
+        raise ValueError(f'the chosen records come from {len(holding)} parts of the '
+                         'combination: take one part at a time')
+    return holding[0].get('command'), holding[0].get('commit')
+
+
 def main(argv=None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[1])
     parser.add_argument('results', help="an earlier run's results.json (or its directory)")
@@ -74,11 +97,12 @@ def main(argv=None) -> int:
     try:
         data = report.load_results(args.results)
         spec, records, seconds = take_part(data, args.methods, args.matchings)
+        command, commit = origin_of(data, spec.methods, spec.matchings)
     except ValueError as error:
         print(f'suite_part: {error}', file=sys.stderr)
         return 2
-    commit = data.get('commit') or args.commit
-    command = data.get('command') or args.command
+    commit = commit or args.commit
+    command = command or args.command
     if not commit or not command:
         print('suite_part: the file does not say which command and commit computed it: '
               'give --command and --commit', file=sys.stderr)

@@ -86,3 +86,23 @@ def test_refuses_what_the_run_lacks_and_an_unknown_origin(earlier_run, tmp_path,
     assert suite_part.main([str(path), '--out', str(tmp_path / 'x')]) == 2
     assert 'give --command and --commit' in capsys.readouterr().err
     assert not (tmp_path / 'x').exists()
+
+
+def test_a_part_of_a_combination_is_labelled_with_the_part_that_computed_it(
+        earlier_run, tmp_path, capsys):
+    path, records = earlier_run
+    for matching, commit in (('task', 'aaa1111'), ('positions', 'bbb2222')):
+        assert suite_part.main([str(path), '--matchings', matching, '--commit', commit,
+                                '--command', f'{COMMAND} ({matching})',
+                                '--out', str(tmp_path / matching)]) == 0
+    combine(tmp_path / 'both', [tmp_path / 'task', tmp_path / 'positions'])
+    assert suite_part.main([str(tmp_path / 'both'), '--matchings', 'positions',
+                            '--out', str(tmp_path / 'again')]) == 0
+    again = json.loads((tmp_path / 'again' / 'results.json').read_text())
+    assert (again['commit'], again['command']) == ('bbb2222', f'{COMMAND} (positions)')
+    chosen = [r for r in records if r['matching'] == 'positions']
+    assert again['records'] == json.loads(json.dumps(chosen))
+    # records of both parts have no one command and commit: refused, nothing written
+    assert suite_part.main([str(tmp_path / 'both'), '--out', str(tmp_path / 'x')]) == 2
+    assert 'come from 2 parts of the combination' in capsys.readouterr().err
+    assert not (tmp_path / 'x').exists()
