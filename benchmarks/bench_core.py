@@ -282,7 +282,7 @@ def maxent_ratio(maxent_iterations: int) -> dict:
     # chose; the targets read the defaults' rows only (``summary.py``: keys that end in
     # the sigma0^2)
     runs += [('msd-acl', 1e3, {'acl_step': step}) for step in ACL_STEPS_SHOWN
-             if step != SolverConfig().acl_step]
+             if step != SolverConfig().acl_step_in_effect]
     for method, sigma0_sq, extra in runs:
         values = {'method': method, 'sigma0_sq': sigma0_sq, 'max_iterations': 1000,
                   **extra}

@@ -70,11 +70,12 @@
     # eigenvalue of the smooth clip, or the floor of the hard clip as a fraction of the
     # largest target precision of the step [msd-reg, msd-acl] (default 0.001)
     clip_level: 0.001
-    # Step of each msd-acl update: the weight of the new state terms against the KL to the
-    # previous policy (1 = the thesis; a smaller step follows the path to the answer more
-    # closely and needs more iterations; the fixed rule's damping multiplies it;
-    # docs/math.md section 6) [msd-acl] (default 0.25)
-    acl_step: 0.25
+    # Step of each msd-acl update: the weight of the new state terms against the KL to
+    # the previous policy (1 = the thesis; a smaller step follows the path to the answer
+    # more closely and needs more iterations; the fixed rule's damping multiplies it;
+    # docs/math.md section 6); 0 = the matching's default (0.25 for task, 0.25 for
+    # positions, 1 for full) [msd-acl] (default 0.0)
+    acl_step: 0.0
     # Step of the fixed rule, first step of the adaptive rule [msd-reg, msd-acl] (default
     # 0.05)
     damping: 0.05

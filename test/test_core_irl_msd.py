@@ -316,6 +316,17 @@ def test_msd_acl_step_is_the_proximal_weight(task, expert, matching):
     # step of 3 at 12 iterations is about where the literal one is at 24)
     literal = solve(task, expert.marginals, alpha=1.0, acl_step=1.0, **common)
     assert abs(gaps(step, expert)[-1]) < 0.6 * abs(gaps(literal, expert)[-1])
+    # the default (acl_step 0) is the matching's step: 1 with full matching, 0.25 else
+    default = solve(task, expert.marginals, alpha=1.0, acl_step=0.0, **common)
+    if matching == 'full':
+        assert default.history['expected_true_reward'] == \
+            literal.history['expected_true_reward']
+    else:
+        quarter = solve(task, expert.marginals, alpha=1.0, acl_step=0.25, **common)
+        assert default.history['expected_true_reward'] == \
+            quarter.history['expected_true_reward']
+        assert default.history['expected_true_reward'] != \
+            literal.history['expected_true_reward']
 
 
 def test_rate_extrapolation_bounds_the_remaining_change():

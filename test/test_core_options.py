@@ -16,7 +16,8 @@
 from dataclasses import replace
 
 from irl_msd_ros.core.options import (
-    BY_NAME, DEFAULT_MAX_ITERATIONS, METHODS, PARAMETERS, SolverConfig, STEP_RULES)
+    BY_NAME, DEFAULT_ACL_STEP, DEFAULT_MAX_ITERATIONS, MATCHINGS, METHODS, PARAMETERS,
+    SolverConfig, STEP_RULES)
 from irl_msd_ros.core.steps import RULES
 import pytest
 
@@ -41,7 +42,7 @@ def test_step_rules_are_the_registry():
     ('anderson_depth', 2.5), ('anderson_mixing', 0.0), ('max_iterations', -1),
     ('tolerance', 0.0), ('clip', 'soft'), ('clip_level', 0.5), ('covariance', 'ledoit'),
     ('goal_threshold', 2.0), ('exact_mean', 1), ('step', 'newton'), ('basis', -3),
-    ('learning_rate', True)])
+    ('learning_rate', True), ('acl_step', -0.5), ('acl_step', 1e4)])
 def test_invalid_values_name_the_parameter(name, value):
     with pytest.raises(ValueError, match=name):
         SolverConfig.from_mapping({name: value})
@@ -86,3 +87,15 @@ def test_every_parameter_describes_itself():
         if parameter.low is not None:
             assert parameter.range_text() in ('> 0', '>= 0') or \
                 parameter.range_text().startswith('in ')
+
+
+def test_acl_step_in_effect_is_the_matchings_default_unless_set():
+    assert set(DEFAULT_ACL_STEP) == set(MATCHINGS)
+    for matching in MATCHINGS:
+        config = SolverConfig.from_mapping({'method': 'msd-acl', 'matching': matching})
+        assert config.acl_step == 0.0
+        assert config.acl_step_in_effect == DEFAULT_ACL_STEP[matching]
+        chosen = SolverConfig.from_mapping({'acl_step': 3.0}, base=config)
+        assert chosen.acl_step_in_effect == 3.0
+    # the suite's choice (README, "Defaults chosen on the suite"); the thesis' 1 for full
+    assert (DEFAULT_ACL_STEP['task'], DEFAULT_ACL_STEP['full']) == (0.25, 1.0)

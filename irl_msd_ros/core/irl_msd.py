@@ -517,7 +517,7 @@ class CoupledMsd(_MsdProblem):
                  config: SolverConfig, warm_start: WarmStart | None = None):
         super().__init__(dynamics, initial_mean, initial_cov, targets, config)
         self.acl = config.method == 'msd-acl'
-        self.acl_step = float(config.acl_step)
+        self.acl_step = float(config.acl_step_in_effect)
         if self.acl and warm_start is not None and warm_start.reference is not None:
             self._set_reference(reference_terms(warm_start.reference, self.alpha, self.n))
         else:

@@ -41,6 +41,11 @@ DEFAULT_STEP = {'msd-reg': 'anderson', 'msd-acl': 'literal'}
 STEPS_OF_METHOD = {'msd-reg': STEP_RULES, 'msd-acl': ('literal', 'fixed')}
 DEFAULT_MAX_ITERATIONS = {'msd-reg': 1000, 'msd-acl': 1000, 'maxcausalent': 10000}
 """The iteration limit used when ``max_iterations`` is 0."""
+DEFAULT_ACL_STEP = {'task': 0.25, 'positions': 0.25, 'full': 1.0}
+"""MSD-ACL's step per matching, used when ``acl_step`` is 0.  Chosen on the evaluation
+suite (README, "Defaults chosen on the suite"): 0.25 makes no task- or positions-matching
+cell worse than the thesis' 1 and most better; with full matching it makes most cells
+worse within the suite's 300 iterations, so there the thesis' step stays."""
 CLIP_MODES = ('smooth', 'hard')
 MATCHINGS = ('task', 'positions', 'full')
 """What the demonstrated distributions are matched on (:func:`irl_msd.matching_matrix`)."""
@@ -165,11 +170,13 @@ PARAMETERS = (
               'precision: the whitened eigenvalue of the smooth clip, or the floor of the '
               'hard clip as a fraction of the largest target precision of the step',
               low=0.0, low_open=True, high=0.25, methods=MSD_METHODS),
-    Parameter('acl_step', 0.25, 'Step of each msd-acl update: the weight of the new state '
+    Parameter('acl_step', 0.0, 'Step of each msd-acl update: the weight of the new state '
               'terms against the KL to the previous policy (1 = the thesis; a smaller step '
               'follows the path to the answer more closely and needs more iterations; the '
-              "fixed rule's damping multiplies it; docs/math.md section 6)", low=0.0,
-              low_open=True, high=1e3, methods=('msd-acl',)),
+              "fixed rule's damping multiplies it; docs/math.md section 6); 0 = the "
+              "matching's default (" + ', '.join(
+                  f'{step:g} for {matching}' for matching, step in DEFAULT_ACL_STEP.items())
+              + ')', low=0.0, high=1e3, methods=('msd-acl',)),
     Parameter('damping', 0.05, 'Step of the fixed rule, first step of the adaptive rule',
               low=0.0, low_open=True, high=1.0, methods=MSD_METHODS),
     Parameter('min_step', 0.01, 'Adaptive rule: below this step take a damped fallback '
@@ -270,6 +277,11 @@ class SolverConfig:
     def iteration_limit(self) -> int:
         """Return the iteration limit in effect (``max_iterations`` or the method's default)."""
         return self.max_iterations or DEFAULT_MAX_ITERATIONS[self.method]
+
+    @property
+    def acl_step_in_effect(self) -> float:
+        """Return MSD-ACL's step in effect (``acl_step`` or the matching's default)."""
+        return self.acl_step or DEFAULT_ACL_STEP[self.matching]
 
     @property
     def uses_exact_mean(self) -> bool:
