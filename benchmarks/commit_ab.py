@@ -20,9 +20,10 @@ This script times the same cases under each tree in turn, one fresh process per 
 round (``PYTHONPATH`` set to the tree), ``--rounds`` times, and prints the best of each
 and their ratio (this tree over the other).  The cases:
 
-- ``acl``: MSD-ACL on the built-in task at ``sigma0^2 = 1e3`` with known statistics, 2,
-  22 (what ``make bench`` times against MaxCausalEnt-IRL) and 222 iterations without a
-  stop; ``per iteration`` is the slope between 22 and 222.
+- ``acl``: MSD-ACL on the built-in task at ``sigma0^2 = 1e3`` with known statistics and
+  the thesis' step (``acl_step = 1``, where the tree has the option), 2, 22 (what
+  ``make bench`` times against MaxCausalEnt-IRL at that step) and 222 iterations without
+  a stop; ``per iteration`` is the slope between 22 and 222.
 - ``update``: the inference node's path for one update, offline: the statistics of the
   buffered demonstrations, the warm-started solve, the reward message, the goals and
   their messages, per new demonstration of 40 on the built-in task (the median over the
@@ -50,14 +51,16 @@ def acl_case(repeat: int) -> dict:
     """Best of ``repeat`` ms for 2, 22 and 222 MSD-ACL iterations, and their slope."""
     from irl_msd_ros.core.expert import make_expert
     from irl_msd_ros.core.inference import solve
-    from irl_msd_ros.core.options import SolverConfig
+    from irl_msd_ros.core.options import BY_NAME, SolverConfig
     from irl_msd_ros.core.task import DEFAULT_TASK
     targets = make_expert(DEFAULT_TASK).marginals
+    # the same work in every tree: the thesis' step, which trees before acl_step take
+    step = {'acl_step': 1.0} if 'acl_step' in BY_NAME else {}
     out = {}
     for iterations in (2, 22, 222):
         config = SolverConfig.from_mapping({'method': 'msd-acl', 'sigma0_sq': 1e3,
                                             'max_iterations': iterations,
-                                            'tolerance': 1e-300})
+                                            'tolerance': 1e-300, **step})
         solve(DEFAULT_TASK, targets, config)
         seconds = []
         for _ in range(repeat):
