@@ -45,7 +45,7 @@ DEFAULT_ACL_STEP = {'task': 0.25, 'positions': 0.25, 'full': 1.0}
 """MSD-ACL's step per matching, used when ``acl_step`` is 0.  Chosen on the evaluation
 suite (README, "Defaults chosen on the suite"): 0.25 makes no task- or positions-matching
 cell worse than the thesis' 1 and most better; with full matching it makes most cells
-worse within the suite's 300 iterations, so there the thesis' step stays."""
+worse, with the suite's 300 iterations as with 1200, so there the thesis' step stays."""
 CLIP_MODES = ('smooth', 'hard')
 MATCHINGS = ('task', 'positions', 'full')
 """What the demonstrated distributions are matched on (:func:`irl_msd.matching_matrix`)."""
