@@ -275,3 +275,21 @@ def test_a_cell_whose_sparsities_are_all_rounding_has_none(records):
     assert summarize_records(mixed)['sparsity_mean'] == pytest.approx(0.5)
     row = dict(summarize_records(cell), count=20, method='msd-acl', matching='full')
     assert '| - |' in report.summary_table([row])
+
+
+def test_an_iteration_limit_set_for_every_solve_replaces_the_suites_budgets(tmp_path):
+    spec = replace(QUICK_SPEC, overrides=(('max_iterations', 7),))
+    for method in ('msd-reg', 'msd-acl', 'maxcausalent'):
+        assert spec.config(method, 'task').max_iterations == 7
+    plain = QUICK_SPEC
+    assert plain.config('msd-acl', 'task').max_iterations == plain.acl_iterations
+    assert plain.config('maxcausalent', 'full').max_iterations == plain.maxent_iterations
+    # the report says which limit the solves had
+    builtin = replace(spec, tasks=spec.tasks[:1], counts=(), extra_cells=(),
+                      methods=('msd-acl',), matchings=('task',), few=False)
+    records = run(builtin, jobs=1)
+    assert records and all(r['iterations'] == 7 for r in records)
+    write_report(tmp_path, builtin, records, 1.0, 'irl-msd evaluate --set max_iterations=7')
+    text = (tmp_path / 'README.md').read_text()
+    assert 'the method and the matching, max_iterations = 7.' in text
+    assert 'MSD-ACL 300' not in text

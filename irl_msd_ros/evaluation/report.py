@@ -300,9 +300,11 @@ def write_report(out, spec: SuiteSpec, records: list[dict], elapsed: float, comm
         origin = (f'Written by `{command}` in {elapsed / 60:.1f} min ({len(records)} solves, '
                   f'{spec.seeds} seeds per cell, Python {platform.python_version()}, commit '
                   f'{data["commit"] or "unknown"}).')
+    budgets = '' if 'max_iterations' in dict(spec.overrides) else (
+        f'; MaxCausalEnt-IRL runs {spec.maxent_iterations} iterations and MSD-ACL '
+        f'{spec.acl_iterations}')
     text = [f'# Evaluation suite\n\n{origin}  Every solve uses the default options except '
-            f'the method and the matching{overridden}; MaxCausalEnt-IRL runs '
-            f'{spec.maxent_iterations} iterations and MSD-ACL {spec.acl_iterations}.  '
+            f'the method and the matching{overridden}{budgets}.  '
             f'Methods: {", ".join(spec.methods)}; matchings: {", ".join(spec.matchings)}.  '
             'N = known: the exact expert statistics.\n',
             '## Targets\n', targets_table(targets), '',

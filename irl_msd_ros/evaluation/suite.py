@@ -85,12 +85,18 @@ class SuiteSpec:
         return jobs
 
     def config(self, method: str, matching: str) -> SolverConfig:
-        """Return the configuration of a cell: defaults, the method, the matching."""
+        """
+        Return the configuration of a cell: defaults, the method, the matching.
+
+        MaxCausalEnt-IRL and MSD-ACL get the suite's budgets unless the overrides set
+        ``max_iterations`` themselves (an experiment with another budget).
+        """
         values = dict(self.overrides, method=method, matching=matching)
-        if method == 'maxcausalent':
-            values['max_iterations'] = self.maxent_iterations
-        elif method == 'msd-acl':
-            values['max_iterations'] = self.acl_iterations
+        if 'max_iterations' not in values:
+            if method == 'maxcausalent':
+                values['max_iterations'] = self.maxent_iterations
+            elif method == 'msd-acl':
+                values['max_iterations'] = self.acl_iterations
         return SolverConfig.from_mapping(values)
 
 
