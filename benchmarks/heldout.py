@@ -25,6 +25,11 @@ beside a running suite.
 
     python benchmarks/heldout.py
     python benchmarks/heldout.py --first 200 --stop 230 --seeds 3
+    python benchmarks/heldout.py --method msd-acl --set acl_step=1 --out /tmp/acl1.json
+
+``--method msd-acl`` checks MSD-ACL's defaults the same way (300 iterations, as in the
+suite); ``--set NAME=VALUE`` runs another option against them (compare two files with
+``benchmarks/suite_cells.py``).
 """
 
 import argparse
@@ -32,6 +37,7 @@ import json
 from pathlib import Path
 import time
 
+from irl_msd_ros.cli import parse_overrides, UserError
 from irl_msd_ros.evaluation.report import summary_table, targets_table, task_table
 from irl_msd_ros.evaluation.suite import aggregate, check_targets, run, SuiteSpec
 from irl_msd_ros.evaluation.tasks import GENERATED_SEEDS, generated_task
@@ -46,15 +52,22 @@ def main(argv=None) -> int:
     parser.add_argument('--seeds', type=int, default=5,
                         help='demonstration sets per cell (default %(default)s)')
     parser.add_argument('--jobs', type=int, default=0, help='workers (default: per core)')
+    parser.add_argument('--method', choices=('msd-reg', 'msd-acl'), default='msd-reg')
+    parser.add_argument('--set', action='append', default=[], metavar='NAME=VALUE',
+                        help='a solver option for every solve (repeatable)')
     parser.add_argument('--out', type=Path, default=OUT)
     args = parser.parse_args(argv)
+    try:
+        overrides = parse_overrides(args.set)
+    except UserError as error:
+        parser.error(str(error))
     seeds = range(args.first, args.stop)
     if not seeds or any(seed in GENERATED_SEEDS for seed in seeds):
         parser.error(f'seeds {args.first}..{args.stop - 1}: empty, or overlapping the '
                      f"suite's {list(GENERATED_SEEDS)}")
     spec = SuiteSpec(tasks=tuple(generated_task(seed) for seed in seeds), counts=(20, 50),
-                     extra_cells=(), methods=('msd-reg',), matchings=('task', 'positions'),
-                     seeds=args.seeds)
+                     extra_cells=(), methods=(args.method,), matchings=('task', 'positions'),
+                     seeds=args.seeds, overrides=tuple(sorted(overrides.items())))
     started = time.monotonic()
     records = run(spec, jobs=args.jobs or None, log=print)
     took = time.monotonic() - started
@@ -68,10 +81,11 @@ def main(argv=None) -> int:
     print(targets_table(targets) + '\n')
     print(summary_table(summary['by_count']) + '\n')
     for matching in spec.matchings:
-        print(f'msd-reg, {matching} matching, 20 demonstrations:\n')
-        print(task_table(summary['cells'], descriptions, 'msd-reg', matching, 20) + '\n')
+        print(f'{args.method}, {matching} matching, 20 demonstrations:\n')
+        print(task_table(summary['cells'], descriptions, args.method, matching, 20) + '\n')
     args.out.write_text(json.dumps({
         'seeds': [args.first, args.stop], 'sets_per_cell': args.seeds, 'minutes': took / 60,
+        'method': args.method, 'overrides': overrides,
         'targets': targets, 'by_count': summary['by_count'], 'cells': summary['cells'],
         'descriptions': descriptions}, indent=1, default=float) + '\n')
     print(f'written: {args.out}')

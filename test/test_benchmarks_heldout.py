@@ -42,3 +42,18 @@ def test_one_small_task_is_scored_in_the_suites_format(tmp_path, capsys):
     names = [row['target'] for row in data['targets']]
     assert names and not any(name.startswith(('arm7', 'maxcausalent')) for name in names)
     assert '| gen-104 |' in capsys.readouterr().out
+
+
+def test_msd_acl_and_an_option_against_the_defaults(tmp_path):
+    out = tmp_path / 'acl.json'
+    assert heldout.main(['--first', '104', '--stop', '105', '--seeds', '1', '--jobs', '1',
+                         '--method', 'msd-acl', '--set', 'acl_step=1', '--out',
+                         str(out)]) == 0
+    data = json.loads(out.read_text())
+    assert data['method'] == 'msd-acl' and data['overrides'] == {'acl_step': 1.0}
+    assert data['by_count'] and all(row['method'] == 'msd-acl' for row in data['by_count'])
+    # the suite's budget for MSD-ACL, as in `irl-msd evaluate`
+    assert all(row['iterations_max'] <= 300 for row in data['by_count'])
+    with pytest.raises(SystemExit) as refused:
+        heldout.main(['--set', 'acl_step=-1', '--out', str(tmp_path / 'x.json')])
+    assert refused.value.code == 2 and not (tmp_path / 'x.json').exists()
