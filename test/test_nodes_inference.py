@@ -151,3 +151,13 @@ def test_an_update_records_where_its_latency_went(node):
         # the statistics are computed between taking the update up and solving
         assert update.solved_at - update.solve_seconds >= update.started_at
     assert latest.solved_at == node.updates[-1].solved_at
+
+
+@pytest.mark.parametrize('matching,step', [('full', '1'), ('task', '0.25')])
+def test_the_ready_log_names_msd_acls_step_in_effect(context, capfd, matching, step):
+    from rclpy.parameter import Parameter
+    made = inference.InferenceNode(context=context, parameter_overrides=[
+        Parameter('method', value='msd-acl'), Parameter('matching', value=matching)])
+    made.destroy_node()
+    assert f'method msd-acl ({matching} matching, step literal of {step})' in \
+        capfd.readouterr().err

@@ -190,10 +190,13 @@ class InferenceNode(Node):
         self._solver = threading.Thread(target=self._solver_loop, daemon=True,
                                         name=f'{self.get_name()}-solver')
         self._solver.start()
+        step = self.config.step_rule
+        if self.config.method == 'msd-acl':
+            step += f' of {self.config.acl_step_in_effect:g}'
         self.get_logger().info(
             f'inference ready: T={self.task.horizon}, {self.task.joints} joints, method '
-            f'{self.config.method} ({self.config.matching} matching, step '
-            f'{self.config.step_rule}), min_demos={own["min_demos"]}, demonstrations '
+            f'{self.config.method} ({self.config.matching} matching, step {step}), '
+            f'min_demos={own["min_demos"]}, demonstrations '
             f'{own["demonstrations_durability"]}')
 
     # --- public state (tests, benchmarks, the demo) -------------------------------------
