@@ -19,7 +19,7 @@ path in as many iterations (docs/math.md section 6), so a cell that is worse at 
 step may only need more iterations.  This runs the given ``STEP:ITERATIONS`` pairs on the
 same seeded demonstrations of the chosen tasks and count and prints the gap per solve:
 when the small step with proportionally more iterations is still worse, the loss is its
-path, not its budget.  About 4 minutes on 2 cores for the defaults.
+path, not its budget.  3 minutes on 2 cores for the defaults (2026-12-22).
 
     python benchmarks/acl_step_budget.py
     python benchmarks/acl_step_budget.py --tasks builtin --count 10 --runs 1:300 0.5:600
