@@ -38,6 +38,7 @@ code of today still gives that run's numbers.
 """
 
 import argparse
+from collections import Counter
 from concurrent.futures import ProcessPoolExecutor
 import json
 import math
@@ -63,6 +64,12 @@ def differences(stored: dict, fresh: dict) -> list[str]:
     keys = (set(stored) | set(fresh)) - IGNORED
     return [f'{key}: {stored.get(key)!r} -> {fresh.get(key)!r}' for key in sorted(keys)
             if not _same(stored.get(key), fresh.get(key))]
+
+
+def kinds(differing: list) -> Counter:
+    """Count differing records by ``(method, matching, the names of the fields)``."""
+    return Counter((key[3], key[4], tuple(item.split(':')[0] for item in found))
+                   for key, found in differing)
 
 
 def _normalised(record: dict) -> dict:
@@ -120,6 +127,9 @@ def main(argv=None) -> int:
             differing.append((record_key(record), found))
     differing += [(key, ['only in the earlier run']) for key in stored]
     print(f'{described}, against {against}: {len(differing)} records differ')
+    # every differing record is counted here, whatever the listing below leaves out
+    for (method, matching, fields), count in sorted(kinds(differing).items()):
+        print(f'  {count} {method}, {matching}: {", ".join(fields)}')
     for key, found in differing[:20]:
         print(f'  {key}: ' + '; '.join(found[:4]))
     return 1 if differing else 0

@@ -67,6 +67,8 @@ def test_write_then_against_passes_unchanged_and_fails_on_a_planted_change(
     out = capsys.readouterr().out
     planted = sum(record['seed'] == 3 for record in written['records'])
     assert planted > 0 and f'{planted} records differ' in out and 'gap: ' in out
+    # the summary counts every differing record by method, matching and fields
+    assert f'\n  {planted} msd-reg, task: gap\n' in out
 
 
 def test_against_a_run_of_other_jobs_is_refused(fake_suite, tmp_path):
