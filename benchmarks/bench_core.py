@@ -60,7 +60,8 @@ SIZES = ((50, 1), (50, 3), (50, 7), (200, 1), (200, 3), (200, 7), (500, 7), (100
 METHODS = ('msd-reg', 'msd-acl', 'maxcausalent')
 ACL_STEPS_SHOWN = (1.0, 3.0)
 """MSD-ACL steps timed against MaxCausalEnt-IRL besides the default: the thesis' (1) and
-a larger one (3), which the suite rejects (README, defaults)."""
+a larger one (3; on the suite's screen steps 2 and 4 made most tasks worse: README,
+defaults)."""
 CONVERGENCE_LIMITS = {'maxcausalent': 3000}
 """Iteration limit of the time-to-converged runs where the default (10,000) would take
 hours at T = 1000; the status says whether the run converged."""

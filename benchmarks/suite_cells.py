@@ -76,7 +76,7 @@ def compare(before: dict, after: dict, margin: float) -> list[dict]:
 
 
 def summary(rows: list[dict]) -> str:
-    """Markdown: verdicts per (count, matching), then the worse cells."""
+    """Markdown: verdicts per (count, matching), mean gaps per matching, the worse cells."""
     counts = defaultdict(lambda: {'better': 0, 'same': 0, 'worse': 0})
     for row in rows:
         counts[(row['key'][1], row['key'][3])][row['verdict']] += 1
@@ -86,6 +86,15 @@ def summary(rows: list[dict]) -> str:
                      f'{verdicts["same"]} | {verdicts["worse"]} |')
     total = {v: sum(c[v] for c in counts.values()) for v in ('better', 'same', 'worse')}
     lines.append(f'| all | | {total["better"]} | {total["same"]} | {total["worse"]} |')
+    # the size of the change beside its count: each cell weighs the same
+    means = defaultdict(list)
+    for row in rows:
+        means[(row['key'][2], row['key'][3])].append(row['mean'])
+    lines += ['', "| method | matching | cells | mean of the cells' mean gaps |",
+              '|---|---|---|---|']
+    for (method, matching), pairs in sorted(means.items()):
+        old, new = np.mean(pairs, axis=0)
+        lines.append(f'| {method} | {matching} | {len(pairs)} | {old:.1%} -> {new:.1%} |')
     worse = [row for row in rows if row['verdict'] == 'worse']
     if worse:
         lines += ['', '| task | N | method | matching | gap mean | gap worst |',

@@ -43,6 +43,8 @@ def test_a_cell_is_worse_when_its_mean_or_its_worst_seed_rises():
     text = suite_cells.summary(list(rows.values()))
     assert '| 20 | task | 1 | 1 | 1 |' in text
     assert '| b | 20 | msd-reg | task | 15.0% -> 15.0% | 20.0% -> 30.0% |' in text
+    # cells a-d: (15 + 15 + 15 + 50) / 4 before, (15 + 15 + 12 + 50.15) / 4 after
+    assert '| msd-reg | task | 4 | 23.8% -> 23.0% |' in text
 
 
 def test_command_line_filters_the_method(tmp_path, capsys):
