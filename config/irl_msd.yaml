@@ -56,7 +56,9 @@
     # (docs/math.md section 5) [msd-reg] (default 'critical')
     support: 'critical'
     # With support critical: the steps either side of each critical step whose covariance is
-    # matched too (a funnel found one step off its via point) [msd-reg] (default 1)
+    # matched too (a funnel found from samples can sit a step off its via point); beside a
+    # funnel, a margin step whose spread lies more than 2 sampling standard deviations above
+    # the funnel's gets the shoulder's weight [msd-reg] (default 1)
     support_margin: 1
     # With support critical: the weight of the covariance match at the other steps, relative
     # to 1 on the support (small, not zero: a via point whose funnel is missed still gets

@@ -24,7 +24,8 @@ restricted answer is close to the expert.
 from irl_msd_ros.core import extraction
 from irl_msd_ros.core.expert import make_expert, sample_demonstrations
 from irl_msd_ros.core.extraction import (
-    covariance_support, funnel_steps, spread_profile, SUPPORT_SHOULDER, SUPPORT_Z)
+    covariance_support, funnel_steps, kink_steps, spread_profile, spread_sampling_sd,
+    SUPPORT_MARGIN_Z, SUPPORT_SHOULDER, SUPPORT_Z)
 from irl_msd_ros.core.inference import solve, summarize, targets_from_states
 from irl_msd_ros.core.irl_msd import make_problem
 from irl_msd_ros.core.options import SolverConfig
@@ -44,7 +45,8 @@ def gap(task, expert, result) -> float:
 def test_support_is_the_funnel_steps_and_their_neighbours(task, expert):
     cov = expert.marginals.cov
     assert funnel_steps(spread_profile(cov, task.projection), z=SUPPORT_Z) == (25, 50)
-    weights = covariance_support(cov, task.projection, 1, 1e-3)
+    # without the depth test every margin step is matched
+    weights = covariance_support(cov, task.projection, 1, 1e-3, margin_z=np.inf)
     on = np.flatnonzero(weights == 1.0) + 1
     assert tuple(on) == (1, 2, 24, 25, 26, 49, 50)
     # the shoulder: the two steps beyond the margin on either side (50 is the last step)
@@ -56,6 +58,70 @@ def test_support_is_the_funnel_steps_and_their_neighbours(task, expert):
     assert tuple(np.flatnonzero(weights[2:] == 1.0) + 3) == (25, 50)
 
 
+def test_the_margin_is_dropped_beside_a_deep_funnel(task, expert):
+    # exact statistics have no sampling noise: the spread either side of 25 and 50 lies
+    # above the funnel's, so no noise moved the funnel there; the margin steps keep the
+    # shoulder's weight and the rest is unchanged
+    cov = expert.marginals.cov
+    assert expert.marginals.samples is None
+    weights = covariance_support(cov, task.projection, 1, 1e-3)
+    assert tuple(np.flatnonzero(weights == 1.0) + 1) == (1, 2, 25, 50)
+    assert tuple(np.flatnonzero(weights == SUPPORT_SHOULDER[0]) + 1) == \
+        (22, 23, 24, 26, 27, 28, 47, 48, 49)
+    assert np.sum(weights == 1e-3) == 50 - 13
+    # from samples each margin step is judged by its own rise over the funnel, in
+    # sampling standard deviations: with the threshold just above the steeper side both
+    # are kept, just below it the steeper side alone is dropped
+    profile = spread_profile(cov, task.projection)
+    rise = {t: profile[t - 1] - profile[24] for t in (24, 26)}
+    steep, gentle = sorted(rise, key=rise.get, reverse=True)
+    samples = 20
+    depth = rise[steep] / spread_sampling_sd(samples)
+    assert rise[gentle] < 0.99 * rise[steep]
+    kept = covariance_support(cov, task.projection, 1, 1e-3, samples=samples,
+                              margin_z=depth * 1.001)
+    dropped = covariance_support(cov, task.projection, 1, 1e-3, samples=samples,
+                                 margin_z=depth * 0.999)
+    assert kept[steep - 1] == kept[gentle - 1] == 1.0
+    assert dropped[steep - 1] == SUPPORT_SHOULDER[0] and dropped[gentle - 1] == 1.0
+    # one demonstration: no evidence about the spread at all, every margin is kept
+    single = covariance_support(cov, task.projection, 1, 1e-3, samples=1)
+    assert tuple(np.flatnonzero(single == 1.0) + 1) == (1, 2, 24, 25, 26, 49, 50)
+
+
+def test_spread_sampling_sd_is_the_log_variance_noise():
+    # the log of a sample variance of N draws: variance 2 / (N - 1), checked by drawing
+    rng = np.random.default_rng(0)
+    for samples in (5, 20, 50):
+        draws = rng.standard_normal((40000, samples))
+        spread = np.log(draws.var(axis=1, ddof=1)).std()
+        assert spread == pytest.approx(spread_sampling_sd(samples), rel=0.15)
+    assert spread_sampling_sd(None) == 0.0 and spread_sampling_sd(1) == np.inf
+
+
+def test_a_shallow_funnel_and_a_bend_keep_their_margin():
+    # one joint, 20 demonstrations, a funnel at step 10 whose right neighbour lies one
+    # sampling standard deviation above it and whose left one lies far above: the margin
+    # at 11 is kept, the one at 9 dropped
+    T, samples = 30, 20
+    log_variance = np.linspace(0.0, 1.0, T) + 0.01 * np.sin(np.arange(T))
+    log_variance[9] = -1.0
+    log_variance[10] = -1.0 + spread_sampling_sd(samples)
+    assert log_variance[8] + 1.0 > SUPPORT_MARGIN_Z * spread_sampling_sd(samples)
+    cov = np.exp(log_variance)[:, None, None]
+    assert funnel_steps(spread_profile(cov, np.eye(1)), z=SUPPORT_Z) == (10,)
+    weights = covariance_support(cov, np.eye(1), 1, 1e-3, samples=samples)
+    assert weights[10] == 1.0 and weights[8] == SUPPORT_SHOULDER[0]
+    # a bend (no spread evidence about its place) keeps the margin on both sides
+    mean = np.zeros((T, 1))
+    mean[:, 0] = np.where(np.arange(1, T + 1) <= 20, 0.0, np.arange(1, T + 1) - 20.0)
+    bend = set(kink_steps(mean, np.eye(1)))
+    assert bend and not bend & {9, 10, 11}
+    weights = covariance_support(cov, np.eye(1), 1, 1e-3, samples=samples, mean=mean)
+    for step in bend:
+        assert weights[step - 2] == weights[step] == 1.0
+
+
 def test_the_margin_never_reaches_below_step_3():
     # a funnel at step 3 with a margin of 2 would reach steps 1 and 2, which keep weight 1
     # because no action reaches their positions (their match changes no policy)
@@ -63,7 +129,8 @@ def test_the_margin_never_reaches_below_step_3():
     variances = np.linspace(1.0, 2.0, T)
     variances[2] = 0.01
     cov = variances[:, None, None] * np.ones((T, joints, joints))
-    weights = covariance_support(cov, np.eye(joints), 2, 0.0)
+    # (every margin step kept: the funnel is deep enough to drop them otherwise)
+    weights = covariance_support(cov, np.eye(joints), 2, 0.0, margin_z=np.inf)
     assert tuple(np.flatnonzero(weights == 1.0) + 1) == (1, 2, 3, 4, 5)
     assert tuple(np.flatnonzero(weights == 0.1) + 1) == (6, 7)
 
@@ -80,7 +147,7 @@ def test_state_cost_vanishes_off_the_support(task, expert, matching):
     assert config.support == 'critical'
     result = solve(task, expert.marginals, config)
     assert result.converged
-    assert result.extras['support'] == (24, 25, 26, 49, 50)
+    assert result.extras['support'] == (25, 50)
     weights = covariance_support(expert.marginals.cov, task.projection, 1, 0.0)
     off = weights == 0.0
     assert off.sum() == 50 - 13
@@ -233,10 +300,48 @@ def test_support_adds_the_bends_of_the_mean_path():
     task = suite_task.task
     targets = targets_from_states(
         sample_demonstrations(make_expert(task), 5, seed=4).states, SolverConfig())
-    funnels = covariance_support(targets.cov, task.projection, 1, 1e-3)
-    both = covariance_support(targets.cov, task.projection, 1, 1e-3, mean=targets.mean)
+    funnels = covariance_support(targets.cov, task.projection, 1, 1e-3, samples=5)
+    both = covariance_support(targets.cov, task.projection, 1, 1e-3, samples=5,
+                              mean=targets.mean)
     assert funnels[35] < 1.0 and all(both[t - 1] == 1.0 for t in (35, 36, 67, 68))
     assert np.all(both >= funnels)
     result = solve(task, targets, SolverConfig())
     assert {35, 36, 67, 68} <= set(result.extras['support'])
     np.testing.assert_array_equal(result.extras['support_weights'], both)
+
+
+def _suite_solve(name, count, seed, config):
+    from irl_msd_ros.evaluation.suite import demonstration_seed
+    from irl_msd_ros.evaluation.tasks import suite_tasks
+    task = {s.name: s for s in suite_tasks()}[name].task
+    expert = make_expert(task)
+    targets = targets_from_states(sample_demonstrations(
+        expert, count, demonstration_seed(name, seed)).states, config)
+    return task, expert, solve(task, targets, config)
+
+
+def test_the_margin_stays_where_the_funnel_may_sit_off_its_via_point(monkeypatch):
+    # gen-05 of the suite, 20 demonstrations, seed 0: the funnel of the via point at 9 is
+    # found at 8, and 9's spread lies within SUPPORT_MARGIN_Z noise levels of it, so the
+    # margin keeps 9 on the support (elsewhere on this task it is dropped)
+    config = SolverConfig.from_mapping({'matching': 'positions'})
+    task, expert, result = _suite_solve('gen-05', 20, 0, config)
+    assert result.converged and {8, 9} <= set(result.extras['support'])
+    assert 7 not in result.extras['support'] and 89 not in result.extras['support']
+    assert gap(task, expert, result) < 0.03          # measured 1.4%
+
+
+def test_dropping_the_margin_beside_deep_funnels_lowers_the_bias(monkeypatch):
+    # gen-09 of the suite: one via point at 57 of 65, a deep funnel; its neighbours'
+    # spread lies far above, so matching it there only paid the soft policy's bias
+    config = SolverConfig.from_mapping({'matching': 'positions'})
+    task, expert, result = _suite_solve('gen-09', 20, 0, config)
+    assert result.converged and result.extras['support'] == (57,)
+    new = gap(task, expert, result)
+    original = extraction.covariance_support
+    monkeypatch.setattr('irl_msd_ros.core.irl_msd.covariance_support',
+                        lambda *args, **kwargs: original(*args, **kwargs, margin_z=np.inf))
+    task, expert, result = _suite_solve('gen-09', 20, 0, config)
+    assert result.extras['support'] == (56, 57, 58)
+    old = gap(task, expert, result)
+    assert new < old - 0.05                           # measured 30.9% against 39.7%

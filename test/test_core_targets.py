@@ -122,3 +122,26 @@ def test_reachable_targets_without_noise_are_the_targets():
     assert dynamics.noise_factor is None
     targets = estimate_targets(np.random.default_rng(1).standard_normal((4, 3, 2)))
     assert reachable_targets(targets, dynamics) is targets
+
+
+def test_targets_carry_how_many_demonstrations_they_come_from():
+    # the covariance support weighs the spread's differences against the sampling noise
+    # of this many demonstrations; every derived sequence keeps the count
+    rng = np.random.default_rng(1)
+    states = rng.standard_normal((7, 4, 2))
+    targets = estimate_targets(states)
+    assert targets.samples == 7
+    estimator = TargetEstimator(4, 2)
+    for demo in states:
+        estimator.add(demo)
+    estimator.remove(states[0])
+    assert estimator.targets().samples == 6
+    noise = LinearGaussianDynamics(A=np.eye(2), B=np.eye(2)[:, :1], b=np.zeros(2),
+                                   noise=np.diag([1e3, 1e3]))
+    assert reachable_targets(targets, noise).samples == 7
+    assert targets.marginal(np.array([0])).samples == 7
+    assert targets.project(np.ones((1, 2))).samples == 7
+    assert GaussianSequence(targets.mean, targets.cov).samples is None
+    for bad in (0, -3, 2.5, True, '7'):
+        with pytest.raises(ValueError, match='samples'):
+            GaussianSequence(targets.mean, targets.cov, bad)

@@ -169,17 +169,28 @@ class GaussianSequence:
     """Means, shape ``(T, n)``."""
     cov: FloatArray
     """Covariances, shape ``(T, n, n)``, symmetric PSD."""
+    samples: int | None = None
+    """How many demonstrations the statistics were estimated from; ``None`` for statistics
+    without sampling noise (an expert's or a model's own marginals).  The critical steps of
+    the covariance support weigh the spread's differences against this noise."""
 
     def __post_init__(self):
         mean = as_float_array(self.mean, 'mean', (None, None))
         cov = as_float_array(self.cov, 'cov', mean.shape + (mean.shape[1],))
         object.__setattr__(self, 'mean', mean)
         object.__setattr__(self, 'cov', cov)
+        if self.samples is not None and (isinstance(self.samples, bool) or
+                                         not isinstance(self.samples, (int, np.integer))
+                                         or self.samples < 1):
+            raise ValueError(f'samples: expected a count >= 1 or None, got {self.samples!r}')
+        if self.samples is not None:
+            object.__setattr__(self, 'samples', int(self.samples))
 
     @classmethod
-    def trusted(cls, mean: FloatArray, cov: FloatArray) -> 'GaussianSequence':
+    def trusted(cls, mean: FloatArray, cov: FloatArray,
+                samples: int | None = None) -> 'GaussianSequence':
         """Wrap arrays the core computed itself (consistent shapes), skipping validation."""
-        return _unchecked(cls, mean=mean, cov=cov)
+        return _unchecked(cls, mean=mean, cov=cov, samples=samples)
 
     @property
     def horizon(self) -> int:
@@ -194,11 +205,12 @@ class GaussianSequence:
     def marginal(self, keep: NDArray[np.intp]) -> 'GaussianSequence':
         """Marginals over the dimensions ``keep``."""
         keep = np.asarray(keep)
-        return GaussianSequence(self.mean[:, keep], self.cov[:, keep][:, :, keep])
+        return GaussianSequence(self.mean[:, keep], self.cov[:, keep][:, :, keep],
+                                self.samples)
 
     def project(self, D: FloatArray) -> 'GaussianSequence':
         """Return the distributions of ``D s``, ``D`` of shape ``(k, n)`` (thesis eq. 4.8)."""
-        return GaussianSequence(self.mean @ D.T, symmetrize(D @ self.cov @ D.T))
+        return GaussianSequence(self.mean @ D.T, symmetrize(D @ self.cov @ D.T), self.samples)
 
 
 @dataclass(frozen=True)

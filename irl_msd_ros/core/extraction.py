@@ -231,6 +231,16 @@ another often makes no funnel of its own (the spread stays on the neighbour's pl
 with 1e-3 there it stays uncontrolled (gen-08 of the suite, 20 demonstrations: 63.5%
 gap, 2.6% with the shoulder; docs/math.md section 5)."""
 
+SUPPORT_MARGIN_Z = 2.0
+"""How far above a funnel's spread a margin step's spread must lie for the margin there
+to be dropped, in standard deviations of the spread's sampling noise
+(:func:`spread_sampling_sd`; :func:`covariance_support`).  The margin insures against a
+funnel that sampling noise moved a step off its via point.  Where the neighbour's spread
+lies this far above the funnel's minimum, the noise did not move the minimum away from
+it, and matching that neighbour's spread only costs the soft policy's noise bias there;
+the step keeps the shoulder's weight instead.  Measured on the suite and on generated
+tasks outside it (docs/math.md section 5)."""
+
 GOAL_READ_WEIGHT = min(SUPPORT_SHOULDER)
 """Goals are read at the steps whose covariance weight is at least this: the support and
 its shoulder.  Below it (``off_support_weight``) a goal would be the mean-tracking term
@@ -267,6 +277,25 @@ def spread_profile(cov: FloatArray, projection: FloatArray) -> FloatArray:
     sign, logdet = np.linalg.slogdet(task_cov)
     logdet = np.where(sign > 0, logdet, -np.inf)
     return logdet / rank
+
+
+def spread_sampling_sd(samples: int | None) -> float:
+    """
+    Return the standard deviation of the sampling noise of ``v_t`` (:func:`spread_profile`).
+
+    The log of a sample variance of ``N`` Gaussian draws has variance ``2 / (N - 1)``
+    (asymptotically; the chi-square law), per direction.  ``v_t`` averages ``r`` such
+    logs, which would lower it by up to ``sqrt(r)`` if they were independent; the value
+    returned is the single direction's, the larger.  0 for statistics without sampling
+    noise (``samples = None``), infinite for a single demonstration.
+
+    :param samples: ``N``, the number of demonstrations, or ``None``.
+    """
+    if samples is None:
+        return 0.0
+    if samples < 2:
+        return math.inf
+    return math.sqrt(2.0 / (samples - 1))
 
 
 def funnel_steps(profile: FloatArray, *, z: float = CRITICAL_Z,
@@ -398,7 +427,8 @@ def critical_steps(mean: FloatArray, cov: FloatArray, projection: FloatArray
 
 
 def covariance_support(cov: FloatArray, projection: FloatArray, margin: int,
-                       off_weight: float, *, z: float = SUPPORT_Z,
+                       off_weight: float, *, samples: int | None = None,
+                       z: float = SUPPORT_Z, margin_z: float = SUPPORT_MARGIN_Z,
                        mean: FloatArray | None = None) -> FloatArray | None:
     """
     Per step, the weight of the covariance match of ``support = 'critical'``, ``(T,)``.
@@ -410,31 +440,48 @@ def covariance_support(cov: FloatArray, projection: FloatArray, margin: int,
     :data:`SUPPORT_SHOULDER` on the next steps either side; ``off_weight`` at every other
     step (never less than ``off_weight``).  The margin is there because a funnel found from
     samples can sit one step off its via point, and matching the wrong step alone leaves
-    the right one uncontrolled.  ``off_weight`` is small but not zero so that a via point
-    whose funnel the rule misses still gets some state cost (docs/math.md section 5).
-    Steps 1 and 2 keep weight 1: no action reaches their positions, so their match changes
-    no policy (the solver zeroes step 1).
+    the right one uncontrolled.  Beside a funnel, a margin step whose spread lies more
+    than ``margin_z`` (:data:`SUPPORT_MARGIN_Z`) sampling standard deviations
+    (:func:`spread_sampling_sd` of ``samples``) above the funnel's cannot be where the
+    noise moved the via point from: it gets the shoulder's weight instead of 1.  A bend
+    says nothing about the spread, so a bend's margin is kept.  ``off_weight`` is small
+    but not zero so that a via point whose funnel the rule misses still gets some state
+    cost (docs/math.md section 5).  Steps 1 and 2 keep weight 1: no action reaches their
+    positions, so their match changes no policy (the solver zeroes step 1).
 
     :param cov: state covariances ``(T, n, n)``; :param projection: ``P``, ``(d, N_a)``.
+    :param samples: how many demonstrations ``cov`` was estimated from; ``None``: exact
+        statistics (no sampling noise: every margin step above its funnel is dropped).
     :param mean: the demonstrated means ``(T, n)`` or ``(T, N_a)``, for the bends; ``None``:
         funnels alone.
     :return: the weights, or ``None`` when no step is critical (every step is matched).
     """
     T = np.asarray(cov).shape[0]
-    found = set(funnel_steps(spread_profile(cov, projection), z=z))
+    profile = spread_profile(cov, projection)
+    funnels = set(funnel_steps(profile, z=z))
+    found = set(funnels)
     if mean is not None:
         # a bend is found at its own threshold: its false alarms are rare at any count
         found.update(kink_steps(mean, projection))
     if not found:
         return None
+    far = margin_z * spread_sampling_sd(samples)
     weights = np.full(T, float(off_weight))
     weights[:2] = 1.0
-    profile = (1.0,) * (margin + 1) + SUPPORT_SHOULDER
+    shoulder = min(SUPPORT_SHOULDER, default=float(off_weight))
     for step in found:
-        for distance, weight in enumerate(profile):
-            for index in (step - 1 - distance, step - 1 + distance):
-                if 2 <= index < T:
-                    weights[index] = max(weights[index], weight)
+        centre = step - 1
+        weights[centre] = 1.0
+        for side in (-1, 1):
+            for distance, weight in enumerate((1.0,) * margin + SUPPORT_SHOULDER, 1):
+                index = centre + side * distance
+                if not 2 <= index < T:
+                    break
+                # a funnel's profile is finite from step 2 on (funnel_steps checks)
+                if distance <= margin and step in funnels and \
+                        profile[index] - profile[centre] > far:
+                    weight = shoulder
+                weights[index] = max(weights[index], weight)
     return weights
 
 

@@ -679,7 +679,7 @@ def make_problem(dynamics: LinearGaussianDynamics, initial_mean, initial_cov,
             support = covariance_support(
                 targets.cov if spread_cov is None else spread_cov,
                 np.eye(n // 2) if projection is None else projection, config.support_margin,
-                config.off_support_weight, mean=targets.mean)
+                config.off_support_weight, samples=targets.samples, mean=targets.mean)
         return SplitMsd(dynamics, initial_mean, initial_cov, prepared, config, support)
     return CoupledMsd(dynamics, initial_mean, initial_cov, prepared, config, warm_start)
 

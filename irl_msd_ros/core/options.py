@@ -29,7 +29,7 @@ The defaults were chosen on the evaluation suite (``irl-msd evaluate``, README s
 from dataclasses import dataclass, field, fields, replace
 import math
 
-from irl_msd_ros.core.extraction import GOAL_REACH, SUPPORT_SHOULDER
+from irl_msd_ros.core.extraction import GOAL_REACH, SUPPORT_MARGIN_Z, SUPPORT_SHOULDER
 from irl_msd_ros.core.steps import RULES
 
 METHODS = ('msd-reg', 'msd-acl', 'maxcausalent')
@@ -157,8 +157,11 @@ PARAMETERS = (
               'step; needs exact_mean (docs/math.md section 5)', choices=SUPPORTS,
               methods=('msd-reg',)),
     Parameter('support_margin', 1, 'With support critical: the steps either side of each '
-              'critical step whose covariance is matched too (a funnel found one step off '
-              'its via point)', low=0, high=50, methods=('msd-reg',)),
+              'critical step whose covariance is matched too (a funnel found from samples '
+              'can sit a step off its via point); beside a funnel, a margin step whose '
+              f'spread lies more than {SUPPORT_MARGIN_Z:g} sampling standard deviations '
+              "above the funnel's gets the shoulder's weight", low=0, high=50,
+              methods=('msd-reg',)),
     Parameter('off_support_weight', 1e-3, 'With support critical: the weight of the '
               'covariance match at the other steps, relative to 1 on the support (small, not '
               'zero: a via point whose funnel is missed still gets state cost)',

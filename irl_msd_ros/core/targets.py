@@ -182,7 +182,7 @@ class TargetEstimator:
             raise ValueError('no demonstrations yet')
         cov = regularize_covariances(self.sample_cov, self.count, covariance=covariance,
                                      min_variance=min_variance)
-        return GaussianSequence(self._mean.copy(), cov)
+        return GaussianSequence(self._mean.copy(), cov, self.count)
 
 
 def estimate_targets(states: FloatArray, *, covariance: str = 'sample',
@@ -221,4 +221,4 @@ def reachable_targets(targets: GaussianSequence,
     lift = (w_vectors * raise_by[:, None, :]) @ np.swapaxes(w_vectors, 1, 2)
     cov[1:] = symmetrize(cov[1:] + root @ lift @ root.T)
     # a positive definite covariance plus a positive semi-definite lift: no check needed
-    return GaussianSequence.trusted(targets.mean, cov)
+    return GaussianSequence.trusted(targets.mean, cov, targets.samples)
