@@ -25,7 +25,7 @@ from irl_msd_ros.core import extraction
 from irl_msd_ros.core.expert import make_expert, sample_demonstrations
 from irl_msd_ros.core.extraction import (
     covariance_support, funnel_steps, kink_steps, spread_profile, spread_sampling_sd,
-    SUPPORT_MARGIN_Z, SUPPORT_SHOULDER, SUPPORT_Z)
+    SUPPORT_MARGIN_Z, SUPPORT_SHOULDER, SUPPORT_SHOULDER_Z, SUPPORT_Z)
 from irl_msd_ros.core.inference import solve, summarize, targets_from_states
 from irl_msd_ros.core.irl_msd import make_problem
 from irl_msd_ros.core.options import SolverConfig
@@ -45,8 +45,9 @@ def gap(task, expert, result) -> float:
 def test_support_is_the_funnel_steps_and_their_neighbours(task, expert):
     cov = expert.marginals.cov
     assert funnel_steps(spread_profile(cov, task.projection), z=SUPPORT_Z) == (25, 50)
-    # without the depth test every margin step is matched
-    weights = covariance_support(cov, task.projection, 1, 1e-3, margin_z=np.inf)
+    # without the depth tests every margin and shoulder step is matched
+    weights = covariance_support(cov, task.projection, 1, 1e-3, margin_z=np.inf,
+                                 shoulder_z=np.inf)
     on = np.flatnonzero(weights == 1.0) + 1
     assert tuple(on) == (1, 2, 24, 25, 26, 49, 50)
     # the shoulder: the two steps beyond the margin on either side (50 is the last step)
@@ -61,14 +62,16 @@ def test_support_is_the_funnel_steps_and_their_neighbours(task, expert):
 def test_the_margin_is_dropped_beside_a_deep_funnel(task, expert):
     # exact statistics have no sampling noise: the spread either side of 25 and 50 lies
     # above the funnel's, so no noise moved the funnel there; the margin steps keep the
-    # shoulder's weight and the rest is unchanged
+    # shoulder's weight, the shoulder's steps the off-support weight
     cov = expert.marginals.cov
     assert expert.marginals.samples is None
     weights = covariance_support(cov, task.projection, 1, 1e-3)
     assert tuple(np.flatnonzero(weights == 1.0) + 1) == (1, 2, 25, 50)
-    assert tuple(np.flatnonzero(weights == SUPPORT_SHOULDER[0]) + 1) == \
+    assert tuple(np.flatnonzero(weights == SUPPORT_SHOULDER[0]) + 1) == (24, 26, 49)
+    assert np.sum(weights == 1e-3) == 50 - 7
+    kept = covariance_support(cov, task.projection, 1, 1e-3, shoulder_z=np.inf)
+    assert tuple(np.flatnonzero(kept == SUPPORT_SHOULDER[0]) + 1) == \
         (22, 23, 24, 26, 27, 28, 47, 48, 49)
-    assert np.sum(weights == 1e-3) == 50 - 13
     # from samples each margin step is judged by its own rise over the funnel, in
     # sampling standard deviations: with the threshold just above the steeper side both
     # are kept, just below it the steeper side alone is dropped
@@ -122,6 +125,25 @@ def test_a_shallow_funnel_and_a_bend_keep_their_margin():
         assert weights[step - 2] == weights[step] == 1.0
 
 
+def test_the_shoulder_stays_on_a_plateau_and_goes_beside_a_wall():
+    # 20 demonstrations, one joint: a funnel at 10, the spread rising slowly to 12 on its
+    # right (a plateau a strong neighbour could sit on) and steeply everywhere else
+    T, samples = 30, 20
+    sd = spread_sampling_sd(samples)
+    log_variance = np.ones(T)
+    log_variance[9], log_variance[10], log_variance[11] = -1.0, -1.0 + 0.3 * sd, \
+        -1.0 + 1.2 * sd
+    cov = np.exp(log_variance)[:, None, None]
+    assert funnel_steps(spread_profile(cov, np.eye(1)), z=SUPPORT_Z) == (10,)
+    weights = covariance_support(cov, np.eye(1), 1, 1e-3, samples=samples)
+    assert 2.0 / sd > SUPPORT_SHOULDER_Z   # the wall: 6.2 sampling sds
+    # 11 (within 2 sds) stays in the margin, 12 (1.2 sds) on the shoulder, 13 beyond
+    # the wall gets the off-support weight; left: 9 keeps the shoulder's weight, 8 and
+    # 7 the off-support weight
+    expected = {7: 1e-3, 8: 1e-3, 9: 0.1, 10: 1.0, 11: 1.0, 12: 0.1, 13: 1e-3}
+    assert {t: weights[t - 1] for t in expected} == expected
+
+
 def test_the_margin_never_reaches_below_step_3():
     # a funnel at step 3 with a margin of 2 would reach steps 1 and 2, which keep weight 1
     # because no action reaches their positions (their match changes no policy)
@@ -129,8 +151,9 @@ def test_the_margin_never_reaches_below_step_3():
     variances = np.linspace(1.0, 2.0, T)
     variances[2] = 0.01
     cov = variances[:, None, None] * np.ones((T, joints, joints))
-    # (every margin step kept: the funnel is deep enough to drop them otherwise)
-    weights = covariance_support(cov, np.eye(joints), 2, 0.0, margin_z=np.inf)
+    # (every margin and shoulder step kept: the funnel is deep enough to drop them)
+    weights = covariance_support(cov, np.eye(joints), 2, 0.0, margin_z=np.inf,
+                                 shoulder_z=np.inf)
     assert tuple(np.flatnonzero(weights == 1.0) + 1) == (1, 2, 3, 4, 5)
     assert tuple(np.flatnonzero(weights == 0.1) + 1) == (6, 7)
 
@@ -150,7 +173,7 @@ def test_state_cost_vanishes_off_the_support(task, expert, matching):
     assert result.extras['support'] == (25, 50)
     weights = covariance_support(expert.marginals.cov, task.projection, 1, 0.0)
     off = weights == 0.0
-    assert off.sum() == 50 - 13
+    assert off.sum() == 50 - 7
     assert np.abs(result.state_cost[off]).max() == 0.0
     assert np.all([np.abs(result.state_cost[t]).max() > 0.0
                    for t in np.flatnonzero(weights[2:] > 0) + 2])
@@ -333,15 +356,17 @@ def test_the_margin_stays_where_the_funnel_may_sit_off_its_via_point(monkeypatch
 
 def test_dropping_the_margin_beside_deep_funnels_lowers_the_bias(monkeypatch):
     # gen-09 of the suite: one via point at 57 of 65, a deep funnel; its neighbours'
-    # spread lies far above, so matching it there only paid the soft policy's bias
+    # spread lies far above, so matching it there (margin and shoulder) only paid the
+    # soft policy's bias
     config = SolverConfig.from_mapping({'matching': 'positions'})
     task, expert, result = _suite_solve('gen-09', 20, 0, config)
     assert result.converged and result.extras['support'] == (57,)
     new = gap(task, expert, result)
     original = extraction.covariance_support
     monkeypatch.setattr('irl_msd_ros.core.irl_msd.covariance_support',
-                        lambda *args, **kwargs: original(*args, **kwargs, margin_z=np.inf))
+                        lambda *args, **kwargs: original(*args, **kwargs, margin_z=np.inf,
+                                                         shoulder_z=np.inf))
     task, expert, result = _suite_solve('gen-09', 20, 0, config)
     assert result.extras['support'] == (56, 57, 58)
     old = gap(task, expert, result)
-    assert new < old - 0.05                           # measured 30.9% against 39.7%
+    assert new < old - 0.1                            # measured 25.4% against 39.7%

@@ -241,6 +241,16 @@ it, and matching that neighbour's spread only costs the soft policy's noise bias
 the step keeps the shoulder's weight instead.  Measured on the suite and on generated
 tasks outside it (docs/math.md section 5)."""
 
+SUPPORT_SHOULDER_Z = 5.0
+"""The same test for the shoulder's steps beside a funnel, in the same unit: a shoulder
+step whose spread lies more than this many sampling standard deviations above the
+funnel's gets ``off_support_weight`` (:func:`covariance_support`).  The shoulder insures
+against rarer misses that cost more than the margin's (a strong via point on a
+neighbour's plateau, a funnel found three steps off its via point), hence the larger
+threshold: at 2 and 3 it dropped such via points on generated tasks (up to 64 points in
+a worst seed), at 5 no task- or positions-matching cell of the suite or of 30 fresh
+generated tasks got worse (docs/math.md section 5)."""
+
 GOAL_READ_WEIGHT = min(SUPPORT_SHOULDER)
 """Goals are read at the steps whose covariance weight is at least this: the support and
 its shoulder.  Below it (``off_support_weight``) a goal would be the mean-tracking term
@@ -429,6 +439,7 @@ def critical_steps(mean: FloatArray, cov: FloatArray, projection: FloatArray
 def covariance_support(cov: FloatArray, projection: FloatArray, margin: int,
                        off_weight: float, *, samples: int | None = None,
                        z: float = SUPPORT_Z, margin_z: float = SUPPORT_MARGIN_Z,
+                       shoulder_z: float = SUPPORT_SHOULDER_Z,
                        mean: FloatArray | None = None) -> FloatArray | None:
     """
     Per step, the weight of the covariance match of ``support = 'critical'``, ``(T,)``.
@@ -443,15 +454,18 @@ def covariance_support(cov: FloatArray, projection: FloatArray, margin: int,
     the right one uncontrolled.  Beside a funnel, a margin step whose spread lies more
     than ``margin_z`` (:data:`SUPPORT_MARGIN_Z`) sampling standard deviations
     (:func:`spread_sampling_sd` of ``samples``) above the funnel's cannot be where the
-    noise moved the via point from: it gets the shoulder's weight instead of 1.  A bend
-    says nothing about the spread, so a bend's margin is kept.  ``off_weight`` is small
+    noise moved the via point from: it gets the shoulder's weight instead of 1; a
+    shoulder step more than ``shoulder_z`` (:data:`SUPPORT_SHOULDER_Z`) of them above it
+    gets ``off_weight``.  A bend says nothing about the spread, so a bend's margin and
+    shoulder are kept.  ``off_weight`` is small
     but not zero so that a via point whose funnel the rule misses still gets some state
     cost (docs/math.md section 5).  Steps 1 and 2 keep weight 1: no action reaches their
     positions, so their match changes no policy (the solver zeroes step 1).
 
     :param cov: state covariances ``(T, n, n)``; :param projection: ``P``, ``(d, N_a)``.
     :param samples: how many demonstrations ``cov`` was estimated from; ``None``: exact
-        statistics (no sampling noise: every margin step above its funnel is dropped).
+        statistics (no sampling noise: every margin and shoulder step above its funnel is
+        dropped).
     :param mean: the demonstrated means ``(T, n)`` or ``(T, N_a)``, for the bends; ``None``:
         funnels alone.
     :return: the weights, or ``None`` when no step is critical (every step is matched).
@@ -465,7 +479,8 @@ def covariance_support(cov: FloatArray, projection: FloatArray, margin: int,
         found.update(kink_steps(mean, projection))
     if not found:
         return None
-    far = margin_z * spread_sampling_sd(samples)
+    noise = spread_sampling_sd(samples)
+    far, far_shoulder = margin_z * noise, shoulder_z * noise
     weights = np.full(T, float(off_weight))
     weights[:2] = 1.0
     shoulder = min(SUPPORT_SHOULDER, default=float(off_weight))
@@ -478,9 +493,11 @@ def covariance_support(cov: FloatArray, projection: FloatArray, margin: int,
                 if not 2 <= index < T:
                     break
                 # a funnel's profile is finite from step 2 on (funnel_steps checks)
-                if distance <= margin and step in funnels and \
-                        profile[index] - profile[centre] > far:
+                rise = profile[index] - profile[centre] if step in funnels else -math.inf
+                if distance <= margin and rise > far:
                     weight = shoulder
+                elif distance > margin and rise > far_shoulder:
+                    weight = float(off_weight)
                 weights[index] = max(weights[index], weight)
     return weights
 

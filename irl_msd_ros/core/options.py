@@ -29,7 +29,8 @@ The defaults were chosen on the evaluation suite (``irl-msd evaluate``, README s
 from dataclasses import dataclass, field, fields, replace
 import math
 
-from irl_msd_ros.core.extraction import GOAL_REACH, SUPPORT_MARGIN_Z, SUPPORT_SHOULDER
+from irl_msd_ros.core.extraction import (
+    GOAL_REACH, SUPPORT_MARGIN_Z, SUPPORT_SHOULDER, SUPPORT_SHOULDER_Z)
 from irl_msd_ros.core.steps import RULES
 
 METHODS = ('msd-reg', 'msd-acl', 'maxcausalent')
@@ -152,7 +153,9 @@ PARAMETERS = (
               "funnels of the demonstrations' task-space spread, the bends of their mean "
               'path and support_margin steps either side; the next '
               f'{len(SUPPORT_SHOULDER)} steps either side with weight '
-              f'{", ".join(f"{w:g}" for w in SUPPORT_SHOULDER)}, the others with '
+              f'{", ".join(f"{w:g}" for w in SUPPORT_SHOULDER)} (beside a funnel only '
+              f'where their spread lies within {SUPPORT_SHOULDER_Z:g} sampling standard '
+              "deviations of the funnel's), the others with "
               'off_support_weight) or all (the thesis); the means are matched at every '
               'step; needs exact_mean (docs/math.md section 5)', choices=SUPPORTS,
               methods=('msd-reg',)),
