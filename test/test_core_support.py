@@ -343,10 +343,11 @@ def _suite_solve(name, count, seed, config):
     return task, expert, solve(task, targets, config)
 
 
-def test_the_margin_stays_where_the_funnel_may_sit_off_its_via_point(monkeypatch):
+def test_the_margin_stays_where_the_funnel_may_sit_off_its_via_point():
     # gen-05 of the suite, 20 demonstrations, seed 0: the funnel of the via point at 9 is
-    # found at 8, and 9's spread lies within SUPPORT_MARGIN_Z noise levels of it, so the
-    # margin keeps 9 on the support (elsewhere on this task it is dropped)
+    # found at 8, and 9's spread lies within SUPPORT_MARGIN_Z sampling standard
+    # deviations of it, so the margin keeps 9 on the support (7, before the funnel, and
+    # 89, after the one at 88, lie beyond it and are dropped)
     config = SolverConfig.from_mapping({'matching': 'positions'})
     task, expert, result = _suite_solve('gen-05', 20, 0, config)
     assert result.converged and {8, 9} <= set(result.extras['support'])
