@@ -93,7 +93,9 @@ def test_the_margin_is_dropped_beside_a_deep_funnel(task, expert):
 
 
 def test_spread_sampling_sd_is_the_log_variance_noise():
-    # the log of a sample variance of N draws: variance 2 / (N - 1), checked by drawing
+    # the log of a sample variance of N draws: variance 2 / (N - 1) asymptotically,
+    # checked by drawing (the exact value at N = 5, from the trigamma function, lies 14%
+    # above it; at 20 and 50 within 3%)
     rng = np.random.default_rng(0)
     for samples in (5, 20, 50):
         draws = rng.standard_normal((40000, samples))

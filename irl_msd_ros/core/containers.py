@@ -179,11 +179,11 @@ class GaussianSequence:
         cov = as_float_array(self.cov, 'cov', mean.shape + (mean.shape[1],))
         object.__setattr__(self, 'mean', mean)
         object.__setattr__(self, 'cov', cov)
-        if self.samples is not None and (isinstance(self.samples, bool) or
-                                         not isinstance(self.samples, (int, np.integer))
-                                         or self.samples < 1):
-            raise ValueError(f'samples: expected a count >= 1 or None, got {self.samples!r}')
         if self.samples is not None:
+            if isinstance(self.samples, bool) or \
+                    not isinstance(self.samples, (int, np.integer)) or self.samples < 1:
+                raise ValueError(
+                    f'samples: expected a count >= 1 or None, got {self.samples!r}')
             object.__setattr__(self, 'samples', int(self.samples))
 
     @classmethod

@@ -457,10 +457,10 @@ def covariance_support(cov: FloatArray, projection: FloatArray, margin: int,
     noise moved the via point from: it gets the shoulder's weight instead of 1; a
     shoulder step more than ``shoulder_z`` (:data:`SUPPORT_SHOULDER_Z`) of them above it
     gets ``off_weight``.  A bend says nothing about the spread, so a bend's margin and
-    shoulder are kept.  ``off_weight`` is small
-    but not zero so that a via point whose funnel the rule misses still gets some state
-    cost (docs/math.md section 5).  Steps 1 and 2 keep weight 1: no action reaches their
-    positions, so their match changes no policy (the solver zeroes step 1).
+    shoulder are kept.  ``off_weight`` is small but not zero so that a via point whose
+    funnel the rule misses still gets some state cost (docs/math.md section 5).  Steps 1
+    and 2 keep weight 1: no action reaches their positions, so their match changes no
+    policy (the solver zeroes step 1).
 
     :param cov: state covariances ``(T, n, n)``; :param projection: ``P``, ``(d, N_a)``.
     :param samples: how many demonstrations ``cov`` was estimated from; ``None``: exact
