@@ -266,6 +266,8 @@ def run_inference(task, targets, config: SolverConfig, *, source: dict, expert=N
     output = {
         'method': config.method, 'iterations': result.iterations,
         'converged': result.converged, 'status': result.status,
+        # MSD-REG stopped at its map's rounding level, above tolerance (null: it did not)
+        'rounding_level': result.extras.get('rounding_level'),
         'horizon': task.horizon, 'joints': task.joints, 'task_dims': task.task_dims,
         'options': config.to_mapping(),
         'goals_task': _finite_list(goals.goals_task),
@@ -312,8 +314,11 @@ def format_table(result: dict, task) -> str:
     steps = sorted(set(result['critical_steps']) | set(true_goals))
     d = result['task_dims']
     width = 13
+    rounding = result.get('rounding_level')
+    status = result['status'] if rounding is None else \
+        f"{result['status']} at the map's rounding level {rounding:.2g}"
     lines = [f"{result['method']}: {result['iterations']} iterations, status "
-             f"{result['status']}, {result['wall_time_s']:.2f} s",
+             f"{status}, {result['wall_time_s']:.2f} s",
              f"critical steps (learned): {result['critical_steps'] or 'none'}"]
     header = f"{'step':>5}{'learned task-space goal':>{width * d}}{'weight tr':>13}"
     if true_goals:

@@ -39,6 +39,7 @@ def test_infer_known_prints_table_and_writes_json(capsys, tmp_path):
                 'history'):
         assert key in result
     assert result['method'] == 'msd-reg' and result['converged'] is True
+    assert result['rounding_level'] is None   # converged below tolerance
     assert result['options']['sigma0_sq'] == 1e4
     assert len(result['goals_task']) == 50 and len(result['goals_task'][0]) == 3
     assert len(result['weights_task'][24]) == 3

@@ -23,12 +23,14 @@ demonstrations, which give the 1e-12 variance floor).  Long horizons converge to
 
 import warnings
 
+from irl_msd_ros.core import irl_msd as irl_msd_module
 from irl_msd_ros.core.expert import make_expert, sample_demonstrations
 from irl_msd_ros.core.inference import solve
 from irl_msd_ros.core.irl_msd import irl_msd
 from irl_msd_ros.core.options import SolverConfig
 from irl_msd_ros.core.targets import estimate_targets
-from irl_msd_ros.core.task import default_projection, DEFAULT_TASK_DICT, task_from_dict
+from irl_msd_ros.core.task import (
+    default_projection, DEFAULT_TASK, DEFAULT_TASK_DICT, task_from_dict)
 import numpy as np
 import pytest
 
@@ -85,15 +87,67 @@ def test_edge_case_gives_finite_result(case, source):
         assert gap < 0.2
 
 
+def long_task(horizon: int):
+    """Return the benchmark's long task: 7 joints, via points at T/2 and T."""
+    return task(joints=7, initial_mean=[0] * 14, projection=default_projection(7).tolist(),
+                horizon=horizon,
+                via_points=[{'step': horizon // 2, 'goal': [10, -5, 3], 'weight': 5e4},
+                            {'step': horizon, 'goal': [20, 5, -4], 'weight': 5e4}])
+
+
 @pytest.mark.parametrize('horizon', [200, 500, 1000, 2000])
 @pytest.mark.parametrize('matching', ['task', 'positions'])
 def test_long_horizons_converge(horizon, matching):
     """7 joints, via points at T/2 and T (the benchmark's long tasks), default solver."""
-    t = task(joints=7, initial_mean=[0] * 14, projection=default_projection(7).tolist(),
-             horizon=horizon,
-             via_points=[{'step': horizon // 2, 'goal': [10, -5, 3], 'weight': 5e4},
-                         {'step': horizon, 'goal': [20, 5, -4], 'weight': 5e4}])
+    t = long_task(horizon)
     result = irl_msd(t.dynamics(), t.initial_mean, t.initial_cov, make_expert(t).marginals,
                      SolverConfig(matching=matching), projection=t.projection)
     assert result.converged, (result.status, result.history['residual'][-3:])
     assert np.all(np.isfinite(result.reward.M))
+
+
+def test_a_stalled_solve_stops_at_the_maps_rounding(monkeypatch):
+    """
+    T = 2000, 7 joints, task matching: the map's rounding (4.7e-6) lies above tolerance.
+
+    The residual falls to 1e-6 in 16 iterations and then wanders at 1e-6 to 5e-6 whatever
+    the step; before the stall rule the solve ended when the wandering happened to dip
+    below tolerance (266 iterations).  The rule stops it at its rounding level, and the
+    answer is the long solve's within that level.
+    """
+    t = long_task(2000)
+    targets = make_expert(t).marginals
+    result = solve(t, targets, SolverConfig())
+    level = result.extras['rounding_level']
+    assert result.converged
+    assert level > SolverConfig().tolerance
+    assert result.iterations <= 2 * irl_msd_module.STALL_ITERATIONS + 20
+    assert result.history['residual'][-1] <= irl_msd_module.ROUNDING_MARGIN * level
+    assert result.convergence == f"converged at the map's rounding level {level:.2g}"
+    monkeypatch.setattr(irl_msd_module, 'STALL_ITERATIONS', 10 ** 9)   # the rule off
+    reference = solve(t, targets, SolverConfig())
+    assert reference.converged and 'rounding_level' not in reference.extras
+    assert reference.iterations > result.iterations
+    difference = np.linalg.norm(result.state_cost - reference.state_cost) / \
+        np.linalg.norm(reference.state_cost)
+    assert difference <= irl_msd_module.ROUNDING_MARGIN * level
+
+
+def test_a_stall_above_the_rounding_does_not_stop(monkeypatch):
+    """A fixed step that oscillates (residual 0.1) measures a rounding level of ~1e-13."""
+    levels = []
+    measure = irl_msd_module._MsdProblem.rounding_level
+
+    def recorded(problem, ev):
+        levels.append(measure(problem, ev))
+        return levels[-1]
+
+    monkeypatch.setattr(irl_msd_module._MsdProblem, 'rounding_level', recorded)
+    result = solve(DEFAULT_TASK, make_expert(DEFAULT_TASK).marginals,
+                   SolverConfig(step='fixed', damping=0.7, alpha=0.01, sigma0_sq=1e3,
+                                max_iterations=60))
+    assert result.status == 'max_iterations'
+    assert min(result.history['residual']) > 1e-2
+    assert levels and max(levels) < 1e-10
+    assert 'rounding_level' not in result.extras
+    assert result.convergence == 'not converged (max_iterations)'

@@ -48,7 +48,8 @@ Formulations (``docs/math.md`` section 5):
 
 Step rules (:mod:`steps`) decide how to move from ``theta`` to its proposal.
 Convergence (``docs/math.md`` section 6): MSD-REG stops when the relative fixed-point
-residual ``|F(theta) - theta| / |F(theta)|`` is below ``tolerance``; MSD-ACL, whose
+residual ``|F(theta) - theta| / |F(theta)|`` is below ``tolerance``, or, once it has stalled,
+within twice the map's own rounding level (long horizons); MSD-ACL, whose
 iterates move by design, when the relative change of the learned reward, extrapolated
 to the limit with the observed rate, is.
 """
@@ -73,6 +74,14 @@ import numpy as np
 RATE_WINDOW = 5
 """Number of recent changes from which MSD-ACL's convergence rate is estimated."""
 MAX_RATE = 0.999
+STALL_ITERATIONS = 10
+"""MSD-REG iterations without a new smallest residual after which the map's rounding
+level is measured (``rounding_level``; docs/math.md section 6)."""
+ROUNDING_PERTURBATION = 1e-13
+"""Relative size of the per-step scaling of ``S_t`` that measures the map's rounding."""
+ROUNDING_MARGIN = 2.0
+"""A stalled MSD-REG solve whose residual is within this factor of the map's rounding
+level has converged: its residual is the map's rounding, not a distance to the answer."""
 PSD_TOLERANCE = 1e-12
 """An Anderson candidate's ``S_t`` with eigenvalues above ``-PSD_TOLERANCE tr|S_t|`` is
 kept as it is; below, its negative eigenvalues are set to zero."""
@@ -352,6 +361,27 @@ class _MsdProblem:
         S = kernels.psd_projection(symmetrize(self.unpack_cost(theta)), PSD_TOLERANCE)
         S[0] = 0.0
         return self.with_cost(theta, S)
+
+    def rounding_level(self, ev: Evaluation) -> float:
+        """
+        Return how much ``F`` moves when ``theta`` moves by its own rounding (relative).
+
+        Each ``S_t`` is scaled by ``1 + delta_t``, ``delta_t ~ ROUNDING_PERTURBATION N(0, 1)``
+        (seeded: the solve stays deterministic; a scaling keeps ``S_t`` symmetric and
+        positive semi-definite), and the two proposals are compared in the residual's norm.
+        At long horizons ``F`` is so ill-conditioned (the Riccati recursion over hundreds of
+        nearly uncontrolled steps) that this is far above the machine's epsilon: 2e-6 to
+        4e-6 at T = 2000 with 7 joints, whatever the perturbation from 1e-14 to 1e-10, so a
+        residual below ``tolerance`` = 1e-6 is reached there by chance only.  ``inf`` when
+        the perturbed iterate cannot be evaluated.
+        """
+        S = self.unpack_cost(ev.theta)
+        rng = np.random.default_rng(0)
+        S *= 1.0 + ROUNDING_PERTURBATION * rng.standard_normal(self.T)[:, None, None]
+        other = self.evaluate(self.with_cost(ev.theta, S))
+        if other.error or ev.proposal is None:
+            return np.inf
+        return self.residual(Evaluation(ev.proposal, other.proposal))
 
     def final_terms(self, S: FloatArray, mean_p: FloatArray,
                     logdet_p: FloatArray) -> tuple[FloatArray, FloatArray]:
@@ -778,7 +808,9 @@ def irl_msd(dynamics: LinearGaussianDynamics, initial_mean, initial_cov,
         ``support = 'critical'`` (the targets' when ``None``; :func:`make_problem`).
     :return: a :class:`~irl_msd_ros.core.results.SolverResult`; its ``extras`` hold the
         matched steps (1-based) as ``'support'`` and every step's weight ``(T,)`` as
-        ``'support_weights'`` when not every step is matched; its ``history`` has, per
+        ``'support_weights'`` when not every step is matched, and ``'rounding_level'``
+        when MSD-REG stopped at the map's rounding level above ``tolerance``
+        (:data:`STALL_ITERATIONS`); its ``history`` has, per
         iterate ``0..iterations``, ``objective`` (``J``), ``residual``, ``step``,
         ``state_mismatch``, ``fallback`` and, with a true reward,
         ``expected_true_reward`` / ``expected_learned_reward`` of the hard controller.
@@ -804,10 +836,17 @@ def irl_msd(dynamics: LinearGaussianDynamics, initial_mean, initial_cov,
     residual = problem.residual(current)
     history.record(0, current, np.nan if acl else residual, 0.0, False)
     previous_reward = problem.reward_of(current)[0].M if acl else None
+    smallest, stalled, rounding = residual, 0, None
     for iteration in range(1, config.iteration_limit + 1):
         if not acl and residual < config.tolerance:
             status = 'converged'
             break
+        if not acl and stalled >= STALL_ITERATIONS:
+            # no progress for a while: below the map's own rounding no step can make any
+            stalled, level = 0, problem.rounding_level(current)
+            if residual <= ROUNDING_MARGIN * level:
+                status, rounding = 'converged', level
+                break
         outcome = rule.step(problem, current)
         trial = outcome.trial
         if trial.error:
@@ -821,14 +860,18 @@ def irl_msd(dynamics: LinearGaussianDynamics, initial_mean, initial_cov,
         current, iterations = trial, iteration
         residual = change if acl else problem.residual(current)
         history.record(iteration, current, residual, outcome.step, outcome.fallback)
+        if residual < smallest:
+            smallest, stalled = residual, 0
+        else:
+            stalled += 1
         if acl and rate.distance(change) < config.tolerance:
             status = 'converged'
             break
-    return _result(problem, current, iterations, status, history.data)
+    return _result(problem, current, iterations, status, history.data, rounding)
 
 
 def _result(problem: _MsdProblem, ev: Evaluation, iterations: int, status: str,
-            history: dict) -> SolverResult:
+            history: dict, rounding: float | None = None) -> SolverResult:
     config = problem.config
     if ev.error:
         empty = np.zeros((problem.T, problem.n, problem.n))
@@ -843,6 +886,8 @@ def _result(problem: _MsdProblem, ev: Evaluation, iterations: int, status: str,
     extras = {} if support is None else \
         {'support': tuple(int(t) + 1 for t in np.flatnonzero(support[2:] == 1.0) + 2),
          'support_weights': support.copy()}
+    if rounding is not None:
+        extras['rounding_level'] = rounding
     return SolverResult(config.method, reward, state_cost, state_linear, policy, marginals,
                         iterations, status == 'converged', status, history,
                         problem.warm_start(ev), extras)

@@ -61,6 +61,21 @@ class SolverResult:
         """Alias of :attr:`warm_start`."""
         return self.warm_start
 
+    @property
+    def convergence(self) -> str:
+        """
+        Say how the solve ended, for logs and diagnostics.
+
+        ``converged``; ``converged at the map's rounding level 4.7e-06`` when MSD-REG
+        stopped there, above its tolerance (``extras['rounding_level']``,
+        ``docs/math.md`` section 6); or ``not converged (<status>)``.
+        """
+        if not self.converged:
+            return f'not converged ({self.status})'
+        level = self.extras.get('rounding_level')
+        return 'converged' if level is None else \
+            f"converged at the map's rounding level {level:.2g}"
+
 
 def embed(cost: FloatArray, linear: FloatArray,
           D: FloatArray) -> tuple[FloatArray, FloatArray]:

@@ -419,7 +419,7 @@ class InferenceNode(Node):
             goals.goals_task, goals.weights_task, goals.critical_steps,
             self._settings['frame_id'], self._now(), number))
         level = 'ok' if result.converged else 'warn'
-        text = 'converged' if result.converged else f'not converged ({result.status})'
+        text = result.convergence
         with self._updated:
             self._latest = Update(number, count, received, result, goals, elapsed,
                                   elapsed_cpu, published, received_at, queued,
