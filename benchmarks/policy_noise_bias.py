@@ -36,6 +36,9 @@ expert.  About 25 s for exact statistics and four values of ``alpha``, 2 minutes
     python benchmarks/policy_noise_bias.py
     python benchmarks/policy_noise_bias.py --alpha 1 0.01 --demos 20 --matching positions
     python benchmarks/policy_noise_bias.py --explain gen-01 --alpha 1 0.1
+    python benchmarks/policy_noise_bias.py --explain gen-205 --set support=critical
+
+A task outside the suite is named by its generator seed (``gen-205``).
 """
 
 import argparse
@@ -49,7 +52,7 @@ from irl_msd_ros.core.lqg import expected_rewards, state_marginals
 from irl_msd_ros.core.options import BY_NAME, MATCHINGS, SolverConfig
 from irl_msd_ros.core.results import hard_controller_scores, relative_gap
 from irl_msd_ros.evaluation.suite import demonstration_seed
-from irl_msd_ros.evaluation.tasks import suite_tasks
+from irl_msd_ros.evaluation.tasks import generated_task, suite_tasks
 import numpy as np
 
 DEFAULT_ACTION_COST = BY_NAME['alpha'].default / (2.0 * BY_NAME['sigma0_sq'].default)
@@ -128,7 +131,9 @@ def main(argv=None) -> int:
                         help='0 = exact statistics (default)')
     parser.add_argument('--seeds', type=int, default=4)
     parser.add_argument('--jobs', type=int, default=2)
-    parser.add_argument('--tasks', nargs='+', help='suite task names (default: all)')
+    parser.add_argument('--tasks', nargs='+',
+                        help='suite task names, or gen-N for any generator seed N (default: '
+                        'the suite)')
     parser.add_argument('--set', action='append', default=[], metavar='NAME=VALUE',
                         help='another solver option for every solve (repeatable)')
     parser.add_argument('--explain', metavar='TASK',
@@ -137,10 +142,15 @@ def main(argv=None) -> int:
     overrides = parse_overrides(args.set)
     tasks = {suite_task.name: suite_task for suite_task in suite_tasks()}
     wanted = [args.explain] if args.explain else (args.tasks or list(tasks))
+    for name in wanted:
+        # a generated task outside the suite, by its generator seed (gen-205)
+        seed = name.removeprefix('gen-')
+        if name not in tasks and seed != name and seed.isdigit():
+            tasks[name] = generated_task(int(seed))
     unknown = sorted(set(wanted) - set(tasks))
     if unknown:
         parser.error(f'unknown task(s) {", ".join(unknown)}; the suite has '
-                     f'{", ".join(tasks)}')
+                     f'{", ".join(tasks)}, and gen-N is the generated task of seed N')
     if args.explain:
         print(f'{args.explain}: {tasks[args.explain].description}')
         for config in configs(args.alpha, args.action_cost, args.matching, overrides):
