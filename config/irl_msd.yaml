@@ -53,8 +53,9 @@
     # task-space spread, the bends of their mean path and support_margin steps either side;
     # the next 2 steps either side with weight 0.1, 0.1 (beside a funnel only where their
     # spread lies within 5 sampling standard deviations of the funnel's), the others with
-    # off_support_weight) or all (the thesis); the means are matched at every step; needs
-    # exact_mean (docs/math.md section 5) [msd-reg] (default 'critical')
+    # off_support_weight) or all (the thesis); the means are matched at every step, with
+    # task and positions matching each with the larger of 0.1 and its covariance weight;
+    # needs exact_mean (docs/math.md section 5) [msd-reg] (default 'critical')
     support: 'critical'
     # With support critical: the steps either side of each critical step whose covariance is
     # matched too (a funnel found from samples can sit a step off its via point); beside a

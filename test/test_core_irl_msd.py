@@ -21,6 +21,7 @@ formulation's mean path is the LQ tracking solution, both formulations share one
 point).
 """
 
+from irl_msd_ros.core import irl_msd as irl_msd_module
 from irl_msd_ros.core.containers import GaussianSequence
 from irl_msd_ros.core.expert import sample_demonstrations
 from irl_msd_ros.core.extraction import extract_goals
@@ -209,14 +210,31 @@ def test_split_and_coupled_formulations_share_the_fixed_point(task, expert):
             np.testing.assert_allclose(a, b, rtol=1e-6, atol=1e-7 * np.abs(b).max())
 
 
-def test_split_mean_path_is_the_tracking_solution(task, expert):
-    """The learned reward's soft policy has the exact LQ-tracking mean path, any S."""
+@pytest.mark.parametrize('matching, support', [('positions', 'critical'),
+                                               ('positions', 'all'), ('task', 'critical'),
+                                               ('full', 'critical')])
+def test_split_mean_path_is_the_tracking_solution(task, expert, matching, support):
+    """
+    The learned reward's soft policy has the exact LQ-tracking mean path, any S.
+
+    With the support and positions-only matching the tracking is weighted per step
+    (``MEAN_MATCH_FLOOR`` off the support), and the reward's linear terms carry the
+    same weights.
+    """
     targets = estimate_targets(sample_demonstrations(expert, 7, seed=2).states)
     for iterations in (1, 3, 200):
-        result = solve(task, targets, exact_mean=True, matching='positions',
-                       max_iterations=iterations, **DEFAULT_CLIP)
+        options = {**THESIS, 'exact_mean': True, 'matching': matching, 'support': support,
+                   'max_iterations': iterations, **DEFAULT_CLIP}
+        result = solve(task, targets, **options)
         problem = make_problem(task.dynamics(), task.initial_mean, task.initial_cov,
-                               targets, SolverConfig(matching='positions'))
+                               targets, SolverConfig.from_mapping(options),
+                               projection=task.projection)
+        weighted = problem.mean_weight is not None
+        assert weighted == (support == 'critical' and matching != 'full')
+        if weighted:
+            off = problem.support < irl_msd_module.MEAN_MATCH_FLOOR
+            assert off.any() and np.all(problem.mean_weight[off] ==
+                                        irl_msd_module.MEAN_MATCH_FLOOR)
         np.testing.assert_allclose(result.marginals.mean, problem.mean_path, rtol=1e-10,
                                    atol=1e-10 * np.abs(problem.mean_path).max())
 

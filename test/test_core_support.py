@@ -203,15 +203,42 @@ def test_off_support_weight_scales_the_state_cost_there(task, expert):
     assert a.objective < b.objective
 
 
-def test_mean_path_is_the_same_whatever_the_support(task, expert):
+def test_full_matching_mean_path_is_the_same_whatever_the_support(task, expert):
+    """Matching velocities too, every step's mean is matched in full (MEAN_MATCH_FLOOR)."""
     states = sample_demonstrations(expert, 20, 3).states
     means = []
     for support in ('all', 'critical'):
-        config = SolverConfig.from_mapping({'matching': 'positions', 'support': support})
+        config = SolverConfig.from_mapping({'matching': 'full', 'support': support})
         result = solve(task, targets_from_states(states, config), config)
         assert result.converged
         means.append(result.marginals.mean)
     np.testing.assert_allclose(means[1], means[0], rtol=0, atol=1e-8 * np.abs(means[0]).max())
+
+
+@pytest.mark.parametrize('seed', [0, 1, 2])
+def test_off_the_support_the_sampled_means_noise_is_not_tracked(task, expert, seed):
+    """
+    Positions matching, 20 demonstrations: the mean path pays less action for noise.
+
+    Tracking the sampled mean at every step, the mean path's action power is 3585-4472
+    (the expert's: 489); weighted by MEAN_MATCH_FLOOR off the support, 1387-1985, while
+    the mean at the support's steps stays as close to the demonstrated one.
+    """
+    states = sample_demonstrations(expert, 20, seed).states
+    problems = {}
+    for support in ('all', 'critical'):
+        config = SolverConfig.from_mapping({'matching': 'positions', 'support': support})
+        problems[support] = make_problem(task.dynamics(), task.initial_mean,
+                                         task.initial_cov, targets_from_states(states, config),
+                                         config, projection=task.projection)
+    power = {k: float(np.sum(p.mean_actions ** 2)) for k, p in problems.items()}
+    assert power['critical'] < 0.6 * power['all']
+    weighted = problems['critical']
+    on = np.flatnonzero(weighted.support == 1.0)
+    on = on[on >= 2]
+    deviation = {k: np.abs(p.mean_kept[on] - p.targets.mean[on]).max()
+                 for k, p in problems.items()}
+    assert deviation['critical'] <= 1.5 * deviation['all']
 
 
 def test_converged_cost_minimises_the_restricted_objective(task, expert):

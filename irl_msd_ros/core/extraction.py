@@ -251,6 +251,15 @@ threshold: at 2 and 3 it dropped such via points on generated tasks (up to 64 po
 a worst seed), at 5 no task- or positions-matching cell of the suite or of 30 fresh
 generated tasks got worse (docs/math.md section 5)."""
 
+MEAN_MATCH_FLOOR = 0.1
+"""The least weight of a step's mean match (``irl_msd.SplitMsd``, with task and positions
+matching): each step's mean counts with the larger of this and its covariance weight
+(docs/math.md section 5).  Matched in full everywhere, the sampled mean path makes the
+learned controller track its noise between via points (on the suite 45 of 152 cells
+better at 0.1, 4 worse); not at all, a via point the support misses loses its only pull
+(gen-104 outside the suite, 20 demonstrations, positions matching: worst seed 142% at 1,
+127% at 0.1, 119% at 0.03, 169% at 0.01, 3938% at the off-support weight)."""
+
 GOAL_READ_WEIGHT = min(SUPPORT_SHOULDER)
 """Goals are read at the steps whose covariance weight is at least this: the support and
 its shoulder.  Below it (``off_support_weight``) a goal would be the mean-tracking term

@@ -63,7 +63,7 @@ from irl_msd_ros.core import kernels
 from irl_msd_ros.core.containers import (
     as_float_array, FloatArray, GaussianSequence, LinearGaussianDynamics, LinearGaussianPolicy,
     precision_and_logdet, QuadraticReward, symmetrize)
-from irl_msd_ros.core.extraction import covariance_support
+from irl_msd_ros.core.extraction import covariance_support, MEAN_MATCH_FLOOR
 from irl_msd_ros.core.lqg import action_first, homogeneous_transition, LOG_2PI
 from irl_msd_ros.core.matching import matching_matrix
 from irl_msd_ros.core.options import SolverConfig
@@ -295,6 +295,8 @@ class _MsdProblem:
         # needs the block; goal extraction ignores them (docs/math.md sections 3, 8).
         self.influenced = np.ones((self.T, self.k))
         self.influenced[0] = 0.0
+        self.mean_weight: FloatArray | None = None
+        """``(T,)``: the weight of each step's mean match (``SplitMsd``); ``None``: 1."""
         self.transition = homogeneous_transition(dynamics)
         # the kernels take writeable C-contiguous arrays; the dynamics' are read-only, so
         # they are converted once here instead of copied in every iteration
@@ -351,6 +353,8 @@ class _MsdProblem:
         t = self.targets
         diff = t.mean - mean_p
         maha = np.einsum('ti,tij,tj->t', diff, t.precision, diff)
+        if self.mean_weight is not None:
+            maha = maha * self.mean_weight
         spread = trace_qp - self.k + t.logdet - logdet_p
         if support is not None:
             spread = spread * support
@@ -403,11 +407,16 @@ class _MsdProblem:
         return lin, c
 
     def linear_terms(self, S: FloatArray, mean_p: FloatArray) -> FloatArray:
-        """``l = 2 S mu_p + Sigma_q~^{-1}(mu_q~ - mu_p~)`` on the influenced coordinates."""
+        """
+        ``l = 2 S mu_p + w_mu Sigma_q~^{-1}(mu_q~ - mu_p~)`` on the influenced coordinates.
+
+        ``w_mu`` is each step's mean weight (:attr:`mean_weight`, 1 where ``None``).
+        """
         t = self.targets
-        lin = 2.0 * np.einsum('tij,tj->ti', S, mean_p) + \
-            np.einsum('tij,tj->ti', t.precision, t.mean - mean_p)
-        return lin * self.influenced
+        pull = np.einsum('tij,tj->ti', t.precision, t.mean - mean_p)
+        if self.mean_weight is not None:
+            pull *= self.mean_weight[:, None]
+        return (2.0 * np.einsum('tij,tj->ti', S, mean_p) + pull) * self.influenced
 
 
 class SplitMsd(_MsdProblem):
@@ -421,6 +430,11 @@ class SplitMsd(_MsdProblem):
         self.sigma0_sq = float(config.sigma0_sq)
         self.support = support
         """``(T,)``: the weight of each step's covariance match; ``None``: 1 everywhere."""
+        if support is not None and not np.any(self.D[:, self.n // 2:]):
+            # positions only: off the support the mean is matched with MEAN_MATCH_FLOOR.
+            # Matching velocities too, the sampled mean velocity at a via point would then
+            # be a target of its own that the path around it no longer smooths
+            self.mean_weight = np.maximum(support, MEAN_MATCH_FLOOR)
         self.reference = regulariser_terms(self.T, self.n, self.m, self.sigma0_sq, self.alpha)
         self.reference_af = kernels.as_kernel_array(self.reference.M_af)
         self._solve_mean()
@@ -429,13 +443,17 @@ class SplitMsd(_MsdProblem):
         """
         Solve the mean part once: a deterministic LQ tracking problem (docs/math.md 5).
 
-        ``min sum_t 1/2 |mu_q~ - mu~_t|^2_{Sigma_q~^{-1}} + alpha/2 sum_t |a_t|^2 / sigma0^2``
-        subject to the mean dynamics.
+        ``min sum_t w_mu,t/2 |mu_q~ - mu~_t|^2_{Sigma_q~^{-1}} + alpha/2 sum_t |a_t|^2 /
+        sigma0^2`` subject to the mean dynamics, ``w_mu`` the mean weights (1 where
+        :attr:`mean_weight` is ``None``).
         """
         t = self.targets
         mask = self.influenced
         cost = 0.5 * t.precision * (1.0 - (1.0 - mask[:, :, None]) * (1.0 - mask[:, None, :]))
         linear = np.einsum('tij,tj->ti', t.precision, t.mean) * mask
+        if self.mean_weight is not None:
+            cost *= self.mean_weight[:, None, None]
+            linear *= self.mean_weight[:, None]
         solution, _, _, _, _, bad = kernels.riccati(
             self.reference_af, cost, linear, self.D, self.transition, self.m,
             self.alpha, False)

@@ -30,7 +30,7 @@ from dataclasses import dataclass, field, fields, replace
 import math
 
 from irl_msd_ros.core.extraction import (
-    GOAL_REACH, SUPPORT_MARGIN_Z, SUPPORT_SHOULDER, SUPPORT_SHOULDER_Z)
+    GOAL_REACH, MEAN_MATCH_FLOOR, SUPPORT_MARGIN_Z, SUPPORT_SHOULDER, SUPPORT_SHOULDER_Z)
 from irl_msd_ros.core.steps import RULES
 
 METHODS = ('msd-reg', 'msd-acl', 'maxcausalent')
@@ -157,7 +157,10 @@ PARAMETERS = (
               f'where their spread lies within {SUPPORT_SHOULDER_Z:g} sampling standard '
               "deviations of the funnel's), the others with "
               'off_support_weight) or all (the thesis); the means are matched at every '
-              'step; needs exact_mean (docs/math.md section 5)', choices=SUPPORTS,
+              f'step, with task and positions matching each with the larger of '
+              f'{MEAN_MATCH_FLOOR:g} and its covariance weight; needs exact_mean '
+              '(docs/math.md section 5)',
+              choices=SUPPORTS,
               methods=('msd-reg',)),
     Parameter('support_margin', 1, 'With support critical: the steps either side of each '
               'critical step whose covariance is matched too (a funnel found from samples '
