@@ -133,14 +133,20 @@ def test_a_stalled_solve_stops_at_the_maps_rounding(monkeypatch):
     assert difference <= irl_msd_module.ROUNDING_MARGIN * level
 
 
-def test_a_stall_above_the_rounding_does_not_stop(monkeypatch):
-    """A fixed step that oscillates (residual 0.1) measures a rounding level of ~1e-13."""
+@pytest.mark.parametrize('unevaluable', [False, True])
+def test_a_stall_above_the_rounding_does_not_stop(monkeypatch, unevaluable):
+    """
+    A fixed step that oscillates (residual 0.1) measures a rounding level of ~1e-13.
+
+    A level that could not be measured (``inf``: the perturbed iterate failed) stops
+    nothing either.
+    """
     levels = []
     measure = irl_msd_module._MsdProblem.rounding_level
 
     def recorded(problem, ev):
         levels.append(measure(problem, ev))
-        return levels[-1]
+        return np.inf if unevaluable else levels[-1]
 
     monkeypatch.setattr(irl_msd_module._MsdProblem, 'rounding_level', recorded)
     result = solve(DEFAULT_TASK, make_expert(DEFAULT_TASK).marginals,

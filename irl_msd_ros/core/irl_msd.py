@@ -377,7 +377,7 @@ class _MsdProblem:
         nearly uncontrolled steps) that this is far above the machine's epsilon: 2e-6 to
         4e-6 at T = 2000 with 7 joints, whatever the perturbation from 1e-14 to 1e-10, so a
         residual below ``tolerance`` = 1e-6 is reached there by chance only.  ``inf`` when
-        the perturbed iterate cannot be evaluated.
+        the perturbed iterate cannot be evaluated (and the solve goes on).
         """
         S = self.unpack_cost(ev.theta)
         rng = np.random.default_rng(0)
@@ -431,9 +431,10 @@ class SplitMsd(_MsdProblem):
         self.support = support
         """``(T,)``: the weight of each step's covariance match; ``None``: 1 everywhere."""
         if support is not None and not np.any(self.D[:, self.n // 2:]):
-            # positions only: off the support the mean is matched with MEAN_MATCH_FLOOR.
-            # Matching velocities too, the sampled mean velocity at a via point would then
-            # be a target of its own that the path around it no longer smooths
+            # positions only: each step's mean counts with the larger of its covariance
+            # weight and MEAN_MATCH_FLOOR.  Matching velocities too, the sampled mean
+            # velocity at a via point would be a target of its own that the path around
+            # it no longer smooths (docs/math.md section 5)
             self.mean_weight = np.maximum(support, MEAN_MATCH_FLOOR)
         self.reference = regulariser_terms(self.T, self.n, self.m, self.sigma0_sq, self.alpha)
         self.reference_af = kernels.as_kernel_array(self.reference.M_af)
@@ -862,7 +863,7 @@ def irl_msd(dynamics: LinearGaussianDynamics, initial_mean, initial_cov,
         if not acl and stalled >= STALL_ITERATIONS:
             # no progress for a while: below the map's own rounding no step can make any
             stalled, level = 0, problem.rounding_level(current)
-            if residual <= ROUNDING_MARGIN * level:
+            if np.isfinite(level) and residual <= ROUNDING_MARGIN * level:
                 status, rounding = 'converged', level
                 break
         outcome = rule.step(problem, current)

@@ -157,7 +157,7 @@ PARAMETERS = (
               f'where their spread lies within {SUPPORT_SHOULDER_Z:g} sampling standard '
               "deviations of the funnel's), the others with "
               'off_support_weight) or all (the thesis); the means are matched at every '
-              f'step, with task and positions matching each with the larger of '
+              'step, with task and positions matching each with the larger of '
               f'{MEAN_MATCH_FLOOR:g} and its covariance weight; needs exact_mean '
               '(docs/math.md section 5)',
               choices=SUPPORTS,
