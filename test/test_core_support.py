@@ -204,7 +204,7 @@ def test_off_support_weight_scales_the_state_cost_there(task, expert):
 
 
 def test_full_matching_mean_path_is_the_same_whatever_the_support(task, expert):
-    """Matching velocities too, every step's mean is matched in full (MEAN_MATCH_FLOOR)."""
+    """Matching velocities too, every step's mean is matched in full (no MEAN_MATCH_FLOOR)."""
     states = sample_demonstrations(expert, 20, 3).states
     means = []
     for support in ('all', 'critical'):
@@ -221,8 +221,9 @@ def test_off_the_support_the_sampled_means_noise_is_not_tracked(task, expert, se
     Positions matching, 20 demonstrations: the mean path pays less action for noise.
 
     Tracking the sampled mean at every step, the mean path's action power is 3585-4472
-    (the expert's: 489); weighted by MEAN_MATCH_FLOOR off the support, 1387-1985, while
-    the mean at the support's steps stays as close to the demonstrated one.
+    (the expert's: 489); weighted by MEAN_MATCH_FLOOR off the support, 1387-1985 (seeds
+    0-2, printed by a one-off run of this test's computation), while the mean at the
+    support's steps stays as close to the demonstrated one.
     """
     states = sample_demonstrations(expert, 20, seed).states
     problems = {}

@@ -879,13 +879,14 @@ def irl_msd(dynamics: LinearGaussianDynamics, initial_mean, initial_cov,
         current, iterations = trial, iteration
         residual = change if acl else problem.residual(current)
         history.record(iteration, current, residual, outcome.step, outcome.fallback)
-        if residual < smallest:
+        if acl:
+            if rate.distance(change) < config.tolerance:
+                status = 'converged'
+                break
+        elif residual < smallest:
             smallest, stalled = residual, 0
         else:
             stalled += 1
-        if acl and rate.distance(change) < config.tolerance:
-            status = 'converged'
-            break
     return _result(problem, current, iterations, status, history.data, rounding)
 
 
