@@ -21,16 +21,23 @@ context starts).  An exception raised by a callback stops the spin and is re-rai
 :meth:`InProcessGraph.check` (and by :meth:`close`) with its traceback, so a crashing
 callback fails fast instead of showing up as a timeout.
 
+The graph spins its nodes on one ``SingleThreadedExecutor``, the executor every node's
+``main()`` spins on (:func:`irl_msd_ros.nodes.run`), so what the tests and benchmarks
+measure is the product's configuration.  It used to be a ``MultiThreadedExecutor`` with
+4 threads: rclpy 7.1's re-submits a ready callback to its pool on every ``spin_once``
+until the pool has taken it (ros2/rclpy#1452), a loop that holds the interpreter lock the
+DDS listener and the solver thread need.  With it a demonstration took 13-55 ms
+(medians) from its publish to the inference node's buffer and the p90 of the latency
+reached 0.3-1 s; with the single-threaded one, 1.3-1.9 ms and within 1.5x the median
+(``benchmarks/bench_latency.py``, the built-in task and the 7-joint arm, alternating
+runs).  No node blocks in a callback (the inference node solves on a thread of its own,
+the player plays on one), so one thread serves every node.
+
 Shutdown order (rclpy's executor does not wait for in-flight callbacks before it tears
-down its guard conditions): detach the nodes from the executor, join the spinning thread,
-drain the executor's thread pool, shut the executor down, then destroy the nodes and
-shut the context down.  The drain is needed because rclpy 7.1.6's ``Executor.shutdown``
-never waits (it tests ``_is_shutdown`` right after setting it), and
-``MultiThreadedExecutor`` leaves callbacks queued in its pool, some submitted more than
-once (ros2/rclpy#1452), and ``irl-msd demo`` closes with such a queue.  A queued callback run
-after the shutdown (which destroys the executor's guard condition) or after its node is
-destroyed fails with "cannot use Destroyable" and prints "exception was never retrieved"
-when it is collected.
+down its guard conditions): detach the nodes from the executor, join the spinning thread
+(the one that runs every callback), shut the executor down, then destroy the nodes and
+shut the context down.  A callback run after the shutdown (which destroys the executor's
+guard condition) or after its node is destroyed fails with "cannot use Destroyable".
 """
 
 import os
@@ -53,21 +60,20 @@ class GraphError(RuntimeError):
 
 class InProcessGraph:
     """
-    Nodes in a private context, spun by a background multi-threaded executor.
+    Nodes in a private context, spun by a single-threaded executor on a background thread.
 
     :param domain_id: the DDS domain of the context.
-    :param threads: executor threads.
     """
 
-    def __init__(self, domain_id: int, *, threads: int = 4):
+    def __init__(self, domain_id: int):
         assert_loopback_only()
         import rclpy
         from rclpy.context import Context
-        from rclpy.executors import MultiThreadedExecutor
+        from rclpy.executors import SingleThreadedExecutor
         self._rclpy = rclpy
         self.context = Context()
         rclpy.init(context=self.context, domain_id=domain_id)
-        self.executor = MultiThreadedExecutor(num_threads=threads, context=self.context)
+        self.executor = SingleThreadedExecutor(context=self.context)
         self.nodes = []
         self._error: BaseException | None = None
         self._closed = False
@@ -139,10 +145,6 @@ class InProcessGraph:
         for node in list(self.nodes):
             self.executor.remove_node(node)
         self._thread.join(timeout=10)
-        # the pool is rclpy's private attribute: without it there is nothing to drain
-        pool = getattr(self.executor, '_executor', None)
-        if pool is not None:
-            pool.shutdown(wait=True)   # queued callbacks run while all they use exists
         self.executor.shutdown(timeout_sec=10)
         for node in self.nodes:
             node.destroy_node()

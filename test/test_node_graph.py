@@ -15,7 +15,7 @@
 The node graph in one process, without launch (rclpy test_executor style).
 
 Each test has a private Context in its own DDS domain (discovery on loopback only),
-a MultiThreadedExecutor spinning in a thread, and bounded waits.
+a SingleThreadedExecutor spinning in a thread, and bounded waits.
 """
 
 import itertools
