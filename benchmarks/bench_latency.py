@@ -23,6 +23,9 @@ demonstration is buffered: DDS, the executor, the conversion), waiting for the s
 thread, the statistics, and after the solve (goals, messages, publishing).  Cases: the
 built-in task with task-space, positions-only and full-state matching; the 7-joint arm
 (T = 100) with task-space and positions-only matching.  Prints median, p90, p99 and max.
+The graph spins on the nodes' own single-threaded executor; ``--executor multi`` measures
+the 4-thread ``MultiThreadedExecutor`` it used before (``irl_msd_ros/graph.py`` says why
+it no longer does).
 """
 
 import argparse
@@ -37,7 +40,7 @@ from irl_msd_ros.conversions import demonstration_to_msg
 from irl_msd_ros.core.expert import make_expert, sample_demonstrations
 from irl_msd_ros.core.task import DEFAULT_TASK, task_from_dict
 from irl_msd_ros.evaluation.tasks import ARM7_TASK_DICT
-from irl_msd_ros.graph import InProcessGraph
+from irl_msd_ros.graph import EXECUTORS, InProcessGraph
 from irl_msd_ros.nodes.inference import InferenceNode
 from irl_msd_ros.qos import demonstrations_publisher
 import numpy as np
@@ -74,10 +77,10 @@ def latencies(updates, sent: list) -> tuple[np.ndarray, np.ndarray, dict]:
 
 
 def measure(task_name: str, matching: str, count: int, period: float, domain: int,
-            task_file: str) -> dict:
+            task_file: str, executor: str = 'single') -> dict:
     task = DEFAULT_TASK if task_name == 'builtin' else task_from_dict(ARM7_TASK_DICT)
     demos = sample_demonstrations(make_expert(task), count, seed=11)
-    with InProcessGraph(domain) as graph:
+    with InProcessGraph(domain, executor=executor) as graph:
         node = graph.add(InferenceNode, matching=matching, task_file=task_file)
         probe = graph.probe('latency_probe')
         publisher = probe.create_publisher(JointTrajectory, 'demonstrations',
@@ -109,6 +112,10 @@ def main(argv=None) -> int:
     parser.add_argument('--demos', type=int, default=30)
     parser.add_argument('--period', type=float, default=0.3)
     parser.add_argument('--json', default='benchmarks/results_latency.json')
+    parser.add_argument('--executor', choices=tuple(EXECUTORS), default='single',
+                        help="the graph's executor: single = the nodes' own (the "
+                        'benchmark); multi = a 4-thread MultiThreadedExecutor, to measure '
+                        'what it costs')
     args = parser.parse_args(argv)
     domains = itertools.count(int(os.environ.get('ROS_DOMAIN_ID', '42')))
     results = []
@@ -118,7 +125,7 @@ def main(argv=None) -> int:
         for task_name, matching in CASES:
             task_file = '' if task_name == 'builtin' else str(arm_file)
             row = measure(task_name, matching, args.demos, args.period, next(domains),
-                          task_file)
+                          task_file, args.executor)
             results.append(row)
             print(f'{task_name:8s} {matching:9s}: demonstration -> update median '
                   f"{row['median_ms']:.1f} ms, p90 {row['p90_ms']:.1f}, p99 "
@@ -129,7 +136,8 @@ def main(argv=None) -> int:
                   f"{format_ms(row['median_wait_ms'])}, "
                   f"statistics {format_ms(row['median_statistics_ms'])}, after the solve "
                   f"{format_ms(row['median_after_ms'])}", flush=True)
-    Path(args.json).write_text(json.dumps({'online': results}, indent=1), encoding='utf-8')
+    Path(args.json).write_text(json.dumps({'online': results, 'executor': args.executor},
+                                          indent=1), encoding='utf-8')
     print(f'wrote {args.json}')
     return 0
 

@@ -28,8 +28,12 @@ over the window, the full garbage collections and their longest pause (every thr
 stops for one), the longest ``publish`` call of the probe, the resident set size and
 the demonstrations the node holds.  The demonstrations are sampled before the clock
 starts: the probe shares the node's interpreter lock, and sampling them on the way
-stalled the solver.  ``--keep-cpus-awake`` runs a lowest-priority busy process per CPU
-meanwhile (:func:`keep_cpus_awake`), a diagnostic of the host's wake-up latency.
+stalled the solver.  ``--executor multi`` spins the graph on the 4-thread
+``MultiThreadedExecutor`` it used before (``irl_msd_ros/graph.py``): the tail of seconds
+that the soaks before measured, read then as the host's wake-up latency, was that
+executor's (README, reliability).  ``--keep-cpus-awake`` runs a lowest-priority busy
+process per CPU meanwhile (:func:`keep_cpus_awake`), a diagnostic of the host's wake-up
+latency.
 Like the node's ``main()``, the soak exempts what is alive after start-up from the
 garbage collector (``settle_garbage_collector``, which says how many objects);
 ``--keep-gc`` leaves the collector as Python starts it, to measure what that costs, and
@@ -56,7 +60,7 @@ from irl_msd_ros.conversions import demonstration_to_msg
 from irl_msd_ros.core.expert import make_expert, sample_demonstrations
 from irl_msd_ros.core.inference import solve, targets_from_states
 from irl_msd_ros.core.task import DEFAULT_TASK
-from irl_msd_ros.graph import InProcessGraph
+from irl_msd_ros.graph import EXECUTORS, InProcessGraph
 from irl_msd_ros.nodes import settle_garbage_collector
 from irl_msd_ros.nodes.inference import InferenceNode
 from irl_msd_ros.qos import demonstrations_publisher
@@ -113,9 +117,10 @@ def keep_cpus_awake() -> list:
     Start one lowest-priority busy process per CPU, so that no CPU of the machine idles.
 
     A diagnostic, not a setting: on a virtual machine a CPU that idles is halted, and a
-    thread woken on it waits until the host runs that CPU again.  If the latency tail
-    disappears with the CPUs kept busy, the tail was that wake-up latency, a property
-    of the host.  Returns the processes (terminate them when done).
+    thread woken on it waits until the host runs that CPU again.  A tail that shrinks
+    with the CPUs kept busy depends on that wake-up latency; it need not be caused by it
+    alone (the multi-threaded executor's tail shrank with it too).  Returns the
+    processes (terminate them when done).
     """
     return [subprocess.Popen([sys.executable, '-c', KEEP_AWAKE])
             for _ in range(os.cpu_count() or 1)]
@@ -168,8 +173,8 @@ def first_answers(sent_count: int, first: int, answered) -> list:
 
 
 def soak(total: int, rate_hz: float, max_demos: int, window: int, seed: int,
-         domain: int, keep_gc: bool = False) -> dict:
-    graph = InProcessGraph(domain)
+         domain: int, keep_gc: bool = False, executor: str = 'single') -> dict:
+    graph = InProcessGraph(domain, executor=executor)
     node = graph.add(InferenceNode, max_demos=max_demos)
     frozen = 0
     if not keep_gc:
@@ -330,6 +335,10 @@ def main(argv=None) -> int:
     parser.add_argument('--keep-cpus-awake', action='store_true',
                         help='run a lowest-priority busy process per CPU meanwhile (a '
                              "diagnostic of the host's wake-up latency, not a setting)")
+    parser.add_argument('--executor', choices=tuple(EXECUTORS), default='single',
+                        help="the graph's executor: single = the nodes' own; multi = the "
+                             '4-thread MultiThreadedExecutor it used before, to measure '
+                             'what it costs')
     parser.add_argument('--json', default='benchmarks/results_soak.json')
     args = parser.parse_args(argv)
     if args.switch_interval is not None:
@@ -340,12 +349,13 @@ def main(argv=None) -> int:
     spinners = keep_cpus_awake() if args.keep_cpus_awake else []
     try:
         result = soak(args.demos, args.rate, args.max_demos, args.window, args.seed, domain,
-                      args.keep_gc)
+                      args.keep_gc, args.executor)
     finally:
         for spinner in spinners:
             spinner.terminate()
             spinner.wait()
     result['cpus_kept_awake'] = bool(spinners)
+    result['executor'] = args.executor
     windows, summary = result['windows'], result['summary']
     growth = windows[-1]['rss_mib'] - windows[0]['rss_mib']
     result['rss_growth_after_first_window_mib'] = growth

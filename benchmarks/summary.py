@@ -214,6 +214,12 @@ def main(argv=None) -> int:
                            for name in ('core', 'bags', 'latency'))
     soak_file = folder / 'results_soak.json'
     soak = json.loads(soak_file.read_text()) if soak_file.exists() else None
+    for name, measured in (('latency', latency), ('soak', soak)):
+        # files from before the key were measured on the multi-threaded graph
+        executor = measured.get('executor', 'multi') if measured is not None else 'single'
+        if executor != 'single':
+            raise SystemExit(f"summary: results_{name}.json was measured on the '{executor}' "
+                             "executor, not the nodes' own: re-run it without --executor")
     merged, table = build(core, bags, latency, soak)
     (folder / 'results.json').write_text(json.dumps(merged, indent=1), encoding='utf-8')
     (folder / 'RESULTS.md').write_text(table, encoding='utf-8')

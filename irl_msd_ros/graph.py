@@ -28,16 +28,17 @@ measure is the product's configuration.  It used to be a ``MultiThreadedExecutor
 until the pool has taken it (ros2/rclpy#1452), a loop that holds the interpreter lock the
 DDS listener and the solver thread need.  With it a demonstration took 13-55 ms
 (medians) from its publish to the inference node's buffer and the p90 of the latency
-reached 0.3-1 s; with the single-threaded one, 1.3-1.9 ms and within 1.5x the median
-(``benchmarks/bench_latency.py``, the built-in task and the 7-joint arm, alternating
-runs).  No node blocks in a callback (the inference node solves on a thread of its own,
-the player plays on one), so one thread serves every node.
+reached 0.1-1 s; with the single-threaded one, 1.2-1.9 ms and within 1.6x the median
+(``benchmarks/bench_latency.py`` and its ``--executor multi``, alternating runs; the
+README's benchmarks).  No node blocks in a callback (the inference node solves on a
+thread of its own, the player plays on one), so one thread serves every node.
 
 Shutdown order (rclpy's executor does not wait for in-flight callbacks before it tears
 down its guard conditions): detach the nodes from the executor, join the spinning thread
-(the one that runs every callback), shut the executor down, then destroy the nodes and
-shut the context down.  A callback run after the shutdown (which destroys the executor's
-guard condition) or after its node is destroyed fails with "cannot use Destroyable".
+(the one that runs every callback), drain the pool of a multi-threaded executor if one
+was asked for, shut the executor down, then destroy the nodes and shut the context down.
+A callback run after the shutdown (which destroys the executor's guard condition) or
+after its node is destroyed fails with "cannot use Destroyable".
 """
 
 import os
@@ -54,26 +55,42 @@ def assert_loopback_only() -> None:
         raise RuntimeError('ROS_DOMAIN_ID must be set to a number')
 
 
+def _single_threaded(context):
+    from rclpy.executors import SingleThreadedExecutor
+    return SingleThreadedExecutor(context=context)
+
+
+def _multi_threaded(context):
+    from rclpy.executors import MultiThreadedExecutor
+    return MultiThreadedExecutor(num_threads=4, context=context)
+
+
+EXECUTORS = {'single': _single_threaded, 'multi': _multi_threaded}
+"""The executors a graph can spin on, by name, each built from the graph's context."""
+
+
 class GraphError(RuntimeError):
     """A callback of a node in the graph raised; the original is the ``__cause__``."""
 
 
 class InProcessGraph:
     """
-    Nodes in a private context, spun by a single-threaded executor on a background thread.
+    Nodes in a private context, spun by one executor on a background thread.
 
     :param domain_id: the DDS domain of the context.
+    :param executor: a key of :data:`EXECUTORS`: ``'single'``, the nodes' own, or
+        ``'multi'``, to measure what it costs (``benchmarks/bench_latency.py`` and
+        ``benchmarks/soak.py``, ``--executor multi``).
     """
 
-    def __init__(self, domain_id: int):
+    def __init__(self, domain_id: int, *, executor: str = 'single'):
         assert_loopback_only()
         import rclpy
         from rclpy.context import Context
-        from rclpy.executors import SingleThreadedExecutor
         self._rclpy = rclpy
         self.context = Context()
         rclpy.init(context=self.context, domain_id=domain_id)
-        self.executor = SingleThreadedExecutor(context=self.context)
+        self.executor = EXECUTORS[executor](self.context)
         self.nodes = []
         self._error: BaseException | None = None
         self._closed = False
@@ -145,6 +162,11 @@ class InProcessGraph:
         for node in list(self.nodes):
             self.executor.remove_node(node)
         self._thread.join(timeout=10)
+        # a MultiThreadedExecutor leaves callbacks queued in its pool (rclpy's private
+        # attribute; a SingleThreadedExecutor has none): they run while all they use exists
+        pool = getattr(self.executor, '_executor', None)
+        if pool is not None:
+            pool.shutdown(wait=True)
         self.executor.shutdown(timeout_sec=10)
         for node in self.nodes:
             node.destroy_node()

@@ -150,3 +150,26 @@ def test_without_a_soak_run_its_target_is_unmeasured():
     merged, table = summary.build(core, bags, latency, None)
     assert merged['goals']['soak_p99_over_median']['measured'] is None
     assert not merged['goals']['soak_p99_over_median']['met']
+
+
+@pytest.mark.parametrize('name', ['latency', 'soak'])
+@pytest.mark.parametrize('executor', ['multi', None])
+def test_a_run_on_another_executor_than_the_nodes_is_refused(tmp_path, name, executor):
+    import json
+    inputs = dict(zip(('core', 'bags', 'latency', 'soak'), _inputs(0.3, 10.0, 0.005)))
+    for key in ('latency', 'soak'):
+        inputs[key]['executor'] = 'single'
+    if executor is None:      # written before the key: the multi-threaded graph's
+        del inputs[name]['executor']
+    else:
+        inputs[name]['executor'] = executor
+    for key, value in inputs.items():
+        (tmp_path / f'results_{key}.json').write_text(json.dumps(value))
+    with pytest.raises(SystemExit, match=f"results_{name}.json was measured on the 'multi'"):
+        summary.main(['--dir', str(tmp_path)])
+    assert not (tmp_path / 'RESULTS.md').exists()
+    inputs[name]['executor'] = 'single'
+    (tmp_path / f'results_{name}.json').write_text(json.dumps(inputs[name]))
+    assert summary.main(['--dir', str(tmp_path)]) == 0
+    assert '| soak: worst window p99 / median latency | <= 3 | 4 |' in \
+        (tmp_path / 'RESULTS.md').read_text()
