@@ -69,6 +69,14 @@ def assert_same_reward(got, want):
                                atol=1e-6 * np.abs(want.reward.M).max())
 
 
+def test_the_graph_spins_on_the_executor_of_the_nodes_main(graph):
+    # every node's main() ends in rclpy.spin, whose global executor is single-threaded;
+    # the 4-thread MultiThreadedExecutor the graph had before held the interpreter lock
+    # in its re-submission loop, so the benchmarks measured another configuration
+    from rclpy.executors import SingleThreadedExecutor
+    assert type(graph.executor) is SingleThreadedExecutor
+
+
 def test_demonstrator_inference_controller(graph):
     from irl_msd_ros.nodes.controller import ControllerNode
     from irl_msd_ros.nodes.demonstrator import DemonstratorNode
