@@ -83,7 +83,10 @@ class SchedulingSampler(threading.Thread):
     def __init__(self, native_id: int, period: float = 0.005):
         super().__init__(daemon=True, name='soak-scheduling-sampler')
         self.watched, self.period = native_id, period
-        self.samples = deque(maxlen=200_000)   # (perf_counter, steal, waiting) in ns
+        # (perf_counter, steal, waiting) in ns; trimmed by forget_before, so that the
+        # soak's memory check measures the node, not these samples (about 150 bytes
+        # each, 200 per second)
+        self.samples = deque()
         self._stopping = threading.Event()
 
     def run(self):
@@ -94,6 +97,12 @@ class SchedulingSampler(threading.Thread):
     def stop(self):
         self._stopping.set()
         self.join()
+
+    def forget_before(self, cutoff: float) -> None:
+        """Drop the samples no ``between`` from ``cutoff`` on needs (it reads one before)."""
+        samples = self.samples
+        while len(samples) > 1 and samples[1][0] < cutoff:
+            samples.popleft()     # the sampler thread only appends on the other end
 
     def between(self, start: float, end: float) -> tuple[float, float]:
         """``(steal, run-queue wait)`` in ms over ``[start, end]`` (perf_counter seconds)."""
@@ -106,6 +115,8 @@ class SchedulingSampler(threading.Thread):
         return ((window[-1][1] - window[0][1]) / 1e6, (window[-1][2] - window[0][2]) / 1e6)
 
 
+SAMPLES_KEPT_S = 60.0
+"""Seconds of scheduling samples kept for solves not collected yet (one takes ms)."""
 KEEP_AWAKE = ('import os\nos.nice(19)\nparent = os.getppid()\n'
               'while os.getppid() == parent:\n    for _ in range(100000):\n        pass\n')
 """A busy loop at the lowest priority: it runs only when a CPU would otherwise be idle,
@@ -274,9 +285,12 @@ def soak(total: int, rate_hz: float, max_demos: int, window: int, seed: int,
                   f"{row['full_collections']} (max {row['collection_max_ms']:5.1f} ms)  "
                   f"publish max {row['publish_max_ms']:5.1f} ms  RSS "
                   f"{row['rss_mib']:6.1f} MiB  buffer {row['buffer']}", flush=True)
-            # drop what the next windows cannot need
+            # drop what the next windows cannot need: their solves start after the
+            # ones still listed (or, not collected yet, less than a minute ago)
             while arrivals and arrivals[0][1] < last:
                 arrivals.popleft()
+            sampler.forget_before(min([at - wall for _, wall, _, at in solve_times] +
+                                      [time.perf_counter() - SAMPLES_KEPT_S]))
             del sent[:size]
             first_unanswered = last
 
