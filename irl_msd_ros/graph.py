@@ -24,13 +24,13 @@ callback fails fast instead of showing up as a timeout.
 The graph spins its nodes on one ``SingleThreadedExecutor``, the executor every node's
 ``main()`` spins on (:func:`irl_msd_ros.nodes.run`), so what the tests and benchmarks
 measure is the product's configuration.  It used to be a ``MultiThreadedExecutor`` with
-4 threads: rclpy 7.1's re-submits a ready callback to its pool on every ``spin_once``
-until the pool has taken it (ros2/rclpy#1452), a loop that holds the interpreter lock the
-DDS listener and the solver thread need.  With it a demonstration took 13-55 ms
-(medians) from its publish to the inference node's buffer and the p90 of the latency
-reached 0.1-1 s; with the single-threaded one, 1.2-1.9 ms and within 1.6x the median
-(``benchmarks/bench_latency.py`` and its ``--executor multi``, alternating runs; the
-README's benchmarks).  No node blocks in a callback (the inference node solves on a
+4 threads, which in rclpy 7.1 re-submits a ready callback to its pool on every
+``spin_once`` until the pool has taken it (ros2/rclpy#1452), a loop that holds the
+interpreter lock the DDS listener and the solver thread need.  With it a demonstration
+took 12-87 ms (medians) from its publish to the inference node's buffer and the p99 of
+the latency reached 0.2-1.6 s; with the single-threaded one, 1.1-2.0 ms and within 1.8x
+the median (``benchmarks/bench_latency.py`` and its ``--executor multi``, alternating
+runs; the README's benchmarks).  No node blocks in a callback (the inference node solves on a
 thread of its own, the player plays on one), so one thread serves every node.
 
 Shutdown order (rclpy's executor does not wait for in-flight callbacks before it tears
