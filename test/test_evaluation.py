@@ -79,8 +79,11 @@ def test_known_statistics_bias_and_critical_steps(records):
 def test_critical_steps_from_20_demonstrations(records):
     summary = [row for row in aggregate(records)['by_count']
                if row['count'] == 20 and row['method'] == 'msd-reg']
+    assert summary
     for row in summary:
-        assert row['recall'] >= 0.9 and row['precision'] >= 0.85, row
+        # issue 10's targets over the suite (check_targets); this subset meets them with
+        # recall 1.0 and precision 0.9 in each matching (measured 2026-12-24)
+        assert row['recall'] >= 0.95 and row['precision'] >= 0.90, row
 
 
 def test_msd_reg_beats_maxcausalent_on_every_solve(records):
