@@ -15,8 +15,9 @@
 
 from irl_msd_ros.core.expert import make_expert, sample_demonstrations
 from irl_msd_ros.core.extraction import (
-    critical_steps, demonstrated_extent, extract_goals, funnel_steps, GOAL_REACH,
-    goals_from_mean, kink_steps, position_terms, roundoff_floors, spread_profile)
+    critical_steps, demonstrated_extent, demonstrated_shape, extract_goals, funnel_steps,
+    GOAL_REACH, goals_from_mean, kink_steps, position_terms, roundoff_floors,
+    spread_profile)
 from irl_msd_ros.core.targets import estimate_targets
 from irl_msd_ros.core.task import DEFAULT_TASK_DICT, task_from_dict
 from irl_msd_ros.evaluation.tasks import generated_task
@@ -421,3 +422,22 @@ def test_critical_steps_join_funnels_and_bends(task, expert):
     T, n = targets.mean.shape
     assert found == extract_goals(np.zeros((T, n, n)), np.zeros((T, n)), projection,
                                   targets.mean, targets.cov).critical_steps
+
+
+def test_a_demonstrated_shape_is_read_only_for_the_arrays_it_came_from():
+    suite_task = generated_task(11)
+    projection = suite_task.task.projection
+    expert = make_expert(suite_task.task)
+    targets = estimate_targets(sample_demonstrations(expert, 20, seed=2).states)
+    shape = demonstrated_shape(targets.mean, targets.cov, projection)
+    np.testing.assert_array_equal(shape.profile, spread_profile(targets.cov, projection))
+    assert shape.bends == kink_steps(targets.mean, projection)
+    found = critical_steps(targets.mean, targets.cov, projection)
+    assert critical_steps(targets.mean, targets.cov, projection, shape=shape) == found
+    # equal copies fit too; other demonstrations' shape is not used for these
+    assert shape.fits(targets.mean.copy(), targets.cov.copy(), projection.copy())
+    other = estimate_targets(sample_demonstrations(expert, 5, seed=9).states)
+    other_shape = demonstrated_shape(other.mean, other.cov, projection)
+    assert not other_shape.fits(targets.mean, targets.cov, projection)
+    assert critical_steps(other.mean, other.cov, projection) != found
+    assert critical_steps(targets.mean, targets.cov, projection, shape=other_shape) == found

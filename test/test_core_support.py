@@ -24,8 +24,8 @@ restricted answer is close to the expert.
 from irl_msd_ros.core import extraction
 from irl_msd_ros.core.expert import make_expert, sample_demonstrations
 from irl_msd_ros.core.extraction import (
-    covariance_support, funnel_steps, kink_steps, spread_profile, spread_sampling_sd,
-    SUPPORT_MARGIN_Z, SUPPORT_SHOULDER, SUPPORT_SHOULDER_Z, SUPPORT_Z)
+    covariance_support, critical_steps, funnel_steps, kink_steps, spread_profile,
+    spread_sampling_sd, SUPPORT_MARGIN_Z, SUPPORT_SHOULDER, SUPPORT_SHOULDER_Z, SUPPORT_Z)
 from irl_msd_ros.core.inference import solve, summarize, targets_from_states
 from irl_msd_ros.core.irl_msd import make_problem
 from irl_msd_ros.core.options import SolverConfig
@@ -361,6 +361,13 @@ def test_support_adds_the_bends_of_the_mean_path():
     result = solve(task, targets, SolverConfig())
     assert {35, 36, 67, 68} <= set(result.extras['support'])
     np.testing.assert_array_equal(result.extras['support_weights'], both)
+    # the solve hands the spread and bends it read to the reported critical steps
+    shape = result.extras['demonstrated_shape']
+    assert shape.fits(targets.mean, targets.cov, task.projection)
+    assert shape.bends == kink_steps(targets.mean, task.projection)
+    goals = summarize(task, targets, result, SolverConfig())
+    assert goals.critical_steps == critical_steps(targets.mean, targets.cov,
+                                                  task.projection)
 
 
 def _suite_solve(name, count, seed, config):

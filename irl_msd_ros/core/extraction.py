@@ -425,8 +425,49 @@ def kink_steps(mean: FloatArray, projection: FloatArray, *, z: float = KINK_Z
     return tuple(int(s) + 3 for s in np.flatnonzero(level > z))
 
 
-def critical_steps(mean: FloatArray, cov: FloatArray, projection: FloatArray
-                   ) -> tuple[int, ...]:
+@dataclass(frozen=True)
+class DemonstratedShape:
+    """
+    The spread and the bends of demonstrations, which both step rules read.
+
+    A solve's covariance support (:func:`covariance_support`) and the critical steps
+    reported after it (:func:`critical_steps`) read the same spread profile and bends of
+    the same demonstrations; computed once (:func:`demonstrated_shape`), they are handed
+    from the solve to the goals (0.6 ms per update on the built-in task).  Each reader
+    uses them only for the arrays they were computed from (:meth:`fits`).
+    """
+
+    mean: FloatArray
+    cov: FloatArray
+    projection: FloatArray
+    profile: FloatArray
+    """:func:`spread_profile` of ``cov``, ``(T,)``."""
+    bends: tuple[int, ...]
+    """:func:`kink_steps` of ``mean``."""
+
+    def fits(self, mean: FloatArray, cov: FloatArray, projection: FloatArray) -> bool:
+        """Tell whether this was computed from these arrays (the same or equal ones)."""
+        return all(mine is theirs or (np.shape(mine) == np.shape(theirs) and
+                                      np.array_equal(mine, theirs))
+                   for mine, theirs in ((self.mean, mean), (self.cov, cov),
+                                        (self.projection, projection)))
+
+
+def demonstrated_shape(mean: FloatArray, cov: FloatArray, projection: FloatArray
+                       ) -> DemonstratedShape:
+    """Return the spread profile of ``cov`` and the bends of ``mean``, once for both rules."""
+    return DemonstratedShape(mean, cov, projection, spread_profile(cov, projection),
+                             kink_steps(mean, projection))
+
+
+def _shape_of(mean, cov, projection, shape: DemonstratedShape | None) -> DemonstratedShape:
+    if shape is not None and shape.fits(mean, cov, projection):
+        return shape
+    return demonstrated_shape(mean, cov, projection)
+
+
+def critical_steps(mean: FloatArray, cov: FloatArray, projection: FloatArray, *,
+                   shape: DemonstratedShape | None = None) -> tuple[int, ...]:
     """
     1-based critical steps of demonstrations: funnels of the spread or bends of the mean.
 
@@ -439,9 +480,13 @@ def critical_steps(mean: FloatArray, cov: FloatArray, projection: FloatArray
     :param mean: demonstrated means ``(T, 2 N_a)`` (the velocities sharpen the bends) or
         ``(T, N_a)``; :param cov: their covariances ``(T, n, n)`` or ``(T, N_a, N_a)``;
         :param projection: ``P``, ``(d, N_a)``.
+    :param shape: the spread and bends already computed from these arrays (a solve's,
+        ``SolverResult.extras['demonstrated_shape']``); computed here when ``None`` or
+        computed from other arrays.
     """
-    found = set(funnel_steps(spread_profile(cov, projection)))
-    found.update(kink_steps(mean, projection))
+    shape = _shape_of(mean, cov, projection, shape)
+    found = set(funnel_steps(shape.profile))
+    found.update(shape.bends)
     return tuple(sorted(found))
 
 
@@ -449,7 +494,8 @@ def covariance_support(cov: FloatArray, projection: FloatArray, margin: int,
                        off_weight: float, *, samples: int | None = None,
                        z: float = SUPPORT_Z, margin_z: float = SUPPORT_MARGIN_Z,
                        shoulder_z: float = SUPPORT_SHOULDER_Z,
-                       mean: FloatArray | None = None) -> FloatArray | None:
+                       mean: FloatArray | None = None,
+                       shape: DemonstratedShape | None = None) -> FloatArray | None:
     """
     Per step, the weight of the covariance match of ``support = 'critical'``, ``(T,)``.
 
@@ -477,15 +523,21 @@ def covariance_support(cov: FloatArray, projection: FloatArray, margin: int,
         dropped).
     :param mean: the demonstrated means ``(T, n)`` or ``(T, N_a)``, for the bends; ``None``:
         funnels alone.
+    :param shape: the spread and bends of ``mean`` and ``cov`` (:func:`demonstrated_shape`),
+        used when computed from these arrays; with ``mean = None`` its bends are not read.
     :return: the weights, or ``None`` when no step is critical (every step is matched).
     """
     T = np.asarray(cov).shape[0]
-    profile = spread_profile(cov, projection)
+    if mean is None:
+        profile = spread_profile(cov, projection)
+    else:
+        shape = _shape_of(mean, cov, projection, shape)
+        profile = shape.profile
     funnels = set(funnel_steps(profile, z=z))
     found = set(funnels)
     if mean is not None:
         # a bend is found at its own threshold: its false alarms are rare at any count
-        found.update(kink_steps(mean, projection))
+        found.update(shape.bends)
     if not found:
         return None
     noise = spread_sampling_sd(samples)
@@ -532,7 +584,8 @@ def demonstrated_extent(mean: FloatArray, cov: FloatArray) -> float:
 def extract_goals(S: FloatArray, lin: FloatArray, projection: FloatArray,
                   demonstrated_mean: FloatArray, demonstrated_cov: FloatArray, *,
                   threshold: float = 1e-3, reachable: FloatArray | None = None,
-                  reach: float | None = GOAL_REACH) -> Goals:
+                  reach: float | None = GOAL_REACH,
+                  shape: DemonstratedShape | None = None) -> Goals:
     """
     Goals and weights of the state reward ``-s'S_t s + s'l_t`` (module docstring).
 
@@ -553,6 +606,8 @@ def extract_goals(S: FloatArray, lin: FloatArray, projection: FloatArray,
     :param reach: :data:`GOAL_REACH`, in extents of the demonstrations
         (:func:`demonstrated_extent`); ``None``: goals may lie anywhere (the thesis' reading,
         which the report reproduces).
+    :param shape: the spread and bends of the demonstrations, when the solve computed them
+        (:func:`critical_steps`).
     :return: :class:`Goals`.
     """
     joints = projection.shape[1]
@@ -573,4 +628,4 @@ def extract_goals(S: FloatArray, lin: FloatArray, projection: FloatArray,
     goals_task = goals @ projection.T
     trace = np.einsum('tii->t', weights_task)
     return Goals(goals, W, goals_task, weights_task, trace, determined,
-                 critical_steps(full_mean, demonstrated_cov, projection))
+                 critical_steps(full_mean, demonstrated_cov, projection, shape=shape))

@@ -83,4 +83,5 @@ def summarize(task: Task, targets: GaussianSequence, result: SolverResult,
     return extract_goals(result.state_cost, result.state_linear, task.projection,
                          targets.mean, targets.cov,
                          threshold=config.goal_threshold, reachable=read,
-                         reach=config.goal_reach)
+                         reach=config.goal_reach,
+                         shape=result.extras.get('demonstrated_shape'))

@@ -63,7 +63,8 @@ from irl_msd_ros.core import kernels
 from irl_msd_ros.core.containers import (
     as_float_array, FloatArray, GaussianSequence, LinearGaussianDynamics, LinearGaussianPolicy,
     precision_and_logdet, QuadraticReward, symmetrize)
-from irl_msd_ros.core.extraction import covariance_support, MEAN_MATCH_FLOOR
+from irl_msd_ros.core.extraction import (
+    covariance_support, demonstrated_shape, DemonstratedShape, MEAN_MATCH_FLOOR)
 from irl_msd_ros.core.lqg import action_first, homogeneous_transition, LOG_2PI
 from irl_msd_ros.core.matching import matching_matrix
 from irl_msd_ros.core.options import SolverConfig
@@ -425,10 +426,12 @@ class SplitMsd(_MsdProblem):
     formulation = 'split'
 
     def __init__(self, dynamics, initial_mean, initial_cov, targets: Targets,
-                 config: SolverConfig, support: FloatArray | None = None):
+                 config: SolverConfig, support: FloatArray | None = None,
+                 shape: DemonstratedShape | None = None):
         super().__init__(dynamics, initial_mean, initial_cov, targets, config)
         self.sigma0_sq = float(config.sigma0_sq)
         self.support = support
+        self.shape = shape     # handed to the result for the reported critical steps
         """``(T,)``: the weight of each step's covariance match; ``None``: 1 everywhere."""
         if support is not None and not np.any(self.D[:, self.n // 2:]):
             # positions only: each step's mean counts with the larger of its covariance
@@ -723,13 +726,16 @@ def make_problem(dynamics: LinearGaussianDynamics, initial_mean, initial_cov,
         raise ValueError('warm_start does not fit this problem (horizon, state size, '
                          'matching or the formulation changed)')
     if formulation == 'split':
-        support = None
+        support = shape = None
         if config.support == 'critical':
+            cov = targets.cov if spread_cov is None else spread_cov
+            task_projection = np.eye(n // 2) if projection is None else projection
+            shape = demonstrated_shape(targets.mean, cov, task_projection)
             support = covariance_support(
-                targets.cov if spread_cov is None else spread_cov,
-                np.eye(n // 2) if projection is None else projection, config.support_margin,
-                config.off_support_weight, samples=targets.samples, mean=targets.mean)
-        return SplitMsd(dynamics, initial_mean, initial_cov, prepared, config, support)
+                cov, task_projection, config.support_margin, config.off_support_weight,
+                samples=targets.samples, mean=targets.mean, shape=shape)
+        return SplitMsd(dynamics, initial_mean, initial_cov, prepared, config, support,
+                        shape)
     return CoupledMsd(dynamics, initial_mean, initial_cov, prepared, config, warm_start)
 
 
@@ -827,9 +833,11 @@ def irl_msd(dynamics: LinearGaussianDynamics, initial_mean, initial_cov,
         ``support = 'critical'`` (the targets' when ``None``; :func:`make_problem`).
     :return: a :class:`~irl_msd_ros.core.results.SolverResult`; its ``extras`` hold the
         matched steps (1-based) as ``'support'`` and every step's weight ``(T,)`` as
-        ``'support_weights'`` when not every step is matched, and ``'rounding_level'``
-        when MSD-REG stopped at the map's rounding level above ``tolerance``
-        (:data:`STALL_ITERATIONS`); its ``history`` has, per
+        ``'support_weights'`` when not every step is matched, the demonstrations' spread
+        and bends the support read as ``'demonstrated_shape'``
+        (:class:`~irl_msd_ros.core.extraction.DemonstratedShape`, for the reported
+        critical steps), and ``'rounding_level'`` when MSD-REG stopped at the map's
+        rounding level above ``tolerance`` (:data:`STALL_ITERATIONS`); its ``history`` has, per
         iterate ``0..iterations``, ``objective`` (``J``), ``residual``, ``step``,
         ``state_mismatch``, ``fallback`` and, with a true reward,
         ``expected_true_reward`` / ``expected_learned_reward`` of the hard controller.
@@ -906,6 +914,9 @@ def _result(problem: _MsdProblem, ev: Evaluation, iterations: int, status: str,
     extras = {} if support is None else \
         {'support': tuple(int(t) + 1 for t in np.flatnonzero(support[2:] == 1.0) + 2),
          'support_weights': support.copy()}
+    shape = getattr(problem, 'shape', None)
+    if shape is not None:
+        extras['demonstrated_shape'] = shape
     if rounding is not None:
         extras['rounding_level'] = rounding
     return SolverResult(config.method, reward, state_cost, state_linear, policy, marginals,
