@@ -433,7 +433,7 @@ class DemonstratedShape:
     A solve's covariance support (:func:`covariance_support`) and the critical steps
     reported after it (:func:`critical_steps`) read the same spread profile and bends of
     the same demonstrations; computed once (:func:`demonstrated_shape`), they are handed
-    from the solve to the goals (0.6 ms per update on the built-in task).  Each reader
+    from the solve to the goals (about 0.5 ms per update on the built-in task).  Each reader
     uses them only for the arrays they were computed from (:meth:`fits`).
     """
 

@@ -431,8 +431,9 @@ class SplitMsd(_MsdProblem):
         super().__init__(dynamics, initial_mean, initial_cov, targets, config)
         self.sigma0_sq = float(config.sigma0_sq)
         self.support = support
-        self.shape = shape     # handed to the result for the reported critical steps
         """``(T,)``: the weight of each step's covariance match; ``None``: 1 everywhere."""
+        self.shape = shape
+        """The demonstrations' spread and bends the support read, for the reported steps."""
         if support is not None and not np.any(self.D[:, self.n // 2:]):
             # positions only: each step's mean counts with the larger of its covariance
             # weight and MEAN_MATCH_FLOOR.  Matching velocities too, the sampled mean
@@ -833,8 +834,8 @@ def irl_msd(dynamics: LinearGaussianDynamics, initial_mean, initial_cov,
         ``support = 'critical'`` (the targets' when ``None``; :func:`make_problem`).
     :return: a :class:`~irl_msd_ros.core.results.SolverResult`; its ``extras`` hold the
         matched steps (1-based) as ``'support'`` and every step's weight ``(T,)`` as
-        ``'support_weights'`` when not every step is matched, the demonstrations' spread
-        and bends the support read as ``'demonstrated_shape'``
+        ``'support_weights'`` when not every step is matched; with ``support =
+        'critical'`` the demonstrations' spread and bends it read as ``'demonstrated_shape'``
         (:class:`~irl_msd_ros.core.extraction.DemonstratedShape`, for the reported
         critical steps), and ``'rounding_level'`` when MSD-REG stopped at the map's
         rounding level above ``tolerance`` (:data:`STALL_ITERATIONS`); its ``history`` has, per
