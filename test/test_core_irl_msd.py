@@ -89,17 +89,45 @@ def test_msd_reward_is_log_density_difference(task, expert):
                                atol=1e-6)
 
 
-def test_reference_terms_from_the_cholesky_factor_of_q_aa(task):
-    """MSD-ACL's reference from ``Q_aa = L L'`` equals the one from the policy's covariance."""
-    alpha = 0.7
-    policy = soft_backward_pass(task.dynamics(), task.true_reward(), alpha).policy
-    chol = np.linalg.cholesky(0.5 * alpha * np.linalg.inv(policy.cov))   # Q_aa = L L'
-    plain = reference_terms(policy, alpha, task.n_state)
-    factored = reference_terms(policy, alpha, task.n_state, chol)
-    scale = np.abs(plain.M).max()
-    np.testing.assert_allclose(factored.M, plain.M, rtol=0, atol=1e-11 * scale)
-    np.testing.assert_allclose(factored.precision, plain.precision, rtol=1e-10)
-    np.testing.assert_allclose(factored.logdet, plain.logdet, rtol=1e-12, atol=1e-12)
+@pytest.mark.parametrize('matching,step', [('full', 1.0), ('positions', 0.25)])
+def test_msd_acl_is_the_thesis_moving_reference_iteration(task, expert, matching, step):
+    """
+    MSD-ACL's iterate ``i`` is the thesis' ``pi_i`` (docs/math.md section 6).
+
+    The thesis' Algorithm 1 takes the reward ``alpha log pi_i + b F(p_i)``, the previous
+    policy as reference (:func:`reference_terms`, :func:`build_reward`), here with the
+    solver's clipped state terms ``F`` of the marginals ``p_i``; the solver keeps ``q0`` and
+    sums the state terms.  Both rewards have the same soft policy at every iterate, and so
+    the same gains, those of the hard controller too: ``alpha log pi_i`` is ``pi_i``'s own
+    reward less its soft value's potential.
+    """
+    from irl_msd_ros.core.irl_msd import build_reward
+    dyn, q, alpha = task.dynamics(), expert.marginals, 1.0
+    T, n, m = task.horizon, task.n_state, task.joints
+    config = SolverConfig.from_mapping({**THESIS, 'method': 'msd-acl', 'sigma0_sq': 1e3,
+                                        'matching': matching, 'acl_step': step,
+                                        'tolerance': 1e-300, **DEFAULT_CLIP})
+    problem = make_problem(dyn, task.initial_mean, task.initial_cov, q, config)
+    policy = reference_policy(T, n, m, 1e3)
+    for iteration in range(1, 7):
+        p = state_marginals(dyn, policy, task.initial_mean, task.initial_cov)
+        S = problem.covariance_terms(p.cov)[0]
+        lin = problem.linear_terms(S, p.mean @ problem.D.T)
+        reward = build_reward(step * S, step * lin, np.zeros(T), problem.D,
+                              reference_terms(policy, alpha, n), n)
+        policy = soft_backward_pass(dyn, reward, alpha).policy
+        result = irl_msd(dyn, task.initial_mean, task.initial_cov, q,
+                         SolverConfig.from_mapping({'max_iterations': iteration}, base=config),
+                         projection=task.projection)
+        assert result.iterations == iteration
+        ours_policy = soft_backward_pass(dyn, result.reward, alpha).policy
+        for name in ('K', 'k', 'cov'):
+            ours, thesis = getattr(ours_policy, name), getattr(policy, name)
+            np.testing.assert_allclose(ours, thesis, rtol=1e-7, atol=1e-9 * np.abs(thesis).max())
+        # the solver's reward keeps q0's action cost: its state terms are what is learned
+        np.testing.assert_allclose(result.reward.M[:-1, n:-1, n:-1],
+                                   np.broadcast_to(np.eye(m) * alpha / 2e3, (T - 1, m, m)),
+                                   rtol=1e-12)
 
 
 def test_regulariser_terms_are_computed_once_and_shared_read_only(task):
@@ -119,7 +147,12 @@ def test_regulariser_terms_are_computed_once_and_shared_read_only(task):
 @pytest.mark.parametrize('matching', ['positions', 'full'])
 def test_final_state_terms_equal_the_log_density_difference_at_the_model_mean(
         task, expert, method, matching):
-    """``-mu'S mu + l'mu + c = log q~(mu) - log p~(mu)`` at ``mu = mu_p~`` (math.md 4)."""
+    """
+    ``-mu'S mu + l'mu + c = log q~(mu) - log p~(mu)`` at ``mu = mu_p~`` (math.md 4).
+
+    MSD-REG's ``l`` and ``c`` are those of its ``S``; MSD-ACL keeps its summed ``l`` and
+    sets only ``c`` (:meth:`reward_of`).
+    """
     targets = estimate_targets(sample_demonstrations(expert, 12, 3).states)
     config = SolverConfig(method=method, matching=matching)
     problem = make_problem(task.dynamics(), task.initial_mean, task.initial_cov, targets,
@@ -127,14 +160,17 @@ def test_final_state_terms_equal_the_log_density_difference_at_the_model_mean(
     current = problem.evaluate(problem.initial_theta(None))
     for _ in range(3):   # an iterate with a non-zero, clipped state cost
         current = problem.evaluate(problem.damped(current, 1.0))
-        problem.advance(current)
-    S = problem.unpack_cost(current.theta)
-    cov = current.payload[0] if method == 'msd-reg' else current.payload[3]
-    mean = problem.mean_path if method == 'msd-reg' else current.payload[2]
+    cov = current.payload[0] if method == 'msd-reg' else current.payload[1]
+    mean = problem.mean_path if method == 'msd-reg' else current.payload[0]
     D = problem.D
     mean_p = mean @ D.T
     logdet_p = np.linalg.slogdet(D @ cov @ D.T)[1]
-    lin, c = problem.final_terms(S, mean_p, logdet_p)
+    if method == 'msd-reg':
+        S = problem.unpack_cost(current.theta)
+        lin, c = problem.final_terms(S, mean_p, logdet_p)
+    else:
+        _, S, lin = problem.reward_of(current)
+        c = problem.constant_terms(S, lin, mean_p, logdet_p)
     value = (-np.einsum('ti,tij,tj->t', mean_p, S, mean_p)
              + np.einsum('ti,ti->t', lin, mean_p) + c)
     q = targets.project(D)

@@ -19,16 +19,13 @@ closed-form truths (``test_core_lqg.py``: the DARE, the stationary Lyapunov solu
 Monte Carlo).  Here the clipping: ``S_t = 1/2 (Sigma_q~^{-1} - Sigma_p~^{-1})`` where
 nothing is clipped, the smooth clip ``f(e) = eps exp(e / eps - 1)`` on the whitened
 eigenvalues below ``eps``, the hard floor on the eigenvalues of ``S`` itself, and the
-log-determinants and traces.  MSD-ACL's two policy kernels: a soft policy's
-``alpha log pi(a|s)`` against scipy's density, and ``E_p KL(pi || q0)`` against a
+log-determinants and traces.  The policy KL kernel: ``E_p KL(pi || q0)`` against a
 Monte Carlo average of the closed-form KL.
 """
 
 from irl_msd_ros.core import kernels
-from irl_msd_ros.core.lqg import action_first, LOG_2PI
 import numpy as np
 import pytest
-import scipy.stats
 
 
 def random_spd(rng, k, scale=1.0):
@@ -216,7 +213,7 @@ def test_solves_use_the_specialisations_warm_up_compiled():
     from irl_msd_ros.core.task import DEFAULT_TASK
     kernels.warm_up()
     compiled = [kernels._riccati, kernels._propagate, kernels._covariance_state_terms,
-                kernels._psd_projection, kernels._policy_log_density,
+                kernels._psd_projection,
                 kernels._expected_policy_kl]
     before = [len(kernel.signatures) for kernel in compiled]
     targets = make_expert(DEFAULT_TASK).marginals
@@ -233,23 +230,6 @@ def random_policy(rng, T=5, m=2, n=4):
     k = rng.standard_normal((T - 1, m))
     chol = np.linalg.cholesky(np.array([random_spd(rng, m) for _ in range(T - 1)]))
     return K, k, chol
-
-
-def test_policy_log_density_is_alpha_log_pi_pointwise():
-    rng = np.random.default_rng(4)
-    alpha, n, m = 0.3, 4, 2
-    K, k, chol = random_policy(rng, m=m, n=n)
-    M, M_af, precision, logdet = kernels.policy_log_density(K, k, chol, alpha, LOG_2PI)
-    cov = 0.5 * alpha * np.linalg.inv(chol @ np.swapaxes(chol, 1, 2))
-    np.testing.assert_allclose(precision, np.linalg.inv(cov), rtol=1e-10)
-    np.testing.assert_allclose(logdet, np.linalg.slogdet(cov)[1], rtol=1e-12, atol=1e-12)
-    np.testing.assert_array_equal(M_af, action_first(M, n))
-    assert np.all(M[-1] == 0.0)
-    for t in range(K.shape[0]):
-        s, a = rng.standard_normal(n), rng.standard_normal(m)
-        z = np.concatenate([s, a, [1.0]])
-        expected = alpha * scipy.stats.multivariate_normal(K[t] @ s + k[t], cov[t]).logpdf(a)
-        assert -z @ M[t] @ z == pytest.approx(expected, rel=1e-10)
 
 
 def test_expected_policy_kl_against_monte_carlo():

@@ -35,8 +35,9 @@ force ``D' Sigma_q~^{-1}(mu_q~ - mu_p~)`` at the current mean, so clipping acts 
 covariance only.
 
 Variants: **MSD-REG** keeps ``q0 = N(0, sigma0^2 I)`` (a regulariser; learned action
-cost ``alpha / (2 sigma0^2) I``); **MSD-ACL** sets ``q0`` to the previous iteration's policy
-(learns action costs).
+cost ``alpha / (2 sigma0^2) I``) and looks for ``theta = F(theta)``; **MSD-ACL** (the thesis:
+``q0`` set to the previous iteration's policy) adds each proposal to the state terms,
+``theta + b F(theta)``, on the same ``q0``: the same policies (:class:`CoupledMsd`).
 
 Formulations (``docs/math.md`` section 5):
 
@@ -50,8 +51,8 @@ Step rules (:mod:`steps`) decide how to move from ``theta`` to its proposal.
 Convergence (``docs/math.md`` section 6): MSD-REG stops when the relative fixed-point
 residual ``|F(theta) - theta| / |F(theta)|`` is below ``tolerance``, or, once it has stalled,
 within twice the map's own rounding level (long horizons); MSD-ACL, whose
-iterates move by design, when the relative change of the learned reward, extrapolated
-to the limit with the observed rate, is.
+iterates move by design, when the relative change of the learned state terms,
+extrapolated to the limit with the observed rate, is.
 """
 
 from dataclasses import dataclass
@@ -151,8 +152,8 @@ class ReferenceTerms:
     """``log|Sigma_0|``, shape ``(T-1,)``."""
 
 
-def reference_terms(reference: LinearGaussianPolicy, alpha: float, n_state: int,
-                    chol_qaa: FloatArray | None = None) -> ReferenceTerms:
+def reference_terms(reference: LinearGaussianPolicy, alpha: float,
+                    n_state: int) -> ReferenceTerms:
     """
     ``alpha log q0(a|s)`` as a quadratic (``docs/math.md`` section 3).
 
@@ -161,16 +162,7 @@ def reference_terms(reference: LinearGaussianPolicy, alpha: float, n_state: int,
     ``r -= alpha K0' Sigma_0^{-1} k0`` (thesis eq. 4.6a-e with the sign of 4.6d corrected):
     together ``M = (alpha/2) E' Sigma_0^{-1} E`` with ``E = [-K0, I, -k0]``, since
     ``a - K0 s - k0 = E [s; a; 1]``, plus the normaliser in the constant.
-
-    :param chol_qaa: for a soft policy (MSD-ACL's reference), the lower Cholesky factors
-        ``L`` of its ``Q_aa``, ``(T-1, m, m)``: its covariance is ``(alpha/2) Q_aa^{-1}``,
-        so ``Sigma_0^{-1} = (2/alpha) L L'`` and ``M`` follows without an inversion.
     """
-    if chol_qaa is not None:
-        # every iteration of MSD-ACL: one compiled pass
-        M, M_af, precision0, logdet = kernels.policy_log_density(
-            reference.K, reference.k, chol_qaa, alpha, LOG_2PI)
-        return ReferenceTerms(reference, M, M_af, precision0, logdet)
     T = reference.horizon
     m = reference.K.shape[1]
     n = n_state
@@ -269,8 +261,6 @@ class WarmStart:
     """The iterated parameters (flat)."""
     shape: tuple
     """``(T, k)`` of the problem they belong to."""
-    reference: LinearGaussianPolicy | None
-    """MSD-ACL's reference policy ``q0`` at the end (``None`` for MSD-REG)."""
 
 
 class _MsdProblem:
@@ -397,15 +387,24 @@ class _MsdProblem:
         gradient at ``mu_p``; ``c`` makes the state reward equal ``log q~ - log p~`` there
         (``docs/math.md`` section 4), which needs ``log|Sigma_p~|`` ``(T,)`` and no inverse.
         """
-        t = self.targets
         lin = self.linear_terms(S, mean_p)
+        return lin, self.constant_terms(S, lin, mean_p, logdet_p)
+
+    def constant_terms(self, S: FloatArray, lin: FloatArray, mean_p: FloatArray,
+                       logdet_p: FloatArray) -> FloatArray:
+        """
+        ``c_t``, ``(T,)``: the state reward of ``(S, l)`` equals ``log q~ - log p~`` at ``mu_p~``.
+
+        ``S`` ``(T, k, k)``, ``lin`` and ``mean_p`` ``(T, k)``, ``logdet_p`` ``(T,)``.
+        """
+        t = self.targets
         diff = t.mean - mean_p
         maha = np.einsum('ti,tij,tj->t', diff, t.precision, diff)
         log_ratio = 0.5 * (logdet_p - t.logdet - maha)
         c = log_ratio - (np.einsum('ti,ti->t', lin, mean_p) -
                          np.einsum('ti,tij,tj->t', mean_p, S, mean_p))
         c[~self.influenced.any(axis=1)] = 0.0
-        return lin, c
+        return c
 
     def linear_terms(self, S: FloatArray, mean_p: FloatArray) -> FloatArray:
         """
@@ -544,9 +543,6 @@ class SplitMsd(_MsdProblem):
         ev.payload = (cov, logdet_p)
         return ev
 
-    def advance(self, ev: Evaluation) -> None:
-        """Nothing moves between iterations for MSD-REG."""
-
     def reward_of(self, ev: Evaluation) -> tuple[QuadraticReward, FloatArray, FloatArray]:
         """Return the complete learned reward of an evaluated iterate and its state terms."""
         S = ev.theta.reshape(self.T, self.k, self.k)
@@ -558,30 +554,34 @@ class SplitMsd(_MsdProblem):
         S = ev.theta.reshape(self.T, self.k, self.k)
         chol = self.targets.chol
         white = symmetrize(np.swapaxes(chol, 1, 2) @ S @ chol)
-        return WarmStart('split', white.ravel(), (self.T, self.k), None)
+        return WarmStart('split', white.ravel(), (self.T, self.k))
 
 
 class CoupledMsd(_MsdProblem):
-    """Algorithm 1 of the thesis on ``theta = (S, l)``: MSD-REG and MSD-ACL."""
+    """
+    Algorithm 1 of the thesis on ``theta = (S, l)``: MSD-REG and MSD-ACL.
+
+    Both keep the reference ``q0 = N(0, sigma0^2 I)``.  MSD-REG looks for the fixed point
+    ``theta = F(theta)``; MSD-ACL adds each proposal to the state terms so far,
+    ``theta_{i+1} = theta_i + b F(theta_i)``, which is the thesis' moving reference
+    ``alpha log pi_i + b F(theta_i)`` written without it: ``alpha log pi_i`` is the reward
+    that made ``pi_i`` less its soft value's potential, so both rewards have the same soft
+    policy and the same hard controller at every iterate (docs/math.md section 6, tested).
+    """
 
     formulation = 'coupled'
 
     def __init__(self, dynamics, initial_mean, initial_cov, targets: Targets,
                  config: SolverConfig, warm_start: WarmStart | None = None):
         super().__init__(dynamics, initial_mean, initial_cov, targets, config)
+        del warm_start      # its theta is the first iterate (initial_theta)
         self.acl = config.method == 'msd-acl'
         self.acl_step = float(config.acl_step_in_effect)
-        if self.acl and warm_start is not None and warm_start.reference is not None:
-            self._set_reference(reference_terms(warm_start.reference, self.alpha, self.n))
-        else:
-            self._set_reference(regulariser_terms(self.T, self.n, self.m,
-                                                  float(config.sigma0_sq), self.alpha))
+        self.reference = regulariser_terms(self.T, self.n, self.m, float(config.sigma0_sq),
+                                           self.alpha)
+        # the kernels take writeable arrays: the cached (read-only) one is copied once here
+        self.reference_af = kernels.as_kernel_array(self.reference.M_af)
         self.size = self.T * self.k * self.k
-
-    def _set_reference(self, reference: ReferenceTerms) -> None:
-        self.reference = reference
-        # the kernels take writeable arrays: a cached (read-only) one is copied once here
-        self.reference_af = kernels.as_kernel_array(reference.M_af)
 
     def initial_theta(self, warm_start: WarmStart | None) -> FloatArray:
         """Zero state terms, or the warm start's."""
@@ -610,15 +610,14 @@ class CoupledMsd(_MsdProblem):
 
     def damped(self, current: Evaluation, beta: float) -> FloatArray:
         """
-        MSD-REG: ``theta + beta (F(theta) - theta)``.  MSD-ACL: ``beta b F(theta)``.
+        MSD-REG: ``theta + beta (F(theta) - theta)``.  MSD-ACL: ``theta + beta b F(theta)``.
 
-        For MSD-ACL the reference policy moves to the current policy, so the step
-        interpolates between keeping that policy (``beta = 0``: a reward that is
-        ``alpha log pi_i`` alone reproduces ``pi_i``) and the update with its step
-        ``b = acl_step`` (``beta = 1``; ``b = 1`` is the thesis', docs/math.md section 6).
+        For MSD-ACL the step interpolates between keeping the policy (``beta = 0``) and the
+        update with its step ``b = acl_step`` (``beta = 1``; ``b = 1`` is the thesis',
+        docs/math.md section 6).
         """
         if self.acl:
-            return (beta * self.acl_step) * current.proposal
+            return current.theta + (beta * self.acl_step) * current.proposal
         return current.theta + beta * (current.proposal - current.theta)
 
     def residual(self, ev: Evaluation) -> float:
@@ -632,14 +631,14 @@ class CoupledMsd(_MsdProblem):
         return ev.residual
 
     def evaluate(self, theta: FloatArray) -> Evaluation:
-        """Return the soft policy of ``(S, l)`` with the current reference, and the proposal."""
+        """Return the soft policy of ``(S, l)`` and the proposal."""
         ev = Evaluation(theta)
         S, lin = self._split(theta)
         policy, error = self.soft_policy(self.reference_af, S, lin)
         if policy is None:
             ev.error = error
             return ev
-        K, k, policy_cov, logdet_qaa, chol_qaa = policy
+        K, k, policy_cov, logdet_qaa, _ = policy
         mean, cov, _ = self.forward(K, k, policy_cov)
         S_new, logdet_p, trace_qp, _, bad = self.covariance_terms(cov)
         if bad >= 0 or not np.all(np.isfinite(S_new)):
@@ -657,27 +656,30 @@ class CoupledMsd(_MsdProblem):
             return ev
         ev.proposal = np.concatenate([S_new.ravel(), l_new.ravel()])
         self._scale = (np.linalg.norm(S_new), np.linalg.norm(l_new))
-        ev.payload = (LinearGaussianPolicy.trusted(K, k, policy_cov), chol_qaa, mean, cov,
-                      logdet_p, self.reference)
+        ev.payload = (mean, cov, logdet_p)
         return ev
 
-    def advance(self, ev: Evaluation) -> None:
-        """MSD-ACL: the next reference policy is the policy of the accepted iterate."""
-        if self.acl:
-            self._set_reference(reference_terms(ev.payload[0], self.alpha, self.n,
-                                                ev.payload[1]))
-
     def reward_of(self, ev: Evaluation) -> tuple[QuadraticReward, FloatArray, FloatArray]:
-        """Return the complete learned reward of an evaluated iterate and its state terms."""
+        """
+        Return the complete learned reward of an evaluated iterate and its state terms.
+
+        MSD-REG's linear term and constant are those of its ``S`` at the model mean
+        (:meth:`final_terms`; at the fixed point its own ``l``); MSD-ACL's state terms are
+        the sum of its steps, and only the constant is set so that the state reward is
+        ``log q~ - log p~`` at the model mean (it moves no policy).
+        """
         S, lin = self._split(ev.theta)
-        _, _, mean, _, logdet_p, reference = ev.payload
-        _, c = self.final_terms(S, mean @ self.D.T, logdet_p)
-        return build_reward(S, lin, c, self.D, reference, self.n), S, lin
+        mean, _, logdet_p = ev.payload
+        mean_p = mean @ self.D.T
+        if self.acl:
+            c = self.constant_terms(S, lin, mean_p, logdet_p)
+        else:
+            _, c = self.final_terms(S, mean_p, logdet_p)
+        return build_reward(S, lin, c, self.D, self.reference, self.n), S, lin
 
     def warm_start(self, ev: Evaluation) -> WarmStart:
-        """Continue from ``(S, l)`` (and, for MSD-ACL, the reference policy)."""
-        reference = self.reference.policy if self.acl else None
-        return WarmStart('coupled', ev.theta.copy(), (self.T, self.k), reference)
+        """Continue from ``(S, l)``."""
+        return WarmStart('coupled', ev.theta.copy(), (self.T, self.k))
 
 
 def _policy_kl(K, k, policy_cov, logdet_qaa, alpha, mean, cov, reference: ReferenceTerms):
@@ -863,7 +865,6 @@ def irl_msd(dynamics: LinearGaussianDynamics, initial_mean, initial_cov,
     status, iterations = 'max_iterations', 0
     residual = problem.residual(current)
     history.record(0, current, np.nan if acl else residual, 0.0, False)
-    previous_reward = problem.reward_of(current)[0].M if acl else None
     smallest, stalled, rounding = residual, 0, None
     for iteration in range(1, config.iteration_limit + 1):
         if not acl and residual < config.tolerance:
@@ -881,10 +882,9 @@ def irl_msd(dynamics: LinearGaussianDynamics, initial_mean, initial_cov,
             status, current = 'diverged', trial
             break
         if acl:
-            reward_matrices = problem.reward_of(trial)[0].M
-            change = _relative_change(reward_matrices, previous_reward)
-            previous_reward = reward_matrices
-        problem.advance(trial)
+            # how far the learned state terms moved, in the residual's norm (the rest of
+            # the reward is q0's, which stays)
+            change = problem.residual(Evaluation(current.theta, trial.theta))
         current, iterations = trial, iteration
         residual = change if acl else problem.residual(current)
         history.record(iteration, current, residual, outcome.step, outcome.fallback)

@@ -675,75 +675,6 @@ def _psd_projection(S, tolerance):
 
 
 @numba.njit(**_JIT)
-def _policy_log_density(K, k, chol, alpha, log_2pi):
-    """
-    ``alpha log pi_t(a|s)`` of a soft policy as ``-z' M_t z``, in both coordinate orders.
-
-    The policy is ``N(K_t s + k_t, (alpha/2) Q_aa^{-1})`` with ``Q_aa = L L'``, so
-    ``alpha log pi = -(L'E z)'(L'E z) - alpha/2 (m log 2 pi + log|Sigma_pi|)`` with
-    ``E = [-K, I, -k]`` on ``z = [s; a; 1]`` (``docs/math.md`` section 3): no inverse.
-
-    :param K: ``(T-1, m, n)``; :param k: ``(T-1, m)``; :param chol: ``L``, ``(T-1, m, m)``,
-        lower triangular.
-    :return: ``(M, M_af, precision, logdet)``: ``M`` ``(T, n+m+1, n+m+1)`` on ``[s; a; 1]``
-        and ``M_af`` on ``[a; s; 1]`` (zero at step ``T``), ``Sigma_pi^{-1} = (2/alpha) L L'``
-        ``(T-1, m, m)`` and ``log|Sigma_pi|`` ``(T-1,)``.
-    """
-    T1, m, n = K.shape
-    size = n + m + 1
-    M = np.zeros((T1 + 1, size, size))
-    M_af = np.zeros((T1 + 1, size, size))
-    precision = np.empty((T1, m, m))
-    logdet = np.empty(T1)
-    C = np.empty((m, size))
-    # position of each [s; a; 1] coordinate in [a; s; 1]
-    order = np.empty(size, dtype=np.int64)
-    for i in range(n):
-        order[i] = m + i
-    for i in range(m):
-        order[n + i] = i
-    order[size - 1] = size - 1
-    for t in range(T1):
-        L = chol[t]
-        # C = L' E: row i of L' holds L[c, i] for c >= i
-        for i in range(m):
-            for j in range(n):
-                value = 0.0
-                for c in range(i, m):
-                    value -= L[c, i] * K[t, c, j]
-                C[i, j] = value
-            for j in range(m):
-                C[i, n + j] = L[j, i] if j >= i else 0.0
-            value = 0.0
-            for c in range(i, m):
-                value -= L[c, i] * k[t, c]
-            C[i, size - 1] = value
-        total = 0.0
-        for i in range(m):
-            total += math.log(L[i, i])
-        logdet[t] = m * math.log(0.5 * alpha) - 2.0 * total
-        for a in range(size):
-            for b in range(a, size):
-                value = 0.0
-                for c in range(m):
-                    value += C[c, a] * C[c, b]
-                if a == size - 1:
-                    value += alpha * (0.5 * (m * log_2pi + logdet[t]))
-                M[t, a, b] = value
-                M[t, b, a] = value
-                M_af[t, order[a], order[b]] = value
-                M_af[t, order[b], order[a]] = value
-        for i in range(m):
-            for j in range(i + 1):
-                value = 0.0
-                for c in range(j + 1):
-                    value += L[i, c] * L[j, c]
-                precision[t, i, j] = 2.0 / alpha * value
-                precision[t, j, i] = 2.0 / alpha * value
-    return M, M_af, precision, logdet
-
-
-@numba.njit(**_JIT)
 def _expected_policy_kl(K, k, policy_cov, logdet_pi, K0, k0, precision0, logdet0, mean, cov):
     """
     ``E_{p_t} KL(pi_t || q0_t)`` per step, both policies linear-Gaussian in the state.
@@ -829,12 +760,6 @@ def psd_projection(S, tolerance: float):
     return _psd_projection(_array(S), float(tolerance))
 
 
-def policy_log_density(K, k, chol, alpha: float, log_2pi: float):
-    """Return a soft policy's ``alpha log pi`` (:func:`_policy_log_density`: shapes, results)."""
-    return _policy_log_density(_array(K), _array(k), _array(chol), float(alpha),
-                               float(log_2pi))
-
-
 def expected_policy_kl(K, k, policy_cov, logdet_pi, K0, k0, precision0, logdet0, mean, cov):
     """``E_p KL(pi || q0)`` per step (:func:`_expected_policy_kl`: shapes and results)."""
     return _expected_policy_kl(*(_array(value) for value in (
@@ -861,6 +786,5 @@ def warm_up() -> None:
     psd_projection(chol, 1e-12)
     gains, offsets = np.zeros((T - 1, m, n)), np.zeros((T - 1, m))
     unit = np.broadcast_to(np.eye(m), (T - 1, m, m)).copy()
-    policy_log_density(gains, offsets, unit, 1.0, 1.0)
     expected_policy_kl(gains, offsets, unit, np.zeros(T - 1), gains, offsets, unit,
                        np.zeros(T - 1), np.zeros((T, n)), chol[:, :n, :n])

@@ -133,13 +133,14 @@ class Parameter:
 
 PARAMETERS = (
     Parameter('method', 'msd-reg', 'Inference method: msd-reg (IRL-MSD with a fixed '
-              'reference policy), msd-acl (IRL-MSD learning action costs) or maxcausalent '
-              '(the MaxCausalEnt-IRL baseline)', choices=METHODS),
+              'reference policy), msd-acl (IRL-MSD adding each update to the state terms: '
+              "the thesis' learning of action costs) or maxcausalent (the MaxCausalEnt-IRL "
+              'baseline)', choices=METHODS),
     Parameter('matching', 'task', 'What is matched (thesis eq. 4.8): task (the marginals of '
               'the task-space positions y = P x), positions (of the joint positions) or full '
               '(positions and velocities)', choices=MATCHINGS),
     Parameter('sigma0_sq', 1e5, 'Variance of the reference policy q0 = N(0, sigma0^2 I): '
-              'the regulariser of msd-reg, the initial policy of msd-acl',
+              'the regulariser of msd-reg and msd-acl (the initial policy of msd-acl)',
               low=0.0, low_open=True, high=1e12, methods=MSD_METHODS),
     Parameter('alpha', 1.0, 'Weight of the policy KL, the temperature of the soft policy',
               low=0.0, low_open=True, high=1e6, methods=MSD_METHODS),
