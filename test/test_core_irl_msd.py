@@ -430,6 +430,24 @@ def test_warm_start_continues_where_it_stopped(task, expert):
                 warm_start=part.warm_start)
 
 
+@pytest.mark.parametrize('matching', ['full', 'task'])
+def test_an_msd_acl_warm_start_continues_the_same_iteration(task, expert, matching):
+    """5 iterations, then 7 from their warm start, are the 12-iteration solve."""
+    options = {'method': 'msd-acl', 'sigma0_sq': 1e3, 'matching': matching,
+               'tolerance': 1e-300, **DEFAULT_CLIP}
+    config = SolverConfig.from_mapping({**THESIS, **options, 'max_iterations': 7})
+    part = solve(task, expert.marginals, **options, max_iterations=5)
+    rest = irl_msd(task.dynamics(), task.initial_mean, task.initial_cov, expert.marginals,
+                   config, projection=task.projection, warm_start=part.warm_start)
+    whole = solve(task, expert.marginals, **options, max_iterations=12)
+    for name in ('K', 'k'):
+        expected = getattr(whole.policy, name)
+        np.testing.assert_allclose(getattr(rest.policy, name), expected, rtol=1e-9,
+                                   atol=1e-12 * np.abs(expected).max())
+    np.testing.assert_allclose(rest.reward.M, whole.reward.M, rtol=1e-9,
+                               atol=1e-12 * np.abs(whole.reward.M).max())
+
+
 def test_seven_samples_positions_only_recover_goals(task, expert):
     """With 7 samples, matching positions only gives goals within 5% (>= 18 of 20 sets)."""
     good = 0
