@@ -264,7 +264,7 @@ class WarmStart:
 
 
 class _MsdProblem:
-    """What both formulations share: the targets, the kernels' inputs, clipping."""
+    """What both formulations share: the targets, q0, the kernels' inputs, clipping."""
 
     formulation = ''
 
@@ -303,6 +303,11 @@ class _MsdProblem:
                        if self.clip_mode == kernels.HARD else np.zeros(self.T))
         self.zero_linear = np.zeros((self.T, self.k))
         self.zero_k = np.zeros((self.T - 1, self.m))
+        self.sigma0_sq = float(config.sigma0_sq)
+        # alpha log q0 of q0 = N(0, sigma0^2 I), the reference of every formulation; the
+        # kernels take writeable arrays, so the cached (read-only) one is copied once here
+        self.reference = regulariser_terms(self.T, self.n, self.m, self.sigma0_sq, self.alpha)
+        self.reference_af = kernels.as_kernel_array(self.reference.M_af)
 
     def soft_policy(self, reward_af: FloatArray, S: FloatArray, lin: FloatArray):
         """
@@ -428,7 +433,6 @@ class SplitMsd(_MsdProblem):
                  config: SolverConfig, support: FloatArray | None = None,
                  shape: DemonstratedShape | None = None):
         super().__init__(dynamics, initial_mean, initial_cov, targets, config)
-        self.sigma0_sq = float(config.sigma0_sq)
         self.support = support
         """``(T,)``: the weight of each step's covariance match; ``None``: 1 everywhere."""
         self.shape = shape
@@ -439,8 +443,6 @@ class SplitMsd(_MsdProblem):
             # velocity at a via point would be a target of its own that the path around
             # it no longer smooths (docs/math.md section 5)
             self.mean_weight = np.maximum(support, MEAN_MATCH_FLOOR)
-        self.reference = regulariser_terms(self.T, self.n, self.m, self.sigma0_sq, self.alpha)
-        self.reference_af = kernels.as_kernel_array(self.reference.M_af)
         self._solve_mean()
 
     def _solve_mean(self) -> None:
@@ -572,15 +574,10 @@ class CoupledMsd(_MsdProblem):
     formulation = 'coupled'
 
     def __init__(self, dynamics, initial_mean, initial_cov, targets: Targets,
-                 config: SolverConfig, warm_start: WarmStart | None = None):
+                 config: SolverConfig):
         super().__init__(dynamics, initial_mean, initial_cov, targets, config)
-        del warm_start      # its theta is the first iterate (initial_theta)
         self.acl = config.method == 'msd-acl'
         self.acl_step = float(config.acl_step_in_effect)
-        self.reference = regulariser_terms(self.T, self.n, self.m, float(config.sigma0_sq),
-                                           self.alpha)
-        # the kernels take writeable arrays: the cached (read-only) one is copied once here
-        self.reference_af = kernels.as_kernel_array(self.reference.M_af)
         self.size = self.T * self.k * self.k
 
     def initial_theta(self, warm_start: WarmStart | None) -> FloatArray:
@@ -739,7 +736,7 @@ def make_problem(dynamics: LinearGaussianDynamics, initial_mean, initial_cov,
                 samples=targets.samples, mean=targets.mean, shape=shape)
         return SplitMsd(dynamics, initial_mean, initial_cov, prepared, config, support,
                         shape)
-    return CoupledMsd(dynamics, initial_mean, initial_cov, prepared, config, warm_start)
+    return CoupledMsd(dynamics, initial_mean, initial_cov, prepared, config)
 
 
 class _History:
