@@ -29,7 +29,8 @@ Prints, in one run, and writes ``--json``:
    and warm-started online updates (iterations and time per update);
 4. on the default task: MaxCausalEnt-IRL's gap after ``--maxent-iterations`` and the
    time MSD-REG / MSD-ACL need to reach it at sigma0^2 = 1e3 and 1e5, with the ratios
-   (MSD-ACL also with the steps :data:`ACL_STEPS_SHOWN`);
+   (MSD-ACL also with the steps :data:`ACL_STEPS_SHOWN`), with the default matching and
+   with the full state (:data:`RATIO_MATCHINGS`);
 5. the kernels' compile cost in a fresh process (empty numba cache), their load time in
    a second process, and that second process's first solve against a warmed one.
 """
@@ -59,6 +60,10 @@ SIZES = ((50, 1), (50, 3), (50, 7), (200, 1), (200, 3), (200, 7), (500, 7), (100
          (1000, 3), (1000, 7), (2000, 7))
 METHODS = ('msd-reg', 'msd-acl', 'maxcausalent')
 ACL_STEPS_SHOWN = (1.0, 3.0)
+RATIO_MATCHINGS = {'maxent_ratio': None, 'maxent_ratio_full_state': 'full'}
+"""Report keys of the MaxCausalEnt-IRL comparisons and their matching (``None``: the
+default).  Full-state matching is the thesis' comparison (its Fig. 5.4), and the one the
+ratio was first measured on (511x, when full was the default)."""
 """MSD-ACL steps timed against MaxCausalEnt-IRL besides the default: the thesis' (1) and
 a larger one (3; on the suite's screen steps 2 and 4 made most tasks worse: README,
 defaults)."""
@@ -257,24 +262,30 @@ def arm_case(count: int = 30, seed: int = 0) -> dict:
     return out
 
 
-def maxent_ratio(maxent_iterations: int) -> dict:
-    """Time MSD's runs to MaxCausalEnt-IRL's final gap on the default task (same run)."""
+def maxent_ratio(maxent_iterations: int, matching: str | None = None) -> dict:
+    """
+    Time MSD's runs to MaxCausalEnt-IRL's final gap on the default task (same run).
+
+    Every method with ``matching`` (``None``: the default), each with its defaults.
+    """
     task = DEFAULT_TASK
     expert = make_expert(task)
     targets = expert.marginals
     true_reward = task.true_reward()
+    matched = {} if matching is None else {'matching': matching}
 
     def curve(values):
-        config = SolverConfig.from_mapping({**values, 'tolerance': 1e-300})
+        config = SolverConfig.from_mapping({**values, **matched, 'tolerance': 1e-300})
         result = solve(task, targets, config, true_reward=true_reward)
         rewards = np.asarray(result.history['expected_true_reward'])
         return np.abs((expert.expected_reward - rewards) / expert.expected_reward)
 
     maxent = curve({'method': 'maxcausalent', 'max_iterations': maxent_iterations})
     goal = float(maxent[-1])
-    maxent_seconds = run_method(task, targets, 'maxcausalent',
+    maxent_seconds = run_method(task, targets, 'maxcausalent', **matched,
                                 max_iterations=maxent_iterations, tolerance=1e-300)[1]
-    out = {'maxent_iterations': maxent_iterations, 'maxent_gap': goal,
+    out = {'matching': SolverConfig.from_mapping(matched).matching,
+           'maxent_iterations': maxent_iterations, 'maxent_gap': goal,
            'maxent_seconds': maxent_seconds, 'methods': {}}
     runs = [(method, sigma0_sq, {}) for method in ('msd-reg', 'msd-acl')
             for sigma0_sq in (1e3, 1e5)]
@@ -283,7 +294,7 @@ def maxent_ratio(maxent_iterations: int) -> dict:
     # chose; the targets read the defaults' rows only (``summary.py``: keys that end in
     # the sigma0^2)
     runs += [('msd-acl', 1e3, {'acl_step': step}) for step in ACL_STEPS_SHOWN
-             if step != SolverConfig().acl_step_in_effect]
+             if step != SolverConfig.from_mapping(matched).acl_step_in_effect]
     for method, sigma0_sq, extra in runs:
         values = {'method': method, 'sigma0_sq': sigma0_sq, 'max_iterations': 1000,
                   **extra}
@@ -296,8 +307,8 @@ def maxent_ratio(maxent_iterations: int) -> dict:
             continue
         iterations = max(int(hits[0]), 1)
         seconds = best_of(lambda: run_method(task, targets, method, sigma0_sq=sigma0_sq,
-                                             max_iterations=iterations,
-                                             tolerance=1e-300, **extra), 5)
+                                             max_iterations=iterations, tolerance=1e-300,
+                                             **matched, **extra), 5)
         out['methods'][key] = {'iterations': iterations, 'seconds': seconds,
                                'ratio': maxent_seconds / seconds}
     return out
@@ -367,15 +378,17 @@ def main(argv=None) -> int:
             f"{entry['update_iterations_median']:.0f} iterations (cold "
             f"{entry['update_iterations_cold_median']:.0f}), {entry['update_ms_median']:.0f} "
             f"ms, max {entry['update_ms_max']:.0f} ms")
-    report['maxent_ratio'] = ratio = maxent_ratio(args.maxent_iterations)
-    log(f"MaxCausalEnt-IRL after {ratio['maxent_iterations']} iterations: gap "
-        f"{100 * ratio['maxent_gap']:.3f}% in {ratio['maxent_seconds']:.1f} s")
-    for key, entry in ratio['methods'].items():
-        if entry['iterations'] is None:
-            log(f"  {key}: never reaches it (best gap {100 * entry['best_gap']:.3f}%)")
-        else:
-            log(f"  {key}: {entry['iterations']} iterations, {1e3 * entry['seconds']:.1f} ms "
-                f"-> {entry['ratio']:.0f}x shorter")
+    for name, matching in RATIO_MATCHINGS.items():
+        report[name] = ratio = maxent_ratio(args.maxent_iterations, matching)
+        log(f"{ratio['matching']} matching: MaxCausalEnt-IRL after "
+            f"{ratio['maxent_iterations']} iterations: gap {100 * ratio['maxent_gap']:.3f}% "
+            f"in {ratio['maxent_seconds']:.1f} s")
+        for key, entry in ratio['methods'].items():
+            if entry['iterations'] is None:
+                log(f"  {key}: never reaches it (best gap {100 * entry['best_gap']:.3f}%)")
+            else:
+                log(f"  {key}: {entry['iterations']} iterations, "
+                    f"{1e3 * entry['seconds']:.1f} ms -> {entry['ratio']:.0f}x shorter")
     report['compile'] = cost = compile_cost()
     log(f"kernels: compile {cost['first_process_warm_up_s']:.1f} s in a fresh process, "
         f"load {cost['second_process_warm_up_s']:.2f} s in the next; its first solve "

@@ -37,7 +37,8 @@ GOALS = {
                                'slower of task-space and positions-only matching (ms)'),
     'soak_p99_over_median': (3.0, 'max', 'soak: worst window p99 / median latency'),
     'maxent_ratio_1e3': (1000.0, 'min', "time to MaxCausalEnt-IRL's final gap, its time "
-                         'over the best MSD run at sigma0^2 = 1e3'),
+                         'over the best MSD run at sigma0^2 = 1e3 (the smaller of the '
+                         'default and the full-state matching)'),
     'second_start_first_solve_over_warmed': (1.5, 'max', 'first solve of a second '
                                              'process over a warmed solve'),
     'bag_write_per_s': (5000.0, 'min', 'bag writes per second (arrays)'),
@@ -68,9 +69,14 @@ def measured_values(core: dict, bags: dict, latency: dict, soak: dict | None) ->
     builtin = [online[k] for k in (('builtin', 'positions'), ('builtin', 'full'))
                if k in online]
     arm = [online[k] for k in (('arm7', 'task'), ('arm7', 'positions')) if k in online]
-    ratios = [entry.get('ratio') for key, entry in core['maxent_ratio']['methods'].items()
-              if key.endswith('sigma0^2=1000')]
-    ratios = [r for r in ratios if r]
+    # per comparison the best MSD run with its defaults (keys that end in the sigma0^2),
+    # then the smaller over the comparisons a run made (files before 2026-12-24 made one)
+    best = []
+    for name in ('maxent_ratio', 'maxent_ratio_full_state'):
+        if name in core:
+            ratios = [entry.get('ratio') for key, entry in core[name]['methods'].items()
+                      if key.endswith('sigma0^2=1000') and entry.get('ratio')]
+            best.append(max(ratios) if ratios else 0.0)
     soak_ratio = None
     if soak is not None:
         soak_ratio = max(w['p99_ms'] / w['p50_ms'] for w in soak['windows'])
@@ -85,7 +91,7 @@ def measured_values(core: dict, bags: dict, latency: dict, soak: dict | None) ->
         'latency_builtin_median_ms': max(builtin) if builtin else None,
         'latency_arm7_median_ms': max(arm) if arm else None,
         'soak_p99_over_median': soak_ratio,
-        'maxent_ratio_1e3': max(ratios) if ratios else None,
+        'maxent_ratio_1e3': min(best) if best else None,
         'second_start_first_solve_over_warmed':
             core['compile']['second_process_first_over_warmed'],
         'bag_write_per_s': bags['write_per_s'],
@@ -148,17 +154,23 @@ def build(core: dict, bags: dict, latency: dict, soak: dict | None = None
                      f"({entry['update_ms_max']:.0f}) ms | "
                      f"{entry['update_iterations_median']:.0f} "
                      f"({entry['update_iterations_cold_median']:.0f}) |")
-    ratio = core['maxent_ratio']
-    lines += ['', "## Time to MaxCausalEnt-IRL's gap, default task (same run)", '',
-              f"MaxCausalEnt-IRL after {ratio['maxent_iterations']} iterations: gap "
-              f"{100 * ratio['maxent_gap']:.3f}% in {ratio['maxent_seconds']:.1f} s.", '',
-              '| run | iterations | time | ratio |', '|---|---|---|---|']
-    for key, entry in ratio['methods'].items():
-        if entry['iterations'] is None:
-            lines.append(f"| {key} | never (best gap {100 * entry['best_gap']:.3f}%) | - | - |")
-        else:
-            lines.append(f"| {key} | {entry['iterations']} | {1e3 * entry['seconds']:.1f} ms "
-                         f"| {entry['ratio']:.0f}x |")
+    for name in ('maxent_ratio', 'maxent_ratio_full_state'):
+        if name not in core:
+            continue
+        ratio = core[name]
+        matching = ratio.get('matching', 'default')
+        lines += ['', f"## Time to MaxCausalEnt-IRL's gap, default task, {matching} matching "
+                  '(same run)', '',
+                  f"MaxCausalEnt-IRL after {ratio['maxent_iterations']} iterations: gap "
+                  f"{100 * ratio['maxent_gap']:.3f}% in {ratio['maxent_seconds']:.1f} s.", '',
+                  '| run | iterations | time | ratio |', '|---|---|---|---|']
+        for key, entry in ratio['methods'].items():
+            if entry['iterations'] is None:
+                lines.append(f"| {key} | never (best gap {100 * entry['best_gap']:.3f}%) "
+                             '| - | - |')
+            else:
+                lines.append(f"| {key} | {entry['iterations']} | "
+                             f"{1e3 * entry['seconds']:.1f} ms | {entry['ratio']:.0f}x |")
     compile_cost = core['compile']
     lines += ['', '## Compilation', '',
               'Fresh process, empty numba cache: warm-up (compile) '

@@ -13,6 +13,7 @@
 # limitations under the License.
 """benchmarks/summary.py: the merged table and the target checks of ``make bench``."""
 
+import copy
 from pathlib import Path
 import sys
 
@@ -143,6 +144,21 @@ def test_a_missed_ratio_and_a_cell_that_did_not_converge_are_reported():
     assert goals['maxent_ratio_1e3']['factor_from_goal'] == pytest.approx(2.0)
     assert goals['msd_reg_converged_everywhere']['measured'] == 0.5
     assert '(max_iterations)' in table and 'never (best gap 18.000%)' in table
+
+
+def test_the_ratio_target_reads_the_smaller_of_the_default_and_full_state_comparisons():
+    core, bags, latency, soak = _inputs(0.3, 10.0, 0.005)
+    default = summary.build(core, bags, latency, soak)[0]['goals']['maxent_ratio_1e3']
+    assert default['measured'] == pytest.approx(2000.0)      # files with one comparison
+    full = copy.deepcopy(core['maxent_ratio'])
+    full['matching'] = 'full'
+    full['methods']['msd-acl sigma0^2=1000']['ratio'] = 800.0
+    core['maxent_ratio_full_state'] = full
+    merged, table = summary.build(core, bags, latency, soak)
+    assert merged['goals']['maxent_ratio_1e3']['measured'] == pytest.approx(800.0)
+    assert not merged['goals']['maxent_ratio_1e3']['met']
+    assert "## Time to MaxCausalEnt-IRL's gap, default task, full matching (same run)" in table
+    assert '| msd-acl sigma0^2=1000 | 5 | 5.0 ms | 800x |' in table
 
 
 def test_without_a_soak_run_its_target_is_unmeasured():
