@@ -130,6 +130,28 @@ def test_msd_acl_is_the_thesis_moving_reference_iteration(task, expert, matching
                                    rtol=1e-12)
 
 
+@pytest.mark.parametrize('suite_task', ['builtin', 'gen-07'])
+def test_msd_acl_goals_are_its_summed_costs_at_every_via_point(suite_task):
+    """
+    On exact statistics MSD-ACL's goals lie within 0.01% of every via point, full state.
+
+    Its goals are read from the summed state terms (docs/math.md section 6).  Read from
+    the last update alone, as before 2026-12-24, with full matching every via-point goal
+    of these tasks was undetermined (the update's weight there was rounding).
+    """
+    from irl_msd_ros.core.expert import make_expert
+    from irl_msd_ros.core.inference import solve as solve_task, summarize
+    from irl_msd_ros.evaluation.tasks import builtin_task, generated_task
+    task = (builtin_task() if suite_task == 'builtin' else generated_task(7)).task
+    q = make_expert(task).marginals
+    config = SolverConfig(method='msd-acl', matching='full', max_iterations=30)
+    found = summarize(task, q, solve_task(task, q, config), config)
+    for via in task.via_points:
+        error = np.linalg.norm(found.goals_task[via.step - 1] - via.goal)
+        assert error < 1e-4 * np.linalg.norm(via.goal)
+    assert set(found.critical_steps) == {via.step for via in task.via_points}
+
+
 def test_regulariser_terms_are_computed_once_and_shared_read_only(task):
     """The cached ``alpha log q0`` of ``N(0, sigma0^2 I)`` is the uncached one, frozen."""
     T, n, m = task.horizon, task.n_state, task.joints
