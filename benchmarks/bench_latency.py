@@ -40,7 +40,7 @@ from irl_msd_ros.conversions import demonstration_to_msg
 from irl_msd_ros.core.expert import make_expert, sample_demonstrations
 from irl_msd_ros.core.task import DEFAULT_TASK, task_from_dict
 from irl_msd_ros.evaluation.tasks import ARM7_TASK_DICT
-from irl_msd_ros.graph import EXECUTORS, InProcessGraph
+from irl_msd_ros.graph import EXECUTOR_HELP, EXECUTORS, InProcessGraph
 from irl_msd_ros.nodes.inference import InferenceNode
 from irl_msd_ros.qos import demonstrations_publisher
 import numpy as np
@@ -113,9 +113,7 @@ def main(argv=None) -> int:
     parser.add_argument('--period', type=float, default=0.3)
     parser.add_argument('--json', default='benchmarks/results_latency.json')
     parser.add_argument('--executor', choices=tuple(EXECUTORS), default='single',
-                        help="the graph's executor: single = the nodes' own (the "
-                        'benchmark); multi = a 4-thread MultiThreadedExecutor, to measure '
-                        'what it costs')
+                        help=EXECUTOR_HELP)
     args = parser.parse_args(argv)
     domains = itertools.count(int(os.environ.get('ROS_DOMAIN_ID', '42')))
     results = []

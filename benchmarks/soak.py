@@ -60,7 +60,7 @@ from irl_msd_ros.conversions import demonstration_to_msg
 from irl_msd_ros.core.expert import make_expert, sample_demonstrations
 from irl_msd_ros.core.inference import solve, targets_from_states
 from irl_msd_ros.core.task import DEFAULT_TASK
-from irl_msd_ros.graph import EXECUTORS, InProcessGraph
+from irl_msd_ros.graph import EXECUTOR_HELP, EXECUTORS, InProcessGraph
 from irl_msd_ros.nodes import settle_garbage_collector
 from irl_msd_ros.nodes.inference import InferenceNode
 from irl_msd_ros.qos import demonstrations_publisher
@@ -350,9 +350,7 @@ def main(argv=None) -> int:
                         help='run a lowest-priority busy process per CPU meanwhile (a '
                              "diagnostic of the host's wake-up latency, not a setting)")
     parser.add_argument('--executor', choices=tuple(EXECUTORS), default='single',
-                        help="the graph's executor: single = the nodes' own; multi = the "
-                             '4-thread MultiThreadedExecutor it used before, to measure '
-                             'what it costs')
+                        help=EXECUTOR_HELP)
     parser.add_argument('--json', default='benchmarks/results_soak.json')
     args = parser.parse_args(argv)
     if args.switch_interval is not None:

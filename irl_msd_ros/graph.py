@@ -67,6 +67,10 @@ def _multi_threaded(context):
 
 EXECUTORS = {'single': _single_threaded, 'multi': _multi_threaded}
 """The executors a graph can spin on, by name, each built from the graph's context."""
+EXECUTOR_HELP = ("the graph's executor: single = the nodes' own (rclpy.spin's); multi = a "
+                 '4-thread MultiThreadedExecutor, which the benchmarks used before '
+                 '2026-12-24, to measure what it costs')
+"""What a benchmark's ``--executor`` option says (the choices are :data:`EXECUTORS`)."""
 
 
 class GraphError(RuntimeError):
