@@ -153,6 +153,41 @@ def test_an_update_records_where_its_latency_went(node):
     assert latest.solved_at == node.updates[-1].solved_at
 
 
+def test_msd_acl_online_updates_continue_its_sum_and_publish_goals(context):
+    """
+    MSD-ACL in the node: each update continues the last one's summed state terms.
+
+    After its first update (cold) every later one starts from the warm start of the one
+    before, so the sum goes on growing across updates; its goals are read from that sum
+    and are determined at both via points.
+    """
+    from rclpy.parameter import Parameter
+    made = inference.InferenceNode(context=context, parameter_overrides=[
+        Parameter('method', value='msd-acl'), Parameter('max_iterations', value=20)])
+    try:
+        feed(made, 10, seed=3)
+        first = made.wait_for_update(received=10, timeout=60)
+        feed(made, 10, seed=4)
+        latest = made.wait_for_update(received=20, timeout=60)
+        assert latest.result.method == 'msd-acl' and latest.result.iterations == 20
+        for step, goal in ((25, [10.0, -5.0, 3.0]), (50, [20.0, 5.0, -4.0])):
+            error = np.linalg.norm(latest.goals.goals_task[step - 1] - goal)
+            assert error < 0.2 * np.linalg.norm(goal)
+        # each iteration adds a clipped (positive semi-definite) cost, so the summed weight
+        # at a via point grows over the updates' iterations, at least 40 here; a cold
+        # start of 20 begins again from zero (how many updates the node made before each
+        # wait returned depends on the thread's timing, so no factor is asserted)
+        from irl_msd_ros.core.inference import targets_from_states
+        states = np.concatenate([sample_demonstrations(make_expert(DEFAULT_TASK), 10,
+                                                       seed=seed).states for seed in (3, 4)])
+        cold = inference.solve(DEFAULT_TASK, targets_from_states(states, made.config),
+                               made.config)
+        weight = [r.state_cost[24].trace() for r in (first.result, latest.result, cold)]
+        assert weight[1] > weight[0] and weight[1] > weight[2]
+    finally:
+        made.destroy_node()
+
+
 @pytest.mark.parametrize('matching,step', [('full', '1'), ('task', '0.25')])
 def test_the_ready_log_names_msd_acls_step_in_effect(context, capfd, matching, step):
     from rclpy.parameter import Parameter
