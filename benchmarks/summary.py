@@ -46,6 +46,11 @@ GOALS = {
 }
 
 
+def _ratio_comparisons(core: dict) -> list[str]:
+    """Return the MaxCausalEnt-IRL comparisons a core run made (``RATIO_MATCHINGS``' keys)."""
+    return sorted(name for name in core if name.startswith('maxent_ratio'))
+
+
 def _cell(value, fmt='{:.2f}'):
     return 'n/a' if value is None else fmt.format(value)
 
@@ -72,11 +77,10 @@ def measured_values(core: dict, bags: dict, latency: dict, soak: dict | None) ->
     # per comparison the best MSD run with its defaults (keys that end in the sigma0^2),
     # then the smaller over the comparisons a run made (files before 2026-12-24 made one)
     best = []
-    for name in ('maxent_ratio', 'maxent_ratio_full_state'):
-        if name in core:
-            ratios = [entry.get('ratio') for key, entry in core[name]['methods'].items()
-                      if key.endswith('sigma0^2=1000') and entry.get('ratio')]
-            best.append(max(ratios) if ratios else 0.0)
+    for name in _ratio_comparisons(core):
+        ratios = [entry.get('ratio') for key, entry in core[name]['methods'].items()
+                  if key.endswith('sigma0^2=1000') and entry.get('ratio')]
+        best.append(max(ratios) if ratios else 0.0)
     soak_ratio = None
     if soak is not None:
         soak_ratio = max(w['p99_ms'] / w['p50_ms'] for w in soak['windows'])
@@ -154,9 +158,7 @@ def build(core: dict, bags: dict, latency: dict, soak: dict | None = None
                      f"({entry['update_ms_max']:.0f}) ms | "
                      f"{entry['update_iterations_median']:.0f} "
                      f"({entry['update_iterations_cold_median']:.0f}) |")
-    for name in ('maxent_ratio', 'maxent_ratio_full_state'):
-        if name not in core:
-            continue
+    for name in _ratio_comparisons(core):
         ratio = core[name]
         matching = ratio.get('matching', 'default')
         lines += ['', f"## Time to MaxCausalEnt-IRL's gap, default task, {matching} matching "
