@@ -85,9 +85,13 @@ class InProcessGraph:
     :param executor: a key of :data:`EXECUTORS`: ``'single'``, the nodes' own, or
         ``'multi'``, to measure what it costs (``benchmarks/bench_latency.py`` and
         ``benchmarks/soak.py``, ``--executor multi``).
+    :raises ValueError: for another executor name (before any context exists).
     """
 
     def __init__(self, domain_id: int, *, executor: str = 'single'):
+        if executor not in EXECUTORS:
+            raise ValueError(f'executor must be one of {", ".join(EXECUTORS)}, not '
+                             f'{executor!r}')
         assert_loopback_only()
         import rclpy
         from rclpy.context import Context

@@ -75,6 +75,8 @@ def test_the_graph_spins_on_the_executor_of_the_nodes_main(graph):
     # in its re-submission loop, so the benchmarks measured another configuration
     from rclpy.executors import SingleThreadedExecutor
     assert type(graph.executor) is SingleThreadedExecutor
+    with pytest.raises(ValueError, match="executor must be one of single, multi, not 'four'"):
+        InProcessGraph(0, executor='four')
 
 
 def test_demonstrator_inference_controller(graph):
