@@ -18,13 +18,16 @@ A host whose speed drifts (this project's hosts have changed speed by 2x between
 within sessions) makes two ``make bench`` runs a poor measure of a kernel change.  This
 script loads a second ``kernels.py`` (e.g. from a worktree of the commit before the
 change), swaps its four kernels in and out of ``irl_msd_ros.core.kernels``, and times
-an MSD-REG solve of ``bench_core``'s task with known statistics (fixed iterations, no
-early stop) under each, alternating, ``--rounds`` times.  Prints the best ms per
+a solve (``--method``, default MSD-REG, and ``--matching``, default the solver's) of
+``bench_core``'s task with known statistics (fixed iterations, no early stop) under each,
+alternating, ``--rounds`` times.  Prints the best ms per
 iteration of each and their ratio, and whether both give the same reward (else their
 largest difference relative to the reward's largest entry).
 
     git worktree add /tmp/before HEAD~1
     python benchmarks/kernel_ab.py /tmp/before/irl_msd_ros/core/kernels.py
+    python benchmarks/kernel_ab.py /tmp/before/irl_msd_ros/core/kernels.py \
+        --method msd-acl --matching full --grid 50x3,100x7
 """
 
 import argparse
@@ -34,16 +37,26 @@ import time
 from bench_core import make_task, run_method
 from irl_msd_ros.core import kernels
 from irl_msd_ros.core.expert import make_expert
+import numba
 import numpy as np
 
 KERNELS = ('_riccati', '_propagate', '_covariance_state_terms', '_psd_projection')
 
 
 def load_kernels(path: str) -> dict:
-    """Return the four kernels of the ``kernels.py`` at ``path``."""
+    """
+    Return the four kernels of the ``kernels.py`` at ``path``, compiled without a cache.
+
+    Machine code numba cached for a module loaded by path names a module it cannot
+    import again (``No module named '<dynamic>'`` on the second run), so the other
+    version's kernels are compiled afresh in every run.
+    """
     spec = importlib.util.spec_from_file_location('other_kernels', path)
     module = importlib.util.module_from_spec(spec)
     spec.loader.exec_module(module)
+    for value in vars(module).values():
+        if isinstance(value, numba.core.registry.CPUDispatcher):
+            value._cache = numba.core.caching.NullCache()
     return {name: getattr(module, name) for name in KERNELS}
 
 
@@ -58,6 +71,8 @@ def main(argv=None) -> int:
     parser.add_argument('--grid', default='50x3,1000x7',
                         help='T x N_a pairs (default %(default)s)')
     parser.add_argument('--rounds', type=int, default=5)
+    parser.add_argument('--method', default='msd-reg')
+    parser.add_argument('--matching', default=None, help="default: the solver's")
     args = parser.parse_args(argv)
     versions = {'other': load_kernels(args.other),
                 'this': {name: getattr(kernels, name) for name in KERNELS}}
@@ -67,16 +82,18 @@ def main(argv=None) -> int:
         task = make_task(horizon, joints)
         targets = make_expert(task).marginals
         options = {'max_iterations': iterations, 'tolerance': 1e-300}
+        if args.matching is not None:
+            options['matching'] = args.matching
         rewards, times = {}, {label: [] for label in versions}
         for label, chosen in versions.items():     # compile or load, and the reward
             use(chosen)
-            result, _ = run_method(task, targets, 'msd-reg', **options)
+            result, _ = run_method(task, targets, args.method, **options)
             rewards[label] = result.reward.M
         for _ in range(args.rounds):
             for label, chosen in versions.items():
                 use(chosen)
                 started = time.perf_counter()
-                result, _ = run_method(task, targets, 'msd-reg', **options)
+                result, _ = run_method(task, targets, args.method, **options)
                 times[label].append(1e3 * (time.perf_counter() - started)
                                     / max(result.iterations, 1))
         use(versions['this'])
@@ -87,7 +104,7 @@ def main(argv=None) -> int:
         else:
             change = np.max(np.abs(this - other)) / max(np.max(np.abs(other)), 1e-300)
             same = f'largest difference {change:.1e} of the largest entry'
-        print(f'T = {horizon}, N_a = {joints}, {iterations} iterations, best of '
+        print(f'{args.method}, T = {horizon}, N_a = {joints}, {iterations} iterations, best of '
               f'{args.rounds}: other {best["other"]:.3f} ms/it, this {best["this"]:.3f} '
               f'ms/it, ratio {best["this"] / best["other"]:.2f}; reward: {same}')
     return 0

@@ -42,8 +42,8 @@ def _propagate(*args):
 
 
 def _rows(out: str) -> list[re.Match]:
-    pattern = (r'T = (\d+), N_a = (\d+), (\d+) iterations, best of (\d+): other ([\d.]+) '
-               r'ms/it, this ([\d.]+) ms/it, ratio ([\d.]+); reward: '
+    pattern = (r'([\w-]+), T = (\d+), N_a = (\d+), (\d+) iterations, best of (\d+): '
+               r'other ([\d.]+) ms/it, this ([\d.]+) ms/it, ratio ([\d.]+); reward: '
                r'(equal to the last bit|largest difference ([\d.e+-]+) of the largest entry)')
     return [m for m in (re.match(pattern, line) for line in out.splitlines()) if m]
 
@@ -52,10 +52,17 @@ def test_the_same_kernels_give_the_same_reward(capsys):
     original = {name: getattr(kernels, name) for name in kernel_ab.KERNELS}
     assert kernel_ab.main([str(THIS), '--grid', '20x2', '--rounds', '2']) == 0
     (row,) = _rows(capsys.readouterr().out)
-    assert row.group(1, 2, 4) == ('20', '2', '2') and row.group(8) == 'equal to the last bit'
-    assert float(row.group(7)) > 0
+    assert row.group(1, 2, 3, 5) == ('msd-reg', '20', '2', '2')
+    assert row.group(9) == 'equal to the last bit' and float(row.group(8)) > 0
     # the product's kernels are back in place afterwards
     assert all(getattr(kernels, name) is kernel for name, kernel in original.items())
+
+
+def test_the_method_and_matching_are_chosen(capsys):
+    assert kernel_ab.main([str(THIS), '--grid', '20x2', '--rounds', '1', '--method', 'msd-acl',
+                           '--matching', 'full']) == 0
+    (row,) = _rows(capsys.readouterr().out)
+    assert row.group(1) == 'msd-acl' and row.group(9) == 'equal to the last bit'
 
 
 def test_a_changed_kernel_is_swapped_in_and_reported(tmp_path, capsys):
@@ -65,5 +72,5 @@ def test_a_changed_kernel_is_swapped_in_and_reported(tmp_path, capsys):
     assert kernel_ab.main([str(other), '--grid', '20x2', '--rounds', '1']) == 0
     (row,) = _rows(capsys.readouterr().out)
     # the perturbation scales every covariance by 1 + 1e-9: the reward moves, at that order
-    assert 1e-12 < float(row.group(9)) < 1e-6
+    assert 1e-12 < float(row.group(10)) < 1e-6
     assert kernels._propagate is original
