@@ -19,10 +19,10 @@ What one MSD evaluation costs: its counted floating-point operations, and numpy.
 division, square root or logarithm 1), for the backward pass, the forward pass and the
 clipped state terms of one evaluation.  The kernels skip the zeros of the dynamics
 and of the matching matrix, so the count takes those matrices, not only their sizes.
-The one data-dependent part, the eigendecomposition of a clipped step (Jacobi rotations
-up to ``kernels.JACOBI_MAX_SIZE``, LAPACK ``dsyevd`` above), is counted as ``9 k^3``
-(``dsyevd``'s textbook operation count; Jacobi's depends on its sweeps: the only
-estimate here) times the number of steps that clipped.
+The one data-dependent part, the eigendecomposition of a clipped step (Householder
+tridiagonalisation and implicit QL, ``kernels._symmetric_eigen``), is counted as ``9 k^3``
+(the textbook operation count of that algorithm with eigenvectors; its QL steps depend on
+the matrix: the only estimate here) times the number of steps that clipped.
 
 :func:`numpy_evaluation` is the same evaluation written with numpy calls per time step,
 as the package did before the kernels: the benchmark times both in one run and checks

@@ -11,7 +11,7 @@
 # WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
 # See the License for the specific language governing permissions and
 # limitations under the License.
-"""benchmarks/eigen_sizes.py: Jacobi against LAPACK per matrix size."""
+"""benchmarks/eigen_sizes.py: the eigen kernel against LAPACK and Jacobi per matrix size."""
 
 from pathlib import Path
 import re
@@ -23,8 +23,9 @@ import eigen_sizes  # noqa: E402
 
 def test_prints_a_row_per_size_with_a_rounding_level_error(capsys):
     assert eigen_sizes.main(['--largest', '3', '--count', '20', '--rounds', '1']) == 0
-    rows = re.findall(r'k = (\d+): Jacobi ([\d.]+) us, LAPACK ([\d.]+) us, ratio ([\d.]+); '
+    rows = re.findall(r'k = (\d+): kernel ([\d.]+) us, LAPACK ([\d.]+) us, Jacobi ([\d.]+) us; '
+                      r'kernel/LAPACK ([\d.]+), kernel/Jacobi ([\d.]+); '
                       r'largest error ([\d.e+-]+) of the largest entry',
                       capsys.readouterr().out)
     assert [int(row[0]) for row in rows] == [1, 2, 3]
-    assert all(float(row[4]) < 1e-13 for row in rows)
+    assert all(float(row[6]) < 1e-13 for row in rows)

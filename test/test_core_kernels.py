@@ -143,9 +143,9 @@ def test_reports_the_first_step_without_a_positive_definite_model_covariance():
 
 def _eigen(M):
     k = M.shape[0]
-    values, vectors, work = np.empty(k), np.empty((k, k)), np.empty((k, k))
+    values, vectors, off = np.empty(k), np.empty((k, k)), np.empty(k)
     kept = M.copy()
-    kernels._symmetric_eigen(M, k, values, vectors, work)
+    kernels._symmetric_eigen(M, k, values, vectors, off)
     np.testing.assert_array_equal(M, kept)                    # the input is not touched
     return values, vectors
 
@@ -155,14 +155,20 @@ def symmetric_cases(rng, k):
     Q = np.linalg.qr(X)[0]
     spread = (Q * np.logspace(-12, 3, k)) @ Q.T               # 15 decades
     repeated = (Q * np.r_[np.ones(k - k // 2), -np.ones(k // 2)]) @ Q.T
+    clustered = (Q * (1.0 + 1e-15 * np.arange(k))) @ Q.T        # eigenvalues 1 ulp apart
+    zero_row = X + X.T
+    zero_row[k // 2, :] = zero_row[:, k // 2] = 0.0            # tridiagonalisation skips it
+    tridiagonal = np.diag(np.full(k, 2.0)) - np.eye(k, k=1) - np.eye(k, k=-1)
     return {'random': X + X.T, 'spread': 0.5 * (spread + spread.T),
             'repeated': 0.5 * (repeated + repeated.T), 'diagonal': np.diag(np.arange(k) - 1.0),
-            'zero': np.zeros((k, k)), 'tiny': 1e-300 * (X + X.T)}
+            'zero': np.zeros((k, k)), 'tiny': 1e-300 * (X + X.T), 'huge': 1e300 * (X + X.T),
+            'clustered': 0.5 * (clustered + clustered.T), 'zero row': zero_row,
+            'tridiagonal': tridiagonal}
 
 
-@pytest.mark.parametrize('k', range(1, kernels.JACOBI_MAX_SIZE + 3))
+@pytest.mark.parametrize('k', [1, 2, 3, 4, 5, 6, 7, 8, 11, 14, 21])
 def test_symmetric_eigen_is_an_orthonormal_decomposition(k):
-    """Jacobi rotations up to JACOBI_MAX_SIZE, LAPACK above: both against numpy's eigvalsh."""
+    """Tridiagonal QL at every size (1 to an arm's full state, 14, and beyond): vs eigvalsh."""
     rng = np.random.default_rng(k)
     for name, M in symmetric_cases(rng, k).items():
         values, V = _eigen(M)
@@ -173,8 +179,16 @@ def test_symmetric_eigen_is_an_orthonormal_decomposition(k):
                                    atol=1e-14 * scale, err_msg=name)
 
 
-@pytest.mark.parametrize('k', [3, kernels.JACOBI_MAX_SIZE + 1])
-def test_smooth_and_hard_clips_agree_with_numpy_on_both_eigen_paths(k):
+@pytest.mark.parametrize('bad', [np.nan, np.inf])
+def test_symmetric_eigen_of_non_finite_input_is_nan_not_a_hang(bad):
+    M = np.eye(4)
+    M[1, 2] = M[2, 1] = bad
+    values, V = _eigen(M)
+    assert np.isnan(values).all() and np.isnan(V).all()
+
+
+@pytest.mark.parametrize('k', [3, 7, 14])
+def test_smooth_and_hard_clips_agree_with_numpy(k):
     rng = np.random.default_rng(10 + k)
     D, cov_q, cov_pm, cov_p, chol, inv_chol = inputs(rng, k=k, n=k + 2)
     S, _, _, clipped, bad = run(D, cov_p, chol, inv_chol, eps=0.05)

@@ -386,111 +386,214 @@ SMOOTH, HARD = 0, 1
 or the thesis' floor on the eigenvalues of ``S``."""
 
 
-JACOBI_MAX_SIZE = 6
-"""Largest matrix :func:`_symmetric_eigen` decomposes by Jacobi rotations, not LAPACK.
+@numba.njit(**_JIT)
+def _householder_tridiagonalise(V, n, d, e):
+    """
+    Reduce the symmetric ``V[:n, :n]`` to tridiagonal form, accumulating the reflections.
 
-``python benchmarks/eigen_sizes.py`` (1000 random symmetric matrices per size, one
-process, 2026-12-21): Jacobi took 0.30x LAPACK's ``dsyevd`` time at size 3, 0.46x at 4,
-0.83x at 6, 1.00x at 7 and 1.14x at 8.  At these sizes ``dsyevd``'s cost is its own
-set-up, not its arithmetic (a one-off probe calling it directly with preallocated work
-arrays saved only 5-15%)."""
+    EISPACK's ``tred2`` (Householder, the lower triangle read row by row from the last):
+    on return ``V`` holds the orthogonal ``Q``, ``d`` the diagonal and ``e[1:]`` the
+    subdiagonal of ``Q' V Q`` (``e[0] = 0``).
+    """
+    for j in range(n):
+        d[j] = V[n - 1, j]
+    for i in range(n - 1, 0, -1):
+        scale = 0.0
+        h = 0.0
+        for c in range(i):
+            scale += abs(d[c])
+        if scale == 0.0:
+            e[i] = d[i - 1]
+            for j in range(i):
+                d[j] = V[i - 1, j]
+                V[i, j] = 0.0
+                V[j, i] = 0.0
+        else:
+            for c in range(i):
+                d[c] /= scale
+                h += d[c] * d[c]
+            f = d[i - 1]
+            g = math.sqrt(h)
+            if f > 0.0:
+                g = -g
+            e[i] = scale * g
+            h -= f * g
+            d[i - 1] = f - g
+            for j in range(i):
+                e[j] = 0.0
+            for j in range(i):
+                f = d[j]
+                V[j, i] = f
+                g = e[j] + V[j, j] * f
+                for c in range(j + 1, i):
+                    g += V[c, j] * d[c]
+                    e[c] += V[c, j] * f
+                e[j] = g
+            f = 0.0
+            for j in range(i):
+                e[j] /= h
+                f += e[j] * d[j]
+            hh = f / (h + h)
+            for j in range(i):
+                e[j] -= hh * d[j]
+            for j in range(i):
+                f = d[j]
+                g = e[j]
+                for c in range(j, i):
+                    V[c, j] -= f * e[c] + g * d[c]
+                d[j] = V[i - 1, j]
+                V[i, j] = 0.0
+        d[i] = h
+    for i in range(n - 1):
+        V[n - 1, i] = V[i, i]
+        V[i, i] = 1.0
+        h = d[i + 1]
+        if h != 0.0:
+            for c in range(i + 1):
+                d[c] = V[c, i + 1] / h
+            for j in range(i + 1):
+                g = 0.0
+                for c in range(i + 1):
+                    g += V[c, i + 1] * V[c, j]
+                for c in range(i + 1):
+                    V[c, j] -= g * d[c]
+        for c in range(i + 1):
+            V[c, i + 1] = 0.0
+    for j in range(n):
+        d[j] = V[n - 1, j]
+        V[n - 1, j] = 0.0
+    V[n - 1, n - 1] = 1.0
+    e[0] = 0.0
 
 
 @numba.njit(**_JIT)
-def _jacobi_eigen(a, size, values, vectors):
+def _implicit_ql(V, n, d, e):
     """
-    Eigenvalues and eigenvectors of the symmetric ``a[:size, :size]`` (destroyed).
+    Diagonalise the tridiagonal ``(d, e[1:])`` by implicit QL steps, rotating ``V``'s columns.
 
-    Cyclic Jacobi: each rotation zeroes one off-diagonal entry; an entry too small to
-    change either diagonal entry it couples (``100 |a_pq|`` below their last bit) is set
-    to zero, so the sweeps end when every off-diagonal entry is zero.  Convergence is
-    quadratic (a few sweeps at these sizes); the 50-sweep cap ends input that cannot
-    converge (NaN), whose result the callers' finiteness checks reject.
-    Rounding: the eigenvectors are orthonormal and ``V diag(values) V'`` reproduces ``a``
-    to a few units of its largest entry's last bit.  ``values`` is not sorted; column
-    ``c`` of ``vectors`` belongs to ``values[c]``.
+    EISPACK's ``tql2`` with Wilkinson shifts: an off-diagonal entry counts as zero once it
+    is below one unit in the last place of the largest ``|d_l| + |e_l|`` seen, which is what
+    makes the eigenvalues accurate to a few units of the matrix's norm.  The rotation
+    lengths use ``sqrt(p^2 + e^2)``, not ``hypot`` (a third of the time at these sizes):
+    :func:`_symmetric_eigen` scales its input to a largest entry near 1, where neither can
+    overflow or underflow.  30 QL steps per eigenvalue are LAPACK's limit; NaN input ends
+    by it (the callers check finiteness).
     """
-    for i in range(size):
-        for j in range(size):
-            vectors[i, j] = 0.0
-        vectors[i, i] = 1.0
-    for _ in range(50):
-        nonzero = False
-        for p in range(size - 1):
-            for q in range(p + 1, size):
-                if a[p, q] != 0.0:
-                    nonzero = True
-        if not nonzero:
-            break
-        for p in range(size - 1):
-            for q in range(p + 1, size):
-                apq = a[p, q]
-                if apq == 0.0:
-                    continue
-                app = a[p, p]
-                aqq = a[q, q]
-                small = 100.0 * abs(apq)
-                if abs(app) + small == abs(app) and abs(aqq) + small == abs(aqq):
-                    a[p, q] = 0.0
-                    a[q, p] = 0.0
-                    continue
-                # the rotation angle's tangent, the smaller root (Rutishauser's form)
-                theta = 0.5 * (aqq - app) / apq
-                tangent = 1.0 / (abs(theta) + math.sqrt(theta * theta + 1.0))
-                if theta < 0.0:
-                    tangent = -tangent
-                cosine = 1.0 / math.sqrt(tangent * tangent + 1.0)
-                sine = tangent * cosine
-                a[p, p] = app - tangent * apq
-                a[q, q] = aqq + tangent * apq
-                a[p, q] = 0.0
-                a[q, p] = 0.0
-                for r in range(size):
-                    if r != p and r != q:
-                        arp = a[r, p]
-                        arq = a[r, q]
-                        a[r, p] = cosine * arp - sine * arq
-                        a[p, r] = a[r, p]
-                        a[r, q] = sine * arp + cosine * arq
-                        a[q, r] = a[r, q]
-                for r in range(size):
-                    vrp = vectors[r, p]
-                    vrq = vectors[r, q]
-                    vectors[r, p] = cosine * vrp - sine * vrq
-                    vectors[r, q] = sine * vrp + cosine * vrq
-    for i in range(size):
-        values[i] = a[i, i]
+    for i in range(1, n):
+        e[i - 1] = e[i]
+    e[n - 1] = 0.0
+    shift = 0.0
+    largest = 0.0
+    unit = 2.0 ** -52
+    for first in range(n):               # the top row of the block not yet split off
+        largest = max(largest, abs(d[first]) + abs(e[first]))
+        m = first
+        while m < n - 1 and abs(e[m]) > unit * largest:
+            m += 1
+        if m > first:
+            for _ in range(30):
+                g = d[first]
+                p = (d[first + 1] - g) / (2.0 * e[first])
+                r = math.sqrt(p * p + 1.0)
+                if p < 0.0:
+                    r = -r
+                d[first] = e[first] / (p + r)
+                d[first + 1] = e[first] * (p + r)
+                dl1 = d[first + 1]
+                h = g - d[first]
+                for i in range(first + 2, n):
+                    d[i] -= h
+                shift += h
+                p = d[m]
+                c = 1.0
+                c2 = 1.0
+                c3 = 1.0
+                el1 = e[first + 1]
+                s = 0.0
+                s2 = 0.0
+                for i in range(m - 1, first - 1, -1):
+                    c3 = c2
+                    c2 = c
+                    s2 = s
+                    g = c * e[i]
+                    h = c * p
+                    r = math.sqrt(p * p + e[i] * e[i])
+                    e[i + 1] = s * r
+                    s = e[i] / r
+                    c = p / r
+                    p = c * d[i] - s * g
+                    d[i + 1] = h + s * (c * g + s * d[i])
+                    for row in range(n):
+                        h = V[row, i + 1]
+                        V[row, i + 1] = s * V[row, i] + c * h
+                        V[row, i] = c * V[row, i] - s * h
+                p = -s * s2 * c3 * el1 * e[first] / dl1
+                e[first] = s * p
+                d[first] = c * p
+                if not abs(e[first]) > unit * largest:
+                    break
+        d[first] += shift
+        e[first] = 0.0
 
 
 @numba.njit(**_JIT)
-def _symmetric_eigen(M, size, values, vectors, work):
+def _symmetric_eigen(M, size, values, vectors, off):
     """
     Eigen-decompose the symmetric ``M`` (``size x size``, kept) into ``values``, ``vectors``.
 
-    Column ``c`` of ``vectors`` belongs to ``values[c]``; not sorted.  Jacobi rotations up
-    to :data:`JACOBI_MAX_SIZE` (``work``: a ``size x size`` scratch array), LAPACK above.
+    Column ``c`` of ``vectors`` belongs to ``values[c]``; not sorted.  ``off`` is a
+    ``(size,)`` scratch array.  Householder tridiagonalisation and implicit QL (EISPACK's
+    ``tred2``/``tql2``, what LAPACK's ``dsteqr`` path does), on ``M`` scaled by a power
+    of two to a largest entry in [0.5, 1) (exact).  ``python benchmarks/eigen_sizes.py``
+    (2026-12-24, one process): 0.45x-0.61x the time of LAPACK's ``dsyevd`` called from
+    numba at every size from 2 to 14 (at these sizes its cost is its set-up), and 0.64x
+    that of cyclic Jacobi rotations (the kernel before) at 6 and 0.32x at 14, but 1.36x at
+    3 (0.13 us more per matrix): one algorithm at every size, no size switch.
+    Non-finite input gives NaN values and vectors.
     """
-    if size <= JACOBI_MAX_SIZE:
-        for i in range(size):
-            for j in range(size):
-                work[i, j] = M[i, j]
-        _jacobi_eigen(work, size, values, vectors)
-        return
-    eigenvalues, eigenvectors = np.linalg.eigh(M)
+    largest = 0.0
+    finite = True
     for i in range(size):
-        values[i] = eigenvalues[i]
         for j in range(size):
-            vectors[i, j] = eigenvectors[i, j]
+            entry = abs(M[i, j])
+            finite = finite and entry < math.inf
+            largest = max(largest, entry)
+    if not finite:
+        for i in range(size):
+            values[i] = math.nan
+            for j in range(size):
+                vectors[i, j] = math.nan
+        return
+    if largest == 0.0:
+        for i in range(size):
+            values[i] = 0.0
+            for j in range(size):
+                vectors[i, j] = 0.0
+            vectors[i, i] = 1.0
+        return
+    if size == 1:
+        values[0] = M[0, 0]
+        vectors[0, 0] = 1.0
+        return
+    exponent = math.frexp(largest)[1]
+    down, up = math.ldexp(1.0, -exponent), math.ldexp(1.0, exponent)
+    for i in range(size):
+        for j in range(size):
+            vectors[i, j] = M[i, j] * down
+    _householder_tridiagonalise(vectors, size, values, off)
+    _implicit_ql(vectors, size, values, off)
+    for i in range(size):
+        values[i] *= up
 
 
 @numba.njit(**_JIT)
-def _symmetric_clip(M, size, floor, values, vectors, work):
+def _symmetric_clip(M, size, floor, values, vectors, off):
     """
     Raise the eigenvalues of the symmetric ``M`` below ``floor`` to ``floor``, in place.
 
-    ``values`` ``(size,)``, ``vectors`` and ``work`` ``(size, size)``: scratch arrays.
+    ``values`` and ``off`` ``(size,)``, ``vectors`` ``(size, size)``: scratch arrays.
     """
-    _symmetric_eigen(M, size, values, vectors, work)
+    _symmetric_eigen(M, size, values, vectors, off)
     for c in range(size):
         values[c] = max(values[c], floor)
     for i in range(size):
@@ -541,7 +644,7 @@ def _covariance_state_terms(cov, D, chol_q, inv_chol_q, eps, floors, mode, influ
     values = np.empty(k)
     eigenvalues = np.empty(k)
     vectors = np.empty((k, k))
-    work = np.empty((k, k))
+    off = np.empty(k)
     for t in range(T):
         # D Sigma by whole rows, skipping D's zeros (the same sums in the same order)
         St = cov[t]
@@ -604,7 +707,7 @@ def _covariance_state_terms(cov, D, chol_q, inv_chol_q, eps, floors, mode, influ
                 shifted[i, i] -= eps
             if not _cholesky_inplace(shifted, k):
                 clipped[t] = True
-                _symmetric_eigen(Sw, k, eigenvalues, vectors, work)
+                _symmetric_eigen(Sw, k, eigenvalues, vectors, off)
                 for c in range(k):
                     e = eigenvalues[c]
                     values[c] = e if e >= eps else eps * math.exp(e / eps - 1.0)
@@ -636,7 +739,7 @@ def _covariance_state_terms(cov, D, chol_q, inv_chol_q, eps, floors, mode, influ
                 shifted[i, i] -= floors[t]
             if not _cholesky_inplace(shifted, k):
                 clipped[t] = True
-                _symmetric_clip(S[t], k, floors[t], values, vectors, work)
+                _symmetric_clip(S[t], k, floors[t], values, vectors, off)
         for i in range(k):
             for j in range(k):
                 # only the block between two excluded coordinates is a constant of J
@@ -660,7 +763,7 @@ def _psd_projection(S, tolerance):
     trial = np.empty((k, k))
     values = np.empty(k)
     vectors = np.empty((k, k))
-    work = np.empty((k, k))
+    off = np.empty(k)
     for t in range(T):
         scale = 0.0
         for i in range(k):
@@ -670,7 +773,7 @@ def _psd_projection(S, tolerance):
                 trial[i, j] = S[t, i, j]
             trial[i, i] += tolerance * scale + 1e-300
         if not _cholesky_inplace(trial, k):
-            _symmetric_clip(out[t], k, 0.0, values, vectors, work)
+            _symmetric_clip(out[t], k, 0.0, values, vectors, off)
     return out
 
 
