@@ -30,7 +30,8 @@ Prints, in one run, and writes ``--json``:
 4. on the default task: MaxCausalEnt-IRL's gap after ``--maxent-iterations`` and the
    time MSD-REG / MSD-ACL need to reach it at sigma0^2 = 1e3 and 1e5, with the ratios
    (MSD-ACL also with the steps :data:`ACL_STEPS_SHOWN`), with the default matching and
-   with the full state (:data:`RATIO_MATCHINGS`);
+   with the full state (:data:`RATIO_MATCHINGS`), each time the best of two alternations
+   of the two methods (:func:`maxent_ratio`);
 5. the kernels' compile cost in a fresh process (empty numba cache), their load time in
    a second process, and that second process's first solve against a warmed one.
 """
@@ -262,11 +263,17 @@ def arm_case(count: int = 30, seed: int = 0) -> dict:
     return out
 
 
-def maxent_ratio(maxent_iterations: int, matching: str | None = None) -> dict:
+def maxent_ratio(maxent_iterations: int, matching: str | None = None,
+                 rounds: int = 2) -> dict:
     """
     Time MSD's runs to MaxCausalEnt-IRL's final gap on the default task (same run).
 
-    Every method with ``matching`` (``None``: the default), each with its defaults.
+    Every method with ``matching`` (``None``: the default), each with its defaults.  This
+    host's speed drifts by up to 1.7x within seconds (a 6 ms solve took 10.5 ms for 160
+    runs in a row, then 6.2 ms, on 2026-12-24), so a single MaxCausalEnt-IRL run against
+    MSD's best of 5 moments later measures the drift as much as the methods: both are
+    timed in ``rounds`` alternations (one MaxCausalEnt-IRL run, then every MSD run best of
+    5), and each time is its best over the rounds (``maxent_seconds_runs``: every round).
     """
     task = DEFAULT_TASK
     expert = make_expert(task)
@@ -282,11 +289,8 @@ def maxent_ratio(maxent_iterations: int, matching: str | None = None) -> dict:
 
     maxent = curve({'method': 'maxcausalent', 'max_iterations': maxent_iterations})
     goal = float(maxent[-1])
-    maxent_seconds = run_method(task, targets, 'maxcausalent', **matched,
-                                max_iterations=maxent_iterations, tolerance=1e-300)[1]
     out = {'matching': SolverConfig.from_mapping(matched).matching,
-           'maxent_iterations': maxent_iterations, 'maxent_gap': goal,
-           'maxent_seconds': maxent_seconds, 'methods': {}}
+           'maxent_iterations': maxent_iterations, 'maxent_gap': goal, 'methods': {}}
     runs = [(method, sigma0_sq, {}) for method in ('msd-reg', 'msd-acl')
             for sigma0_sq in (1e3, 1e5)]
     # MSD-ACL's time to the gap is nearly inversely proportional to its step (docs/math.md
@@ -295,6 +299,7 @@ def maxent_ratio(maxent_iterations: int, matching: str | None = None) -> dict:
     # the sigma0^2)
     runs += [('msd-acl', 1e3, {'acl_step': step}) for step in ACL_STEPS_SHOWN
              if step != SolverConfig.from_mapping(matched).acl_step_in_effect]
+    timed = {}
     for method, sigma0_sq, extra in runs:
         values = {'method': method, 'sigma0_sq': sigma0_sq, 'max_iterations': 1000,
                   **extra}
@@ -305,12 +310,22 @@ def maxent_ratio(maxent_iterations: int, matching: str | None = None) -> dict:
         if not hits.size:
             out['methods'][key] = {'iterations': None, 'best_gap': float(gaps.min())}
             continue
-        iterations = max(int(hits[0]), 1)
-        seconds = best_of(lambda: run_method(task, targets, method, sigma0_sq=sigma0_sq,
-                                             max_iterations=iterations, tolerance=1e-300,
-                                             **matched, **extra), 5)
-        out['methods'][key] = {'iterations': iterations, 'seconds': seconds,
-                               'ratio': maxent_seconds / seconds}
+        out['methods'][key] = {}                    # filled below, in this order
+        timed[key] = {'method': method, 'sigma0_sq': sigma0_sq,
+                      'max_iterations': max(int(hits[0]), 1), **extra}
+    maxent_runs, best = [], {key: np.inf for key in timed}
+    for _ in range(rounds):
+        maxent_runs.append(run_method(task, targets, 'maxcausalent', **matched,
+                                      max_iterations=maxent_iterations,
+                                      tolerance=1e-300)[1])
+        for key, values in timed.items():
+            best[key] = min(best[key], best_of(lambda: run_method(
+                task, targets, **values, tolerance=1e-300, **matched), 5))
+    out['maxent_seconds'] = maxent_seconds = min(maxent_runs)
+    out['maxent_seconds_runs'] = maxent_runs
+    for key, values in timed.items():
+        out['methods'][key].update(iterations=values['max_iterations'], seconds=best[key],
+                                   ratio=maxent_seconds / best[key])
     return out
 
 

@@ -30,3 +30,25 @@ def test_the_timed_evaluation_is_at_the_converged_cost():
     cost = bench_core.evaluation_cost(task, targets, rates)
     assert cost['fixed_point_residual'] < SolverConfig().tolerance
     assert cost['evaluation_ms'] > 0 and cost['flops']['total'] > 0
+
+
+def test_maxent_ratio_alternates_the_methods_and_keeps_each_best(monkeypatch):
+    """Both methods are timed in every round; each ratio is the best MaxEnt over the best MSD."""
+    order = []
+    real = bench_core.run_method
+
+    def recording(task, targets, method, **values):
+        order.append(method)
+        return real(task, targets, method, **values)
+
+    monkeypatch.setattr(bench_core, 'run_method', recording)
+    ratio = bench_core.maxent_ratio(20, 'full', rounds=2)
+    runs = ratio['maxent_seconds_runs']
+    assert len(runs) == 2 and ratio['maxent_seconds'] == min(runs)
+    timed = {key: entry for key, entry in ratio['methods'].items() if entry['iterations']}
+    assert timed and list(ratio['methods'])[0] == 'msd-reg sigma0^2=1000'
+    # one MaxCausalEnt-IRL run opens each round, every MSD run best of 5 follows it
+    round_ = ['maxcausalent'] + order[1:1 + 5 * len(timed)]
+    assert order == 2 * round_ and set(round_[1:]) <= {'msd-reg', 'msd-acl'}
+    for entry in timed.values():
+        assert entry['ratio'] == ratio['maxent_seconds'] / entry['seconds']
