@@ -267,3 +267,18 @@ def test_expected_policy_kl_against_monte_carlo():
                            + np.einsum('si,ij,sj->s', d, p0, d))
         error = 4 * per_state.std() / np.sqrt(len(states))
         assert abs(kl[t] - per_state.mean()) < error
+
+
+def test_noise_floor_lift_raises_eigenvalues_below_one_and_leaves_the_rest_at_zero():
+    rng = np.random.default_rng(8)
+    above = np.array([np.eye(4) + random_spd(rng, 4) for _ in range(3)])
+    below = np.array([0.3 * random_spd(rng, 4) for _ in range(3)])   # some eigenvalues < 1
+    Q = np.linalg.qr(rng.standard_normal((4, 4)))[0]
+    boundary = (Q * np.array([1.0, 1.0, 2.0, 5.0])) @ Q.T              # exactly 1 twice
+    W = np.concatenate([above, below, 0.5 * (boundary + boundary.T)[None]])
+    lift = kernels.noise_floor_lift(W)
+    np.testing.assert_array_equal(lift[:3], 0.0)                       # no eigendecomposition
+    for got, w in zip(lift[3:], W[3:]):
+        values, V = np.linalg.eigh(w)
+        np.testing.assert_allclose(got, (V * np.maximum(1.0 - values, 0.0)) @ V.T, atol=1e-14)
+        assert np.linalg.eigvalsh(w + got).min() >= 1.0 - 1e-12

@@ -778,6 +778,45 @@ def _psd_projection(S, tolerance):
 
 
 @numba.njit(**_JIT)
+def _noise_floor_lift(W):
+    """
+    ``V diag(max(1 - w, 0)) V'`` of each symmetric ``W_t = V diag(w) V'``: what raises ``W_t``
+    to at least ``I``.
+
+    A step whose ``W_t - I`` has a Cholesky factor (every eigenvalue above 1, the common
+    case: a covariance the dynamics produced holds their noise) gets zero without an
+    eigendecomposition.
+
+    :param W: ``(T, r, r)``, symmetric.
+    :return: ``(T, r, r)``, symmetric positive semi-definite.
+    """
+    T, r = W.shape[0], W.shape[1]
+    lift = np.zeros((T, r, r))
+    trial = np.empty((r, r))
+    values = np.empty(r)
+    vectors = np.empty((r, r))
+    off = np.empty(r)
+    for t in range(T):
+        for i in range(r):
+            for j in range(r):
+                trial[i, j] = W[t, i, j]
+            trial[i, i] -= 1.0
+        if _cholesky_inplace(trial, r):
+            continue
+        _symmetric_eigen(W[t], r, values, vectors, off)
+        for c in range(r):
+            values[c] = max(1.0 - values[c], 0.0)
+        for i in range(r):
+            for j in range(i, r):
+                entry = 0.0
+                for c in range(r):
+                    entry += vectors[i, c] * values[c] * vectors[j, c]
+                lift[t, i, j] = entry
+                lift[t, j, i] = entry
+    return lift
+
+
+@numba.njit(**_JIT)
 def _expected_policy_kl(K, k, policy_cov, logdet_pi, K0, k0, precision0, logdet0, mean, cov):
     """
     ``E_{p_t} KL(pi_t || q0_t)`` per step, both policies linear-Gaussian in the state.
@@ -863,6 +902,11 @@ def psd_projection(S, tolerance: float):
     return _psd_projection(_array(S), float(tolerance))
 
 
+def noise_floor_lift(W):
+    """What raises each ``W_t`` to at least ``I`` (:func:`_noise_floor_lift`: shapes)."""
+    return _noise_floor_lift(_array(W))
+
+
 def expected_policy_kl(K, k, policy_cov, logdet_pi, K0, k0, precision0, logdet0, mean, cov):
     """``E_p KL(pi || q0)`` per step (:func:`_expected_policy_kl`: shapes and results)."""
     return _expected_policy_kl(*(_array(value) for value in (
@@ -887,6 +931,7 @@ def warm_up() -> None:
         covariance_state_terms(chol, D, chol, chol, 1e-3, np.full(T, 1e-3), mode,
                                np.ones((T, n)))
     psd_projection(chol, 1e-12)
+    noise_floor_lift(chol)
     gains, offsets = np.zeros((T - 1, m, n)), np.zeros((T - 1, m))
     unit = np.broadcast_to(np.eye(m), (T - 1, m, m)).copy()
     expected_policy_kl(gains, offsets, unit, np.zeros(T - 1), gains, offsets, unit,

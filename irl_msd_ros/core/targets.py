@@ -41,6 +41,7 @@ what double precision can solve against the action cost.
 ``O(T n^2)`` and never revisits earlier ones (the online inference node uses it).
 """
 
+from irl_msd_ros.core import kernels
 from irl_msd_ros.core.containers import (
     as_float_array, FloatArray, GaussianSequence, LinearGaussianDynamics, symmetrize)
 import numpy as np
@@ -215,10 +216,8 @@ def reachable_targets(targets: GaussianSequence,
         return targets
     root, inverse = factor                                      # noise = root root'
     cov = targets.cov.copy()
-    whitened = inverse @ cov[1:] @ inverse.T                    # (T-1, r, r)
-    w_values, w_vectors = np.linalg.eigh(symmetrize(whitened))
-    raise_by = np.maximum(1.0 - w_values, 0.0)
-    lift = (w_vectors * raise_by[:, None, :]) @ np.swapaxes(w_vectors, 1, 2)
+    whitened = symmetrize(inverse @ cov[1:] @ inverse.T)        # (T-1, r, r)
+    lift = kernels.noise_floor_lift(whitened)
     cov[1:] = symmetrize(cov[1:] + root @ lift @ root.T)
     # a positive definite covariance plus a positive semi-definite lift: no check needed
     return GaussianSequence.trusted(targets.mean, cov, targets.samples)
