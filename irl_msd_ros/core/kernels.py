@@ -780,8 +780,7 @@ def _psd_projection(S, tolerance):
 @numba.njit(**_JIT)
 def _noise_floor_lift(W):
     """
-    ``V diag(max(1 - w, 0)) V'`` of each symmetric ``W_t = V diag(w) V'``: what raises ``W_t``
-    to at least ``I``.
+    Return ``V diag(max(1 - w, 0)) V'`` of each ``W_t = V diag(w) V'``: it raises ``W_t`` to ``I``.
 
     A step whose ``W_t - I`` has a Cholesky factor (every eigenvalue above 1, the common
     case: a covariance the dynamics produced holds their noise) gets zero without an
@@ -903,7 +902,7 @@ def psd_projection(S, tolerance: float):
 
 
 def noise_floor_lift(W):
-    """What raises each ``W_t`` to at least ``I`` (:func:`_noise_floor_lift`: shapes)."""
+    """Return what raises each ``W_t`` to at least ``I`` (:func:`_noise_floor_lift`: shapes)."""
     return _noise_floor_lift(_array(W))
 
 
