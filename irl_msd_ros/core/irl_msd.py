@@ -121,7 +121,9 @@ def prepare_targets(targets: GaussianSequence, D: FloatArray) -> Targets:
     except np.linalg.LinAlgError:
         raise ValueError('targets: a covariance is not positive definite') from None
     eye = np.broadcast_to(np.eye(D.shape[0]), chol.shape)
-    inv_chol = np.linalg.solve(chol, eye)
+    # an LU solve leaves rounding-level entries above the diagonal of what is lower
+    # triangular (4e-16 of a unit one); the kernels skip that triangle
+    inv_chol = np.tril(np.linalg.solve(chol, eye))
     precision = symmetrize(np.swapaxes(inv_chol, 1, 2) @ inv_chol)
     logdet = 2.0 * np.log(np.einsum('tii->ti', chol)).sum(axis=1)
     return Targets(np.ascontiguousarray(D), marginal.mean, marginal.cov, chol, inv_chol,

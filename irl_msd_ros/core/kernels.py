@@ -619,7 +619,8 @@ def _covariance_state_terms(cov, D, chol_q, inv_chol_q, eps, floors, mode, influ
 
     :param cov: the model's state covariances ``Sigma_p``, ``(T, n, n)``.
     :param D: the matching matrix, ``(k, n)``: ``Sigma_p~ = D Sigma_p D'``.
-    :param chol_q: ``L_q``, ``(T, k, k)``; :param inv_chol_q: ``L_q^{-1}``, ``(T, k, k)``.
+    :param chol_q: ``L_q``, ``(T, k, k)``; :param inv_chol_q: ``L_q^{-1}``, ``(T, k, k)``;
+        both lower triangular (the triangle above the diagonal is not read).
     :param eps: the smooth clip level, dimensionless.
     :param floors: the hard floors per step, ``(T,)``.
     :param influenced: ``(T, k)`` of 0/1: the matched coordinates whose state terms are
@@ -683,17 +684,21 @@ def _covariance_state_terms(cov, D, chol_q, inv_chol_q, eps, floors, mode, influ
             reachable += influenced[t, i]
         if reachable == 0.0:
             continue
-        # Y = L_p^{-1} L_q, so that L_q' Sigma_p^{-1} L_q = Y'Y
+        # Y = L_p^{-1} L_q, so that L_q' Sigma_p^{-1} L_q = Y'Y; Y, L_p, L_q and L_q^{-1}
+        # are lower triangular, and the sums below skip their zeros (exact zeros: the
+        # same sums)
         for j in range(k):
-            for i in range(k):
+            for i in range(j):
+                Y[i, j] = 0.0
+            for i in range(j, k):
                 entry = chol_q[t, i, j]
-                for c in range(i):
+                for c in range(j, i):
                     entry -= Lp[i, c] * Y[c, j]
                 Y[i, j] = entry / Lp[i, i]
         for i in range(k):
             for j in range(i, k):
                 entry = 0.0
-                for c in range(k):
+                for c in range(j, k):
                     entry += Y[c, i] * Y[c, j]
                 entry = -0.5 * entry
                 if i == j:
@@ -722,13 +727,13 @@ def _covariance_state_terms(cov, D, chol_q, inv_chol_q, eps, floors, mode, influ
         for i in range(k):
             for j in range(k):
                 entry = 0.0
-                for c in range(k):
+                for c in range(j, k):
                     entry += Sw[i, c] * inv_chol_q[t, c, j]
                 Z[i, j] = entry
         for i in range(k):
             for j in range(i, k):
                 entry = 0.0
-                for c in range(k):
+                for c in range(i, k):
                     entry += inv_chol_q[t, c, i] * Z[c, j]
                 S[t, i, j] = entry
                 S[t, j, i] = entry
