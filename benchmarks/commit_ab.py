@@ -24,6 +24,7 @@ and their ratio (this tree over the other).  The cases:
   the thesis' step (``acl_step = 1``, where the tree has the option), 2, 22 (what
   ``make bench`` times against MaxCausalEnt-IRL at that step) and 222 iterations without
   a stop; ``per iteration`` is the slope between 22 and 222.
+- ``acl-full``: the same with full-state matching (the thesis' comparison).
 - ``update``: the inference node's path for one update, offline: the statistics of the
   buffered demonstrations, the warm-started solve, the reward message, the goals and
   their messages, per new demonstration of 40 on the built-in task (the median over the
@@ -47,7 +48,7 @@ HERE = Path(__file__).resolve().parent
 THIS_TREE = HERE.parent
 
 
-def acl_case(repeat: int) -> dict:
+def acl_case(repeat: int, matching: str | None = None) -> dict:
     """Best of ``repeat`` ms for 2, 22 and 222 MSD-ACL iterations, and their slope."""
     from irl_msd_ros.core.expert import make_expert
     from irl_msd_ros.core.inference import solve
@@ -56,6 +57,9 @@ def acl_case(repeat: int) -> dict:
     targets = make_expert(DEFAULT_TASK).marginals
     # the same work in every tree: the thesis' step, which trees before acl_step take
     step = {'acl_step': 1.0} if 'acl_step' in BY_NAME else {}
+    if matching is not None:
+        step['matching'] = matching
+    label = 'msd-acl' if matching is None else f'msd-acl {matching}'
     out = {}
     for iterations in (2, 22, 222):
         config = SolverConfig.from_mapping({'method': 'msd-acl', 'sigma0_sq': 1e3,
@@ -67,9 +71,9 @@ def acl_case(repeat: int) -> dict:
             started = time.perf_counter()
             solve(DEFAULT_TASK, targets, config)
             seconds.append(time.perf_counter() - started)
-        out[f'msd-acl {iterations} iterations'] = 1e3 * min(seconds)
-    out['msd-acl per iteration'] = (out['msd-acl 222 iterations'] -
-                                    out['msd-acl 22 iterations']) / 200
+        out[f'{label} {iterations} iterations'] = 1e3 * min(seconds)
+    out[f'{label} per iteration'] = (out[f'{label} 222 iterations'] -
+                                     out[f'{label} 22 iterations']) / 200
     return out
 
 
@@ -111,7 +115,8 @@ def update_case(repeat: int, demonstrations: int = 40) -> dict:
     return out
 
 
-CASES = {'acl': acl_case, 'update': update_case}
+CASES = {'acl': acl_case, 'acl-full': lambda repeat: acl_case(repeat, 'full'),
+         'update': update_case}
 
 
 def child(cases, repeat: int) -> None:

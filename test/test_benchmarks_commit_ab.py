@@ -48,3 +48,10 @@ def test_the_update_case_times_both_matchings():
 def test_a_directory_without_the_package_is_refused(tmp_path):
     with pytest.raises(SystemExit):
         commit_ab.main([str(tmp_path)])
+
+
+def test_the_full_state_case_has_its_own_rows():
+    times = commit_ab.run_tree(TREE, ['acl-full'], 1)
+    assert set(times) == {f'msd-acl full {what}' for what in
+                          ('2 iterations', '22 iterations', '222 iterations', 'per iteration')}
+    assert times['msd-acl full 222 iterations'] > times['msd-acl full 2 iterations'] > 0

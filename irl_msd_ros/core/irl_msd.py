@@ -57,6 +57,7 @@ extrapolated to the limit with the observed rate, is.
 
 from dataclasses import dataclass
 import functools
+import math
 import statistics
 from typing import Callable
 
@@ -307,9 +308,14 @@ class _MsdProblem:
         self.zero_k = np.zeros((self.T - 1, self.m))
         self.sigma0_sq = float(config.sigma0_sq)
         # alpha log q0 of q0 = N(0, sigma0^2 I), the reference of every formulation; the
-        # kernels take writeable arrays, so the cached (read-only) one is copied once here
+        # kernels take writeable arrays, so the cached (read-only) ones are copied once
+        # here, not by every evaluation
         self.reference = regulariser_terms(self.T, self.n, self.m, self.sigma0_sq, self.alpha)
         self.reference_af = kernels.as_kernel_array(self.reference.M_af)
+        q0 = self.reference.policy
+        self.reference_policy = tuple(kernels.as_kernel_array(value) for value in (
+            q0.K, q0.k, self.reference.precision, self.reference.logdet))
+        """``q0``'s ``(K0, k0, Sigma_0^{-1}, log|Sigma_0|)`` as the policy-KL kernel takes them."""
 
     def soft_policy(self, reward_af: FloatArray, S: FloatArray, lin: FloatArray):
         """
@@ -323,7 +329,7 @@ class _MsdProblem:
             reward_af, S, lin, self.D, self.transition, self.m, self.alpha, True)
         if bad >= 0:
             return None, f'Q_aa is not positive definite at step {bad + 1}'
-        if not np.all(np.isfinite(solution)):
+        if not np.isfinite(solution).all():
             return None, 'the gains are not finite'
         K = np.negative(solution[:, :, :self.n], order='C')
         k = np.negative(solution[:, :, self.n], order='C')
@@ -526,7 +532,7 @@ class SplitMsd(_MsdProblem):
         K, _, policy_cov, logdet_qaa, _ = policy
         _, cov, power = self.forward(K, self.zero_k, policy_cov)
         proposal, logdet_p, trace_qp, _, bad = self.covariance_terms(cov)
-        if bad >= 0 or not np.all(np.isfinite(proposal)):
+        if bad >= 0 or not np.isfinite(proposal).all():
             ev.error = f'the model covariance is not positive definite at step {bad + 1}'
             return ev
         state_kl = self.state_kl(trace_qp, logdet_p, self.mean_kept, self.support)
@@ -640,21 +646,21 @@ class CoupledMsd(_MsdProblem):
         K, k, policy_cov, logdet_qaa, _ = policy
         mean, cov, _ = self.forward(K, k, policy_cov)
         S_new, logdet_p, trace_qp, _, bad = self.covariance_terms(cov)
-        if bad >= 0 or not np.all(np.isfinite(S_new)):
+        if bad >= 0 or not np.isfinite(S_new).all():
             ev.error = f'the model covariance is not positive definite at step {bad + 1}'
             return ev
         mean_p = mean @ self.D.T
         l_new = self.linear_terms(S_new, mean_p)
         state_kl = self.state_kl(trace_qp, logdet_p, mean_p)
         policy_kl = _policy_kl(K, k, policy_cov, logdet_qaa, self.alpha, mean, cov,
-                               self.reference)
+                               self.reference_policy)
         ev.state_mismatch = state_kl
         ev.objective = state_kl + self.alpha * policy_kl
-        if not (np.isfinite(ev.objective) and np.all(np.isfinite(l_new))):
+        if not (np.isfinite(ev.objective) and np.isfinite(l_new).all()):
             ev.error, ev.objective = 'non-finite objective', np.inf
             return ev
         ev.proposal = np.concatenate([S_new.ravel(), l_new.ravel()])
-        self._scale = (np.linalg.norm(S_new), np.linalg.norm(l_new))
+        self._scale = (_norm(S_new), _norm(l_new))
         ev.payload = (mean, cov, logdet_p)
         return ev
 
@@ -681,18 +687,33 @@ class CoupledMsd(_MsdProblem):
         return WarmStart('coupled', ev.theta.copy(), (self.T, self.k))
 
 
-def _policy_kl(K, k, policy_cov, logdet_qaa, alpha, mean, cov, reference: ReferenceTerms):
-    """``sum_{t<T} E_p KL(pi_t || q0_t)`` in closed form (:func:`kernels.expected_policy_kl`)."""
-    q0 = reference.policy
+def _policy_kl(K, k, policy_cov, logdet_qaa, alpha, mean, cov, reference_policy: tuple):
+    """
+    ``sum_{t<T} E_p KL(pi_t || q0_t)`` in closed form (:func:`kernels.expected_policy_kl`).
+
+    ``reference_policy``: ``q0``'s ``(K0, k0, Sigma_0^{-1}, log|Sigma_0|)``
+    (:attr:`_MsdProblem.reference_policy`).
+    """
     logdet_pi = K.shape[1] * np.log(0.5 * alpha) - logdet_qaa
-    return float(kernels.expected_policy_kl(K, k, policy_cov, logdet_pi, q0.K, q0.k,
-                                            reference.precision, reference.logdet, mean,
-                                            cov).sum())
+    return float(kernels.expected_policy_kl(K, k, policy_cov, logdet_pi, *reference_policy,
+                                            mean, cov).sum())
+
+
+def _norm(x: FloatArray) -> float:
+    """
+    Return ``np.linalg.norm(x)`` of a real array, the same number, without its dispatch.
+
+    ``np.linalg.norm`` computes ``sqrt(x . x)`` of ``x`` raveled in memory order too; its
+    generic path cost 3 us a call, six calls per MSD iteration (a cProfile of the built-in
+    task's full-state MSD-ACL solve).
+    """
+    flat = x.ravel(order='K')
+    return math.sqrt(flat.dot(flat))
 
 
 def _relative_change(new: FloatArray, old: FloatArray) -> float:
-    scale = np.linalg.norm(new)
-    difference = np.linalg.norm(new - old)
+    scale = _norm(new)
+    difference = _norm(new - old)
     return float(difference / scale) if scale > 0 else float(difference > 0)
 
 
