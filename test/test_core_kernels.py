@@ -179,6 +179,19 @@ def test_symmetric_eigen_is_an_orthonormal_decomposition(k):
                                    atol=1e-14 * scale, err_msg=name)
 
 
+def test_symmetric_eigen_of_graded_matrices_is_finite_and_accurate():
+    """Tiny leading entries beside a unit one: deflation reads the norm, not the rows so far."""
+    for M in (np.array([[1e-300, 1e-310], [1e-310, 1.0]]),
+              np.diag([1e-300, 1e-200, 1e-100, 1.0]) + 1e-305 * (np.eye(4, k=1) + np.eye(4, k=-1)),
+              np.array([[1e-20, 1e-25, 0.0], [1e-25, 1e-10, 1e-12], [0.0, 1e-12, 1.0]])):
+        values, V = _eigen(M)
+        k = len(M)
+        assert np.isfinite(values).all() and np.isfinite(V).all()
+        np.testing.assert_allclose(V.T @ V, np.eye(k), atol=1e-14)
+        np.testing.assert_allclose((V * values) @ V.T, M, atol=1e-14)
+        np.testing.assert_allclose(np.sort(values), np.linalg.eigvalsh(M), atol=1e-14)
+
+
 @pytest.mark.parametrize('bad', [np.nan, np.inf])
 def test_symmetric_eigen_of_non_finite_input_is_nan_not_a_hang(bad):
     M = np.eye(4)

@@ -472,8 +472,11 @@ def _implicit_ql(V, n, d, e):
     Diagonalise the tridiagonal ``(d, e[1:])`` by implicit QL steps, rotating ``V``'s columns.
 
     EISPACK's ``tql2`` with Wilkinson shifts: an off-diagonal entry counts as zero once it
-    is below one unit in the last place of the largest ``|d_l| + |e_l|`` seen, which is what
-    makes the eigenvalues accurate to a few units of the matrix's norm.  The rotation
+    is below one unit in the last place of the tridiagonal's norm (``max |d_i| + |e_i|``),
+    which makes the eigenvalues accurate to a few units of that norm.  (``tql2`` compares
+    with the largest ``|d_i| + |e_i|`` of the rows seen so far: on a graded matrix such as
+    ``[[1e-300, 1e-310], [1e-310, 1]]`` that keeps an off-diagonal entry the shift then
+    divides into an infinity.)  The rotation
     lengths use ``sqrt(p^2 + e^2)``, not ``hypot`` (a third of the time at these sizes):
     :func:`_symmetric_eigen` scales its input to a largest entry near 1, where neither can
     overflow or underflow.  30 QL steps per eigenvalue are LAPACK's limit; NaN input ends
@@ -484,9 +487,10 @@ def _implicit_ql(V, n, d, e):
     e[n - 1] = 0.0
     shift = 0.0
     largest = 0.0
+    for i in range(n):
+        largest = max(largest, abs(d[i]) + abs(e[i]))
     unit = 2.0 ** -52
     for first in range(n):               # the top row of the block not yet split off
-        largest = max(largest, abs(d[first]) + abs(e[first]))
         m = first
         while m < n - 1 and abs(e[m]) > unit * largest:
             m += 1
