@@ -192,6 +192,38 @@ def test_symmetric_eigen_of_graded_matrices_is_finite_and_accurate():
         np.testing.assert_allclose(np.sort(values), np.linalg.eigvalsh(M), atol=1e-14)
 
 
+def _structured_symmetric(rng, family: int, k: int):
+    Q = np.linalg.qr(rng.standard_normal((k, k)))[0]
+    X = rng.standard_normal((k, k))
+    if family == 0:                                             # graded eigenvalues
+        return (Q * np.logspace(-rng.uniform(0, 300), 0, k) * rng.choice([-1, 1], k)) @ Q.T
+    if family == 1:                                             # low rank
+        v = np.zeros(k)
+        v[:rng.integers(0, k + 1)] = 1.0
+        return (Q * v * rng.standard_normal(k)) @ Q.T
+    if family == 2:                                             # clustered
+        return (Q * (1.0 + 1e-14 * rng.standard_normal(k))) @ Q.T
+    if family == 3:                                             # graded entries
+        d = np.logspace(-rng.uniform(0, 150), 0, k)
+        return d[:, None] * (X + X.T) * d[None, :]
+    return (X + X.T) * 10.0 ** rng.uniform(-300, 300)           # any scale
+
+
+def test_symmetric_eigen_on_random_structured_matrices():
+    """1000 matrices of sizes 1-15 in five families: within 1e-13 of their largest entry."""
+    rng = np.random.default_rng(12)
+    for trial in range(1000):
+        k = int(rng.integers(1, 16))
+        M = _structured_symmetric(rng, trial % 5, k)
+        M = 0.5 * (M + M.T)
+        values, V = _eigen(M)
+        scale = max(np.abs(M).max(), 1e-300)
+        assert np.isfinite(values).all() and np.isfinite(V).all(), (trial, k)
+        assert np.abs(V.T @ V - np.eye(k)).max() < 1e-13, (trial, k)
+        assert np.abs((V * values) @ V.T - M).max() < 1e-13 * scale, (trial, k)
+        assert np.abs(np.sort(values) - np.linalg.eigvalsh(M)).max() < 1e-13 * scale, (trial, k)
+
+
 @pytest.mark.parametrize('bad', [np.nan, np.inf])
 def test_symmetric_eigen_of_non_finite_input_is_nan_not_a_hang(bad):
     M = np.eye(4)
