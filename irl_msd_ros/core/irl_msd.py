@@ -346,19 +346,27 @@ class _MsdProblem:
                                               self.clip_level, self.floors, self.clip_mode,
                                               self.influenced)
 
-    def state_kl(self, trace_qp: FloatArray, logdet_p: FloatArray, mean_p: FloatArray,
-                 support: FloatArray | None = None) -> float:
-        """
-        ``sum_t KL(p~_t || q~_t)`` from the kernel's pieces and ``mu_p~`` ``(T, k)``.
-
-        With ``support`` ``(T,)`` each step's covariance terms are weighted by it (the means'
-        terms count fully at every step): the objective of ``support = 'critical'``.
-        """
+    def mean_mismatch(self, mean_p: FloatArray) -> FloatArray:
+        """Return ``w_mu,t |mu_q~ - mu_p~|^2_{Sigma_q~^{-1}}`` ``(T,)`` of ``mu_p~`` ``(T, k)``."""
         t = self.targets
         diff = t.mean - mean_p
         maha = np.einsum('ti,tij,tj->t', diff, t.precision, diff)
         if self.mean_weight is not None:
             maha = maha * self.mean_weight
+        return maha
+
+    def state_kl(self, trace_qp: FloatArray, logdet_p: FloatArray, mean_p: FloatArray,
+                 support: FloatArray | None = None, maha: FloatArray | None = None) -> float:
+        """
+        ``sum_t KL(p~_t || q~_t)`` from the kernel's pieces and ``mu_p~`` ``(T, k)``.
+
+        With ``support`` ``(T,)`` each step's covariance terms are weighted by it (the means'
+        terms count fully at every step): the objective of ``support = 'critical'``.
+        ``maha``: :meth:`mean_mismatch` of ``mean_p``, when the caller has it already.
+        """
+        t = self.targets
+        if maha is None:
+            maha = self.mean_mismatch(mean_p)
         spread = trace_qp - self.k + t.logdet - logdet_p
         if support is not None:
             spread = spread * support
@@ -480,6 +488,9 @@ class SplitMsd(_MsdProblem):
         self.mean_actions = np.einsum('tij,tj->ti', gains[:, :, :self.n], mean[:-1]) + \
             gains[:, :, self.n]                                     # (T-1, m)
         self.mean_kept = mean @ self.D.T
+        # the mean part is fixed: its terms of the objective are the same at every iterate
+        self.mean_kept_mismatch = self.mean_mismatch(self.mean_kept)
+        self.mean_action_power = np.einsum('ti,ti->t', self.mean_actions, self.mean_actions)
 
     def initial_theta(self, warm_start: WarmStart | None) -> FloatArray:
         """
@@ -535,11 +546,11 @@ class SplitMsd(_MsdProblem):
         if bad >= 0 or not np.isfinite(proposal).all():
             ev.error = f'the model covariance is not positive definite at step {bad + 1}'
             return ev
-        state_kl = self.state_kl(trace_qp, logdet_p, self.mean_kept, self.support)
+        state_kl = self.state_kl(trace_qp, logdet_p, self.mean_kept, self.support,
+                                 self.mean_kept_mismatch)
         m, s2 = self.m, self.sigma0_sq
         logdet_pi = m * np.log(0.5 * self.alpha) - logdet_qaa
-        action_power = np.einsum('ti,ti->t', self.mean_actions, self.mean_actions)
-        policy_kl = 0.5 * ((np.einsum('tii->t', policy_cov) + power + action_power) / s2
+        policy_kl = 0.5 * ((np.einsum('tii->t', policy_cov) + power + self.mean_action_power) / s2
                            - m + m * np.log(s2) - logdet_pi)
         ev.state_mismatch = state_kl
         ev.objective = state_kl + self.alpha * float(policy_kl.sum())
