@@ -17,7 +17,7 @@ from irl_msd_ros.core.expert import make_expert, sample_demonstrations
 from irl_msd_ros.core.extraction import (
     critical_steps, demonstrated_extent, demonstrated_shape, extract_goals, funnel_steps,
     GOAL_REACH, goals_from_mean, kink_steps, position_terms, roundoff_floors,
-    spread_profile)
+    spread_profile, velocity_solve)
 from irl_msd_ros.core.targets import estimate_targets
 from irl_msd_ros.core.task import DEFAULT_TASK_DICT, task_from_dict
 from irl_msd_ros.evaluation.tasks import generated_task
@@ -172,7 +172,7 @@ def test_a_weight_that_cancels_in_the_schur_complement_has_no_goal():
 
 
 def test_rounding_of_an_ill_conditioned_velocity_solve_has_no_goal():
-    """Cancellation through ``cond(S_vv) = 1e9``: rounding exceeds ``1e-9 |S_t|`` there."""
+    """Cancellation through ``cond(S_vv) = 1e9``: rounding can exceed ``1e-9 |S_t|`` there."""
     rng = np.random.default_rng(7)
     T, joints, dt = 8, 2, 0.1
     S, lin, directions = _rewards_on_the_predicted_position(rng, T, joints, dt=dt)
@@ -187,9 +187,37 @@ def test_rounding_of_an_ill_conditioned_velocity_solve_has_no_goal():
     assert np.all(largest < roundoff_floors(S, joints))
     goals = extract_goals(S, lin, np.eye(joints), mean, np.tile(np.eye(4), (T, 1, 1)))
     assert np.all(np.isnan(goals.goals_task))
-    # the subtraction's floor alone would read goals off the rounding
-    assert np.any(largest > roundoff_floors(S))
-    assert goals_from_mean(W, w, mean, 1e-3, roundoff_floors(S))[1].sum() > 0
+    # the solve's floor bounds any order of the product: with pinv's, S_xv (S_vv^+ S_vx),
+    # the rounding exceeds the subtraction's floor, which alone would read goals off it
+    pinv = np.linalg.pinv(S[:, 2:, 2:], rcond=1e-12, hermitian=True)
+    W_pinv = S[:, :2, :2] - S[:, :2, 2:] @ pinv @ S[:, 2:, :2]
+    w_pinv = lin[:, :2] - np.einsum('tij,tj->ti', S[:, :2, 2:] @ pinv, lin[:, 2:])
+    largest_pinv = np.linalg.eigvalsh(0.5 * (W_pinv + np.swapaxes(W_pinv, 1, 2))).max(axis=1)
+    assert np.any(largest_pinv > roundoff_floors(S))
+    assert np.all(largest_pinv < roundoff_floors(S, joints))
+    assert goals_from_mean(W_pinv, w_pinv, mean, 1e-3, roundoff_floors(S))[1].sum() > 0
+    assert goals_from_mean(W_pinv, w_pinv, mean, 1e-3, roundoff_floors(S, joints))[1].sum() == 0
+
+
+def test_velocity_solve_is_the_pseudo_inverse_and_its_condition_number():
+    """One eigendecomposition of S_vv: pinv's gain and the kept eigenvalues' condition."""
+    rng = np.random.default_rng(3)
+    X = rng.standard_normal((5, 6, 6))
+    S = X @ np.swapaxes(X, 1, 2)
+    Q = np.linalg.qr(rng.standard_normal((3, 3)))[0]
+    S[1, 3:, 3:] = (Q * np.array([2.0, 1e-14, 0.0])) @ Q.T     # singular: one kept of three
+    S[2, 3:, :] = S[2, :, 3:] = 0.0                              # no velocity weight at all
+    gain, condition = velocity_solve(S, 3)
+    for t in range(5):
+        Svv = S[t, 3:, 3:]
+        expected = S[t, :3, 3:] @ np.linalg.pinv(Svv, rcond=1e-12, hermitian=True)
+        np.testing.assert_allclose(gain[t], expected, rtol=1e-10,
+                                   atol=1e-12 * max(np.abs(expected).max(), 1.0))
+        values = np.abs(np.linalg.eigvalsh(Svv))
+        kept = values[values > 1e-12 * values.max()] if values.max() > 0 else values[:0]
+        assert condition[t] == pytest.approx(kept.max() / kept.min() if kept.size else 0.0,
+                                             rel=1e-10)
+    assert condition[1] == pytest.approx(1.0) and condition[2] == 0.0
 
 
 def test_a_position_weight_beside_an_ill_conditioned_velocity_weight_is_kept():

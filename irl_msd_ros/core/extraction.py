@@ -69,11 +69,38 @@ class Goals:
     (:func:`critical_steps`)."""
 
 
+def velocity_solve(S: FloatArray, joints: int, *,
+                   rcond: float = 1e-12) -> tuple[FloatArray, FloatArray]:
+    """
+    Return ``S_xv S_vv^+`` and ``cond(S_vv)`` of the symmetrised ``S``, from one eigh of ``S_vv``.
+
+    ``S_vv = U diag(e) U'``; the pseudo-inverse drops the eigenvalues whose magnitude is at
+    most ``rcond`` times the largest (``numpy.linalg.pinv``'s rule), and the condition
+    number is that of the kept ones (0 where ``S_vv = 0``), what :func:`roundoff_floors`
+    reads.  The gain is formed as ``((S_xv U) diag(1/e)) U'``: a direction of ``S_vv``
+    with a tiny eigenvalue multiplies only ``S_xv``'s own component along it, where
+    ``S_xv (U diag(1/e) U')`` (``pinv``'s order) spreads that eigenvalue's ``1/e`` over
+    every entry before the product, so its rounding reaches ``W`` in every direction.
+
+    :param S: ``(T, 2 N_a, 2 N_a)``.
+    :return: the gain ``(T, N_a, N_a)`` and the condition numbers ``(T,)``.
+    """
+    S = symmetrize(S)
+    values, vectors = np.linalg.eigh(S[:, joints:, joints:])
+    magnitude = np.abs(values)
+    largest = magnitude.max(axis=1)
+    kept = magnitude > rcond * largest[:, None]
+    inverse = np.where(kept, 1.0 / np.where(kept, values, 1.0), 0.0)
+    gain = ((S[:, :joints, joints:] @ vectors) * inverse[:, None, :]) @ \
+        np.swapaxes(vectors, 1, 2)
+    smallest = np.where(kept, magnitude, np.inf).min(axis=1)
+    smallest = np.where(np.isfinite(smallest), smallest, 1.0)   # S_vv = 0: no solve at all
+    return gain, np.where(largest > 0, largest / smallest, 0.0)
+
+
 def velocity_gain(S: FloatArray, joints: int, *, rcond: float = 1e-12) -> FloatArray:
     """``S_xv S_vv^+`` of the symmetrised ``S`` ``(T, 2 N_a, 2 N_a)``, shape ``(T, N_a, N_a)``."""
-    S = symmetrize(S)
-    return S[:, :joints, joints:] @ np.linalg.pinv(S[:, joints:, joints:], rcond=rcond,
-                                                   hermitian=True)
+    return velocity_solve(S, joints, rcond=rcond)[0]
 
 
 def position_terms(S: FloatArray, lin: FloatArray, joints: int, *,
@@ -146,8 +173,8 @@ SOLVE_ROUNDOFF = 16.0 * np.finfo(np.float64).eps
 """Relative rounding of ``S_vv^+ S_vx`` per unit of ``cond(S_vv)``, with a margin of 16."""
 
 
-def roundoff_floors(S: FloatArray, joints: int | None = None, *,
-                    rcond: float = 1e-12, gain: FloatArray | None = None) -> FloatArray:
+def roundoff_floors(S: FloatArray, joints: int | None = None, *, rcond: float = 1e-12,
+                    velocity: tuple[FloatArray, FloatArray] | None = None) -> FloatArray:
     """
     Per step, the weight in ``W_t`` that rounding alone can produce.
 
@@ -164,23 +191,17 @@ def roundoff_floors(S: FloatArray, joints: int | None = None, *,
 
     :param S: ``(T, n, n)``.
     :param joints: ``N_a`` when ``n = 2 N_a``; ``None`` (or ``n = N_a``): the first bound only.
-    :param gain: :func:`velocity_gain` of ``S``, when the caller has it already.
+    :param velocity: :func:`velocity_solve` of ``S``, when the caller has it already.
     :return: ``(T,)``.
     """
     S = symmetrize(S)
     floors = SCHUR_ROUNDOFF * np.abs(np.linalg.eigvalsh(S)).max(axis=1, initial=0.0)
     if joints is None or S.shape[1] == joints:
         return floors
-    Sxv, Svv = S[:, :joints, joints:], S[:, joints:, joints:]
-    values = np.abs(np.linalg.eigvalsh(Svv))
-    largest = values.max(axis=1)
-    kept = values > rcond * largest[:, None]
-    smallest = np.where(kept, values, np.inf).min(axis=1)
-    smallest = np.where(np.isfinite(smallest), smallest, 1.0)   # S_vv = 0: no solve at all
-    condition = np.where(largest > 0, largest / smallest, 0.0)
-    if gain is None:
-        gain = velocity_gain(S, joints, rcond=rcond)
-    solve = SOLVE_ROUNDOFF * condition * np.linalg.norm(Sxv, 2, axis=(1, 2)) * \
+    gain, condition = velocity_solve(S, joints, rcond=rcond) if velocity is None \
+        else velocity
+    solve = SOLVE_ROUNDOFF * condition * \
+        np.linalg.norm(S[:, :joints, joints:], 2, axis=(1, 2)) * \
         np.linalg.norm(gain, 2, axis=(1, 2))
     return np.maximum(floors, solve)
 
@@ -614,15 +635,16 @@ def extract_goals(S: FloatArray, lin: FloatArray, projection: FloatArray,
     full_mean = np.asarray(demonstrated_mean)
     mean = full_mean[:, :joints]
     S = symmetrize(S)
-    gain = velocity_gain(S, joints) if S.shape[1] == 2 * joints else None
-    W, w = position_terms(S, lin, joints, gain=gain)
+    velocity = velocity_solve(S, joints) if S.shape[1] == 2 * joints else None
+    W, w = position_terms(S, lin, joints, gain=None if velocity is None else velocity[0])
     if reachable is not None:
         keep = np.asarray(reachable, dtype=np.float64)
         W = W * keep[:, None, None]
         w = w * keep[:, None]
     limit = None if reach is None else reach * demonstrated_extent(mean, demonstrated_cov)
     goals, determined = goals_from_mean(W, w, mean, threshold,
-                                        roundoff_floors(S, joints, gain=gain), limit)
+                                        roundoff_floors(S, joints, velocity=velocity),
+                                        limit)
     pinv = np.linalg.pinv(projection)
     weights_task = symmetrize(pinv.T @ W @ pinv)
     goals_task = goals @ projection.T
