@@ -408,3 +408,40 @@ def test_dropping_the_margin_beside_deep_funnels_lowers_the_bias(monkeypatch):
     assert result.extras['support'] == (56, 57, 58)
     old = gap(task, expert, result)
     assert new < old - 0.1                            # measured 25.4% against 39.7%
+
+
+def test_every_reported_funnel_is_on_the_support():
+    # gen-446 (outside the suite), 20 demonstrations, seed 0: the strongest via point's
+    # funnel has a flat bottom at 64-66; at SUPPORT_Z the flatness tolerance is too tight
+    # for that run and each step is too shallow against its flat neighbours, so funnels at
+    # SUPPORT_Z alone left the via point at 65 off the support (gap 175.7%, no goal there)
+    from irl_msd_ros.evaluation.suite import demonstration_seed
+    suite_task = generated_task(446)
+    task = suite_task.task
+    expert = make_expert(task)
+    config = SolverConfig.from_mapping({'matching': 'positions'})
+    targets = targets_from_states(sample_demonstrations(
+        expert, 20, demonstration_seed(suite_task.name, 0)).states, config)
+    profile = spread_profile(targets.cov, task.projection)
+    assert not {64, 65, 66} & set(funnel_steps(profile, z=SUPPORT_Z))
+    reported = critical_steps(targets.mean, targets.cov, task.projection)
+    assert {64, 65, 66, 73} <= set(reported)
+    weights = covariance_support(targets.cov, task.projection, config.support_margin,
+                                 config.off_support_weight, samples=20, mean=targets.mean)
+    assert all(weights[step - 1] == 1.0 for step in reported)
+    result = solve(task, targets, config)
+    goals = summarize(task, targets, result, config)
+    assert gap(task, expert, result) < 0.2                   # measured 12.9% (oracle 12.0%)
+    assert np.isfinite(goals.goals_task[64]).all()
+    # and on the suite's generated tasks and seeds: every reported step is on the support
+    # or on the shoulder of a support step within the margin (the depth tests' weight)
+    for seed in range(3):
+        for suite_task in (generated_task(s) for s in (5, 9, 11)):
+            states = sample_demonstrations(make_expert(suite_task.task), 20,
+                                           demonstration_seed(suite_task.name, seed)).states
+            targets = targets_from_states(states, config)
+            projection = suite_task.task.projection
+            weights = covariance_support(targets.cov, projection, 1, 1e-3, samples=20,
+                                         mean=targets.mean)
+            for step in critical_steps(targets.mean, targets.cov, projection):
+                assert weights[step - 1] >= min(SUPPORT_SHOULDER), (suite_task.name, seed, step)

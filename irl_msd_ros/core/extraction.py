@@ -523,7 +523,8 @@ def covariance_support(cov: FloatArray, projection: FloatArray, margin: int,
     1 at every step :func:`funnel_steps` finds in the spread of ``cov`` at ``z`` noise
     levels (:data:`SUPPORT_Z`, below the reported steps' :data:`CRITICAL_Z`: here a miss
     costs far more than a false alarm), at every bend :func:`kink_steps` finds in ``mean``
-    (when given), and at the ``margin`` steps either side of them;
+    (when given), at every funnel found at :data:`CRITICAL_Z` (a reported step) with
+    none of those within ``margin`` steps, and at the ``margin`` steps either side of them;
     :data:`SUPPORT_SHOULDER` on the next steps either side; ``off_weight`` at every other
     step (never less than ``off_weight``).  The margin is there because a funnel found from
     samples can sit one step off its via point, and matching the wrong step alone leaves
@@ -559,6 +560,13 @@ def covariance_support(cov: FloatArray, projection: FloatArray, margin: int,
     if mean is not None:
         # a bend is found at its own threshold: its false alarms are rare at any count
         found.update(shape.bends)
+    # funnel_steps is not monotone in z (a run's flatness tolerance shrinks with it: a
+    # flat-bottomed funnel found at CRITICAL_Z can break up into steps that are each too
+    # shallow at z), so a reported funnel with no support step within the margin joins
+    reported = [step for step in funnel_steps(profile, z=CRITICAL_Z)
+                if not any(abs(step - other) <= margin for other in found)]
+    funnels.update(reported)
+    found.update(reported)
     if not found:
         return None
     noise = spread_sampling_sd(samples)
