@@ -465,6 +465,8 @@ class DemonstratedShape:
     """:func:`spread_profile` of ``cov``, ``(T,)``."""
     bends: tuple[int, ...]
     """:func:`kink_steps` of ``mean``."""
+    funnels: tuple[int, ...]
+    """:func:`funnel_steps` of ``profile`` at :data:`CRITICAL_Z`: the reported funnels."""
 
     def fits(self, mean: FloatArray, cov: FloatArray, projection: FloatArray) -> bool:
         """Tell whether this was computed from these arrays (the same or equal ones)."""
@@ -476,9 +478,10 @@ class DemonstratedShape:
 
 def demonstrated_shape(mean: FloatArray, cov: FloatArray, projection: FloatArray
                        ) -> DemonstratedShape:
-    """Return the spread profile of ``cov`` and the bends of ``mean``, once for both rules."""
-    return DemonstratedShape(mean, cov, projection, spread_profile(cov, projection),
-                             kink_steps(mean, projection))
+    """Return the spread profile of ``cov``, its funnels and the bends of ``mean``, once."""
+    profile = spread_profile(cov, projection)
+    return DemonstratedShape(mean, cov, projection, profile, kink_steps(mean, projection),
+                             funnel_steps(profile))
 
 
 def _shape_of(mean, cov, projection, shape: DemonstratedShape | None) -> DemonstratedShape:
@@ -506,7 +509,7 @@ def critical_steps(mean: FloatArray, cov: FloatArray, projection: FloatArray, *,
         computed from other arrays.
     """
     shape = _shape_of(mean, cov, projection, shape)
-    found = set(funnel_steps(shape.profile))
+    found = set(shape.funnels)
     found.update(shape.bends)
     return tuple(sorted(found))
 
@@ -552,9 +555,10 @@ def covariance_support(cov: FloatArray, projection: FloatArray, margin: int,
     T = np.asarray(cov).shape[0]
     if mean is None:
         profile = spread_profile(cov, projection)
+        reported_funnels = funnel_steps(profile)
     else:
         shape = _shape_of(mean, cov, projection, shape)
-        profile = shape.profile
+        profile, reported_funnels = shape.profile, shape.funnels
     funnels = set(funnel_steps(profile, z=z))
     found = set(funnels)
     if mean is not None:
@@ -563,7 +567,7 @@ def covariance_support(cov: FloatArray, projection: FloatArray, margin: int,
     # funnel_steps is not monotone in z (a run's flatness tolerance shrinks with it: a
     # flat-bottomed funnel found at CRITICAL_Z can break up into steps that are each too
     # shallow at z), so a reported funnel with no support step within the margin joins
-    reported = [step for step in funnel_steps(profile, z=CRITICAL_Z)
+    reported = [step for step in reported_funnels
                 if not any(abs(step - other) <= margin for other in found)]
     funnels.update(reported)
     found.update(reported)
