@@ -21,6 +21,7 @@ values with the same code at start-up and on ``ros2 param set``, and the ``main(
 skeleton (configuration errors: one line on stderr and exit status 2).
 """
 
+import functools
 import gc
 import signal
 import sys
@@ -37,6 +38,32 @@ CONFIGURATION_ERROR = 2
 
 class ConfigurationError(ValueError):
     """A node's parameters or files are invalid (printed on one line, exit status 2)."""
+
+
+def released_on_error(init):
+    """
+    Decorate a node's ``__init__``: when it raises, destroy the half-built node, then re-raise.
+
+    By the time a node refuses its configuration, ``rclpy.node.Node.__init__`` has made its
+    rcl node, parameter services and ``/rosout`` publisher.  A process exits then
+    (:func:`run`), but where nodes are built in-process (:mod:`irl_msd_ros.graph`, tests)
+    the error's traceback holds the half-built node, and with it those DDS entities and
+    its place in the ROS graph, for as long as anyone keeps the error (a log handler, a
+    retry loop, a test's ``excinfo``).  The node's own ``destroy_node`` runs (each one
+    copes with a partly built node); if even that fails, because ``Node`` itself was never
+    finished, the original error is the one raised.
+    """
+    @functools.wraps(init)
+    def wrapper(self, *args, **kwargs):
+        try:
+            init(self, *args, **kwargs)
+        except BaseException:
+            try:
+                self.destroy_node()
+            except Exception:  # noqa: B902 - rclpy never finished the node: nothing to free
+                pass
+            raise
+    return wrapper
 
 
 def descriptor(parameter: Parameter, *, read_only: bool = False) -> ParameterDescriptor:

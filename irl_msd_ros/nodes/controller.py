@@ -33,7 +33,8 @@ from irl_msd_ros.core.lqg import expected_rewards, hard_backward_pass, state_mar
 from irl_msd_ros.core.options import Parameter
 from irl_msd_ros.core.task import resolve_task
 from irl_msd_ros.nodes import (
-    checked, compile_kernels, ConfigurationError, declare_all, exit_with, run)
+    checked, compile_kernels, ConfigurationError, declare_all, exit_with, released_on_error,
+    run)
 from irl_msd_ros.qos import latched, stream
 import numpy as np
 from rclpy.node import Node
@@ -53,6 +54,7 @@ PARAMETERS = (
 class ControllerNode(Node):
     """Runs the optimal controller of the latest learned reward on a simulated arm."""
 
+    @released_on_error
     def __init__(self, **kwargs):
         super().__init__('controller', **kwargs)
         values = checked(PARAMETERS, declare_all(

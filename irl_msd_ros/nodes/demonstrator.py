@@ -28,7 +28,8 @@ from irl_msd_ros.conversions import demonstration_to_msg, joint_state
 from irl_msd_ros.core.expert import make_expert, simulate
 from irl_msd_ros.core.options import Parameter
 from irl_msd_ros.core.task import resolve_task
-from irl_msd_ros.nodes import checked, ConfigurationError, declare_all, exit_with, run
+from irl_msd_ros.nodes import (
+    checked, ConfigurationError, declare_all, exit_with, released_on_error, run)
 from irl_msd_ros.qos import demonstrations_publisher, stream
 import numpy as np
 from rclpy.node import Node
@@ -50,6 +51,7 @@ PARAMETERS = (
 class DemonstratorNode(Node):
     """Publishes seeded expert demonstrations of a task."""
 
+    @released_on_error
     def __init__(self, **kwargs):
         super().__init__('demonstrator', **kwargs)
         values = checked(PARAMETERS, declare_all(

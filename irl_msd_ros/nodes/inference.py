@@ -54,7 +54,8 @@ from irl_msd_ros.core.results import SolverResult
 from irl_msd_ros.core.targets import TargetEstimator
 from irl_msd_ros.core.task import resolve_task
 from irl_msd_ros.nodes import (
-    checked, compile_kernels, ConfigurationError, declare_all, exit_with, rejection, run)
+    checked, compile_kernels, ConfigurationError, declare_all, exit_with, rejection,
+    released_on_error, run)
 from irl_msd_ros.qos import demonstrations_subscription, DURABILITIES, latched
 import numpy as np
 from rcl_interfaces.msg import SetParametersResult
@@ -143,6 +144,7 @@ class UpdateRecord:
 class InferenceNode(Node):
     """Online IRL-MSD on the demonstrations it receives."""
 
+    @released_on_error
     def __init__(self, **kwargs):
         super().__init__('inference', **kwargs)
         own = checked(NODE_PARAMETERS, declare_all(self, NODE_PARAMETERS,
@@ -360,12 +362,15 @@ class InferenceNode(Node):
 
     def destroy_node(self):
         """Stop the solver thread (after the update it is computing, if any), then destroy."""
+        solver = getattr(self, '_solver', None)
+        if solver is None:   # refused during construction: no thread yet
+            return super().destroy_node()
         with self._work:
             self._stopping = True
             self._work.notify()
-        if self._solver is not threading.current_thread():
-            self._solver.join(SOLVER_STOP_TIMEOUT)
-            if self._solver.is_alive():
+        if solver is not threading.current_thread():
+            solver.join(SOLVER_STOP_TIMEOUT)
+            if solver.is_alive():
                 # a long solve must not hold up shutdown; its outputs are dropped
                 self.get_logger().warning(
                     f'solver still running after {SOLVER_STOP_TIMEOUT:.0f} s; shutting down '

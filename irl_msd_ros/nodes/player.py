@@ -45,7 +45,8 @@ import time
 from irl_msd_ros.bag_io import BagError, BagReader, message_class
 from irl_msd_ros.bag_metadata import DEFAULT_DEPTH, offered_profile
 from irl_msd_ros.core.options import Parameter
-from irl_msd_ros.nodes import checked, ConfigurationError, declare_all, exit_with, run
+from irl_msd_ros.nodes import (
+    checked, ConfigurationError, declare_all, exit_with, released_on_error, run)
 from irl_msd_ros.qos import from_bag
 from rcl_interfaces.msg import ParameterDescriptor
 import rclpy
@@ -87,6 +88,7 @@ def offer_for(info) -> 'rclpy.qos.QoSProfile':
 class PlayerNode(Node):
     """Replays a bag."""
 
+    @released_on_error
     def __init__(self, *, start: bool = True, **kwargs):
         """
         Open the bag and create one publisher per playable topic.

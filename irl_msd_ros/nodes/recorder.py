@@ -28,7 +28,8 @@ import time
 from irl_msd_ros.bag_io import BagError, BagWriter, message_class
 from irl_msd_ros.bag_metadata import requested_profile
 from irl_msd_ros.core.options import Parameter
-from irl_msd_ros.nodes import checked, ConfigurationError, declare_all, exit_with, run
+from irl_msd_ros.nodes import (
+    checked, ConfigurationError, declare_all, exit_with, released_on_error, run)
 from irl_msd_ros.qos import from_bag, to_bag
 from rcl_interfaces.msg import ParameterDescriptor
 from rclpy.node import Node
@@ -45,6 +46,7 @@ PARAMETERS = (
 class RecorderNode(Node):
     """Records the graph's topics."""
 
+    @released_on_error
     def __init__(self, **kwargs):
         super().__init__('recorder', **kwargs)
         values = checked(PARAMETERS, declare_all(
