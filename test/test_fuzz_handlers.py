@@ -233,8 +233,12 @@ def test_player_survives_hostile_bags(context, tmp_path):
         path = tmp_path / f'fuzz_{next(counter)}.mcap'
         _write_bag(path, spec, payloads)
         try:
+            # without ~/get_type_description, which can outlive destroy_node in Jazzy's
+            # rclpy (ros2/rclpy#1711; three PlayerNodes made and destroyed in a script
+            # leave three): the examples need not churn through its DDS entities
             node = PlayerNode(start=False, context=context, parameter_overrides=[
-                Parameter('bag', value=str(path)), Parameter('rate', value=0.0)])
+                Parameter('bag', value=str(path)), Parameter('rate', value=0.0),
+                Parameter('start_type_description_service', value=False)])
         except (BagError, ValueError) as error:
             assert str(error)   # a refusal says why
             outcomes['refused'] += 1
@@ -260,6 +264,14 @@ def test_player_survives_hostile_bags(context, tmp_path):
     play()
     # the generator really exercised both sides: refusals, playback and skipped records
     assert min(outcomes.values()) > 0, outcomes
+    # and none of the examples' nodes is left in the participant
+    probe = rclpy.create_node('fuzz_probe', context=context)
+    try:
+        assert 'player' not in probe.get_node_names()
+        assert probe.count_services('/player/get_parameters') == 0
+        assert probe.count_services('/player/get_type_description') == 0
+    finally:
+        probe.destroy_node()
 
     # and a valid bag afterwards plays every message, byte for byte
     from irl_msd_ros.bag_io import BagWriter
