@@ -226,26 +226,21 @@ def test_player_refuses_a_wait_for_nodes_entry_that_is_no_node_name(graph, name)
     ('recorder', 'RecorderNode', {'depth': 0}),
 ])
 def test_a_refused_node_leaves_nothing_in_the_graph(graph, module, cls, parameters):
-    import gc
     import importlib
     from irl_msd_ros.nodes import ConfigurationError
     node_class = getattr(importlib.import_module(f'irl_msd_ros.nodes.{module}'), cls)
     probe = graph.probe(f'probe_refused_{module}')
     # whoever keeps the error (here pytest's excinfo; a log handler, a retry loop) keeps
-    # its traceback and so the half-built node; released only by its own constructor
-    gc.disable()
-    try:
-        with pytest.raises(ConfigurationError) as refused:
-            graph.add(node_class, **parameters)
-        assert str(refused.value)
-        assert module not in probe.get_node_names()
-        # ~/get_type_description outlives every destroyed node in Jazzy's rclpy (its
-        # C++ wrapper keeps a copy of the service: ros2/rclpy#1711), refused or not
-        assert not [name for name, _ in probe.get_service_names_and_types()
-                    if name.startswith(f'/{module}/') and
-                    name != f'/{module}/get_type_description']
-    finally:
-        gc.enable()
+    # its traceback and so the half-built node: only its own constructor can release it
+    with pytest.raises(ConfigurationError) as refused:
+        graph.add(node_class, **parameters)
+    assert str(refused.value)
+    assert module not in probe.get_node_names()
+    # ~/get_type_description can outlive a destroyed node in Jazzy's rclpy (its C++
+    # wrapper keeps a copy of the service: ros2/rclpy#1711), refused or not
+    assert not [name for name, _ in probe.get_service_names_and_types()
+                if name.startswith(f'/{module}/') and
+                name != f'/{module}/get_type_description']
 
 
 def test_player_qualifies_relative_node_names_in_its_namespace():
