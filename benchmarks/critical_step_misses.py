@@ -32,6 +32,7 @@ instead: the check that a rule chosen on the suite holds on tasks it was not cho
     python benchmarks/critical_step_misses.py --demos 20 --generated 100 130 --longest 2
     python benchmarks/critical_step_misses.py --demos 20 --z 2.5 --flat-z 5
     python benchmarks/critical_step_misses.py --demos 20 --z 2.5 --kink-z 4 5 6
+    python benchmarks/critical_step_misses.py --demos 20 --run-bend-z -1
 """
 
 import argparse
@@ -39,7 +40,8 @@ from collections import Counter
 
 from irl_msd_ros.core.expert import make_expert, sample_demonstrations
 from irl_msd_ros.core.extraction import (
-    CRITICAL_RUN, CRITICAL_Z, funnel_steps, kink_steps, KINK_Z, spread_profile)
+    CRITICAL_RUN, CRITICAL_Z, funnel_runs, funnel_steps, kink_levels, KINK_Z,
+    reported_funnel_steps, RUN_BEND_Z, spread_profile)
 from irl_msd_ros.core.inference import targets_from_states
 from irl_msd_ros.core.options import SolverConfig
 from irl_msd_ros.evaluation.suite import demonstration_seed
@@ -54,9 +56,14 @@ def weight_of(via) -> float:
 def _rule(z: float, kink_z: float | None, args):
     """Return the critical-step rule of funnels at ``z`` and bends at ``kink_z`` (or none)."""
     def rule(profile, mean, projection) -> set:
-        found = set(funnel_steps(profile, z=z, longest=args.longest, flat_z=args.flat_z))
-        if kink_z is not None:
-            found.update(kink_steps(mean, projection, z=kink_z))
+        if kink_z is None:
+            return set(funnel_steps(profile, z=z, longest=args.longest, flat_z=args.flat_z))
+        # the product's rule (extraction.critical_steps): each flat run's last step, its
+        # other steps where the path bends by --run-bend-z, and the bends at kink_z
+        levels = kink_levels(mean, projection)
+        runs = funnel_runs(profile, z=z, longest=args.longest, flat_z=args.flat_z)
+        found = set(reported_funnel_steps(runs, levels, z=args.run_bend_z))
+        found.update(int(s) for s in np.flatnonzero(levels > kink_z))
         return found
     return rule
 
@@ -74,6 +81,10 @@ def main(argv=None) -> int:
     parser.add_argument('--kink-z', type=float, nargs='*', default=[KINK_Z],
                         help='bend thresholds of the mean path, in noise levels (default '
                         '%(default)s; the product rule joins these bends to the funnels)')
+    parser.add_argument('--run-bend-z', type=float, default=RUN_BEND_Z,
+                        help="bend, in noise levels, that reports a flat run's steps before "
+                        'its last (default %(default)s; inf: the last step alone; -1: the '
+                        'whole run, the rule before 2026-12-25)')
     parser.add_argument('--generated', type=int, nargs=2, metavar=('FIRST', 'STOP'),
                         help='generated tasks of seeds FIRST..STOP-1 instead of the suite')
     args = parser.parse_args(argv)

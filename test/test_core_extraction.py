@@ -452,6 +452,35 @@ def test_critical_steps_join_funnels_and_bends(task, expert):
                                   targets.mean, targets.cov).critical_steps
 
 
+def test_a_flat_funnel_run_reports_its_last_step_and_its_bending_steps():
+    from irl_msd_ros.core.extraction import (
+        funnel_runs, kink_levels, reported_funnel_steps, RUN_BEND_Z)
+    rng = np.random.default_rng(0)
+    profile = 10.0 + 0.01 * rng.standard_normal(60)
+    profile[20:] += 0.5 * np.arange(40)          # the spread widens after the funnel
+    profile[:18] += 0.5 * np.arange(18, 0, -1)   # and narrows before it
+    profile[18:20] = 1.0                         # a flat bottom at steps 19-20
+    assert funnel_runs(profile) == ((19, 20),)
+    assert funnel_steps(profile) == (19, 20)                 # the support takes the run
+    flat = np.zeros(61)
+    assert reported_funnel_steps(funnel_runs(profile), flat) == (20,)
+    bent = flat.copy()
+    bent[19] = RUN_BEND_Z + 0.1                  # both steps bend: adjacent via points
+    assert reported_funnel_steps(funnel_runs(profile), bent) == (19, 20)
+    bent[19] = RUN_BEND_Z - 0.1
+    assert reported_funnel_steps(funnel_runs(profile), bent) == (20,)
+    # kink_levels is what kink_steps thresholds, one entry per 1-based step
+    suite_task = generated_task(11)
+    mean = make_expert(suite_task.task).marginals.mean
+    levels = kink_levels(mean, suite_task.task.projection)
+    assert levels.shape == (mean.shape[0] + 1,) and not levels[:3].any()
+    assert not levels[-2:].any()
+    assert kink_steps(mean, suite_task.task.projection) == tuple(
+        int(s) for s in np.flatnonzero(levels > 6.0))
+    assert not kink_levels(np.full((4, 2 * mean.shape[1] // 2), 1.0),
+                           suite_task.task.projection).any()
+
+
 def test_a_demonstrated_shape_is_read_only_for_the_arrays_it_came_from():
     suite_task = generated_task(11)
     projection = suite_task.task.projection

@@ -424,11 +424,14 @@ def test_every_reported_funnel_is_on_the_support():
         expert, 20, demonstration_seed(suite_task.name, 0)).states, config)
     profile = spread_profile(targets.cov, task.projection)
     assert not {64, 65, 66} & set(funnel_steps(profile, z=SUPPORT_Z))
-    reported = critical_steps(targets.mean, targets.cov, task.projection)
-    assert {64, 65, 66, 73} <= set(reported)
+    runs = funnel_steps(profile)             # the reported funnels' whole runs
+    assert {64, 65, 66, 73} <= set(runs)
     weights = covariance_support(targets.cov, task.projection, config.support_margin,
                                  config.off_support_weight, samples=20, mean=targets.mean)
-    assert all(weights[step - 1] == 1.0 for step in reported)
+    assert all(weights[step - 1] == 1.0 for step in runs)
+    # the run's last step is the one reported (RUN_BEND_Z): one step past the via point
+    reported = critical_steps(targets.mean, targets.cov, task.projection)
+    assert {66, 73} <= set(reported) and all(weights[step - 1] == 1.0 for step in reported)
     result = solve(task, targets, config)
     goals = summarize(task, targets, result, config)
     assert gap(task, expert, result) < 0.2                   # measured 12.9% (oracle 12.0%)

@@ -293,6 +293,16 @@ from 11.8x to 14.5x the largest true goal (docs/math.md section 5)."""
 CRITICAL_RUN = 4
 """The longest run of adjacent steps one funnel may hold flat (adjacent via points)."""
 
+RUN_BEND_Z = 3.0
+"""A reported flat funnel run (:func:`reported_funnel_steps`) names its last step, and its
+other steps only where the mean path bends by more than this many noise levels
+(:func:`kink_levels`).  A single via point's funnel often has a flat bottom of two steps
+with the via point last (the spread widens fast after a via point; the step before it
+already holds nearly as small a spread: all 13 such runs at 20 demonstrations on the
+suite), while adjacent via points each bend the path (10-42 noise levels on the suite's
+pairs).  Two weak signals together, so a lower threshold than :data:`KINK_Z`; 2 and 4
+lie within 0.04 of it in precision and recall (README, "Evaluation suite")."""
+
 
 def _row_space_basis(projection: FloatArray) -> FloatArray:
     """Return an orthonormal basis ``(r, N_a)`` of the row space of ``P`` (``r = rank P >= 1``)."""
@@ -338,11 +348,11 @@ def spread_sampling_sd(samples: int | None) -> float:
     return math.sqrt(2.0 / (samples - 1))
 
 
-def funnel_steps(profile: FloatArray, *, z: float = CRITICAL_Z,
-                 longest: int = CRITICAL_RUN, flat_z: float | None = None
-                 ) -> tuple[int, ...]:
+def funnel_runs(profile: FloatArray, *, z: float = CRITICAL_Z,
+                longest: int = CRITICAL_RUN, flat_z: float | None = None
+                ) -> tuple[tuple[int, ...], ...]:
     """
-    1-based steps where the demonstrated task-space spread has a significant funnel.
+    Return the runs of 1-based steps where the task-space spread has a significant funnel.
 
     A via point is where the demonstrator narrows the spread of its task-space positions
     and lets it widen again right after, so the spread ``v_t`` (:func:`spread_profile`) has
@@ -362,6 +372,8 @@ def funnel_steps(profile: FloatArray, *, z: float = CRITICAL_Z,
     ``flat_z`` (default ``z``) is the flatness tolerance of a run alone, in noise levels:
     a larger one finds more adjacent via points and marks more neighbours of single ones,
     a smaller one the reverse (measured in the README; no value beats ``z`` on both).
+
+    :return: the runs in order of their first step, each the tuple of its steps.
     """
     v = np.asarray(profile, dtype=np.float64)
     T = v.size
@@ -376,7 +388,7 @@ def funnel_steps(profile: FloatArray, *, z: float = CRITICAL_Z,
     # floats, as the loop visits up to 4 T short runs (numpy scalars cost 10x more here)
     values = v.tolist()
     below = [math.inf] + values + [math.inf] * (longest + 1)
-    found = set()
+    runs = []
     for t in range(2, T):          # 0-based index of the run's first step, t + 1 >= 3
         top = bottom = values[t]
         for length in range(1, min(longest, T - t) + 1):
@@ -387,8 +399,38 @@ def funnel_steps(profile: FloatArray, *, z: float = CRITICAL_Z,
             prev, after = below[t], below[t + length + 1]
             if prev - values[t] > threshold and after - last > threshold and \
                     min(prev, after) > top:
-                found.update(range(t + 1, t + length + 1))
+                runs.append(tuple(range(t + 1, t + length + 1)))
                 break
+    return tuple(runs)
+
+
+def funnel_steps(profile: FloatArray, *, z: float = CRITICAL_Z,
+                 longest: int = CRITICAL_RUN, flat_z: float | None = None
+                 ) -> tuple[int, ...]:
+    """
+    1-based steps where the demonstrated task-space spread has a significant funnel.
+
+    Every step of every run :func:`funnel_runs` finds (same arguments): what the covariance
+    support takes, where a miss costs more than a false alarm.
+    """
+    return tuple(sorted({step for run in funnel_runs(profile, z=z, longest=longest,
+                                                     flat_z=flat_z) for step in run}))
+
+
+def reported_funnel_steps(runs, levels: FloatArray, *, z: float = RUN_BEND_Z
+                          ) -> tuple[int, ...]:
+    """
+    Return the steps of funnel runs that :func:`critical_steps` reports.
+
+    Each run's last step, and its other steps where the mean path bends by more than
+    ``z`` noise levels (:data:`RUN_BEND_Z`).
+
+    :param runs: :func:`funnel_runs`; :param levels: :func:`kink_levels`, ``(T + 1,)``.
+    """
+    found = set()
+    for run in runs:
+        found.add(run[-1])
+        found.update(step for step in run[:-1] if levels[step] > z)
     return tuple(sorted(found))
 
 
@@ -396,6 +438,16 @@ def kink_steps(mean: FloatArray, projection: FloatArray, *, z: float = KINK_Z
                ) -> tuple[int, ...]:
     """
     1-based steps where the demonstrated mean acceleration bends: via points.
+
+    The steps whose :func:`kink_levels` exceed ``z`` noise levels.
+    """
+    level = kink_levels(mean, projection)
+    return tuple(int(s) for s in np.flatnonzero(level > z))
+
+
+def kink_levels(mean: FloatArray, projection: FloatArray) -> FloatArray:
+    """
+    How much the demonstrated mean acceleration bends at each step, in noise levels.
 
     The expert's mean path is the deterministic optimum of its reward (certainty
     equivalence), and with costs only at via points the double integrator's optimal
@@ -415,8 +467,8 @@ def kink_steps(mean: FloatArray, projection: FloatArray, *, z: float = KINK_Z
     of each direction is the robust spread (1.4826 MAD) of its series over all steps,
     which the few via points do not move, with :data:`KINK_ROUNDOFF` as its floor; a step
     is a bend when the root mean square over the directions of its values (medians
-    removed) in noise levels exceeds ``z``.  Read at steps 3 to ``T - 2``: ``kappa`` needs
-    two steps either side.
+    removed) in noise levels exceeds ``z`` (:func:`kink_steps`).  Read at steps 3 to
+    ``T - 2``: ``kappa`` needs two steps either side.
 
     Unlike :func:`funnel_steps` this sees each of several adjacent via points (each bends
     the path at its own step) and, on exact statistics, a weak via point on a strong
@@ -425,12 +477,15 @@ def kink_steps(mean: FloatArray, projection: FloatArray, *, z: float = KINK_Z
 
     :param mean: the demonstrated means, states ``(T, 2 N_a)`` (positions, velocities) or
         joint positions ``(T, N_a)``; :param projection: ``P``, ``(d, N_a)``.
+    :return: the level at each 1-based step, ``(T + 1,)`` (index 0 unused); 0 where it
+        cannot be read (the first and last two steps, fewer than 5 steps, non-finite means).
     """
     joints = projection.shape[1]
     mean = np.asarray(mean, dtype=np.float64)
+    full = np.zeros(mean.shape[0] + 1)
     basis = _row_space_basis(projection)
     if mean.shape[0] < 5 or not np.all(np.isfinite(mean)):
-        return ()
+        return full
     y = mean[:, :joints] @ basis.T
     series = [(y[:-4] - 4.0 * y[1:-3] + 6.0 * y[2:-2] - 4.0 * y[3:-1] + y[4:], y)]
     if mean.shape[1] >= 2 * joints:
@@ -442,8 +497,9 @@ def kink_steps(mean: FloatArray, projection: FloatArray, *, z: float = KINK_Z
         noise = 1.4826 * np.median(np.abs(centred), axis=0)
         levels.append(centred / np.maximum(
             noise, KINK_ROUNDOFF * float(np.abs(source).max()) + 1e-300))
-    level = np.sqrt(np.mean(np.hstack(levels) ** 2, axis=1))
-    return tuple(int(s) + 3 for s in np.flatnonzero(level > z))
+    # kappa's first entry is step 3 (1-based)
+    full[3:3 + levels[0].shape[0]] = np.sqrt(np.mean(np.hstack(levels) ** 2, axis=1))
+    return full
 
 
 @dataclass(frozen=True)
@@ -466,7 +522,12 @@ class DemonstratedShape:
     bends: tuple[int, ...]
     """:func:`kink_steps` of ``mean``."""
     funnels: tuple[int, ...]
-    """:func:`funnel_steps` of ``profile`` at :data:`CRITICAL_Z`: the reported funnels."""
+    """:func:`funnel_steps` of ``profile`` at :data:`CRITICAL_Z`: every step of the
+    reported funnels' runs (what the covariance support joins)."""
+    levels: FloatArray
+    """:func:`kink_levels` of ``mean``, ``(T + 1,)``."""
+    runs: tuple[tuple[int, ...], ...]
+    """:func:`funnel_runs` of ``profile`` at :data:`CRITICAL_Z`."""
 
     def fits(self, mean: FloatArray, cov: FloatArray, projection: FloatArray) -> bool:
         """Tell whether this was computed from these arrays (the same or equal ones)."""
@@ -480,8 +541,12 @@ def demonstrated_shape(mean: FloatArray, cov: FloatArray, projection: FloatArray
                        ) -> DemonstratedShape:
     """Return the spread profile of ``cov``, its funnels and the bends of ``mean``, once."""
     profile = spread_profile(cov, projection)
-    return DemonstratedShape(mean, cov, projection, profile, kink_steps(mean, projection),
-                             funnel_steps(profile))
+    levels = kink_levels(mean, projection)
+    runs = funnel_runs(profile)
+    return DemonstratedShape(mean, cov, projection, profile,
+                             tuple(int(s) for s in np.flatnonzero(levels > KINK_Z)),
+                             tuple(sorted({step for run in runs for step in run})),
+                             levels, runs)
 
 
 def _shape_of(mean, cov, projection, shape: DemonstratedShape | None) -> DemonstratedShape:
@@ -495,10 +560,11 @@ def critical_steps(mean: FloatArray, cov: FloatArray, projection: FloatArray, *,
     """
     1-based critical steps of demonstrations: funnels of the spread or bends of the mean.
 
-    The union of :func:`funnel_steps` on the spread of ``cov`` and :func:`kink_steps` on
-    ``mean``.  Each sees via points the other misses: the funnel rule the last steps, and
-    the kink rule adjacent via points whose joint funnel sampling noise breaks up.  Their
-    measured precision and recall: README, "Evaluation suite"
+    The union of :func:`reported_funnel_steps` of the funnel runs in the spread of ``cov``
+    (each run's last step, its other steps where the path bends by :data:`RUN_BEND_Z`)
+    and :func:`kink_steps` on ``mean``.  Each sees via points the other misses: the funnel
+    rule the last steps, and the kink rule adjacent via points whose joint funnel sampling
+    noise breaks up.  Their measured precision and recall: README, "Evaluation suite"
     (``benchmarks/critical_step_misses.py``).
 
     :param mean: demonstrated means ``(T, 2 N_a)`` (the velocities sharpen the bends) or
@@ -509,7 +575,7 @@ def critical_steps(mean: FloatArray, cov: FloatArray, projection: FloatArray, *,
         computed from other arrays.
     """
     shape = _shape_of(mean, cov, projection, shape)
-    found = set(shape.funnels)
+    found = set(reported_funnel_steps(shape.runs, shape.levels))
     found.update(shape.bends)
     return tuple(sorted(found))
 
