@@ -477,8 +477,7 @@ def test_a_flat_funnel_run_reports_its_last_step_and_its_bending_steps():
     assert not levels[-2:].any()
     assert kink_steps(mean, suite_task.task.projection) == tuple(
         int(s) for s in np.flatnonzero(levels > 6.0))
-    assert not kink_levels(np.full((4, 2 * mean.shape[1] // 2), 1.0),
-                           suite_task.task.projection).any()
+    assert not kink_levels(mean[:4], suite_task.task.projection).any()   # < 5 steps
 
 
 def test_a_demonstrated_shape_is_read_only_for_the_arrays_it_came_from():
