@@ -40,7 +40,7 @@ from collections import Counter
 
 from irl_msd_ros.core.expert import make_expert, sample_demonstrations
 from irl_msd_ros.core.extraction import (
-    CRITICAL_RUN, CRITICAL_Z, funnel_runs, funnel_steps, kink_levels, KINK_Z,
+    CRITICAL_RUN, CRITICAL_Z, funnel_runs, funnel_steps, kink_levels, kink_steps, KINK_Z,
     reported_funnel_steps, RUN_BEND_Z, spread_profile)
 from irl_msd_ros.core.inference import targets_from_states
 from irl_msd_ros.core.options import SolverConfig
@@ -60,10 +60,10 @@ def _rule(z: float, kink_z: float | None, args):
             return set(funnel_steps(profile, z=z, longest=args.longest, flat_z=args.flat_z))
         # the product's rule (extraction.critical_steps): each flat run's last step, its
         # other steps where the path bends by --run-bend-z, and the bends at kink_z
-        levels = kink_levels(mean, projection)
         runs = funnel_runs(profile, z=z, longest=args.longest, flat_z=args.flat_z)
-        found = set(reported_funnel_steps(runs, levels, z=args.run_bend_z))
-        found.update(int(s) for s in np.flatnonzero(levels > kink_z))
+        found = set(reported_funnel_steps(runs, kink_levels(mean, projection),
+                                          z=args.run_bend_z))
+        found.update(kink_steps(mean, projection, z=kink_z))
         return found
     return rule
 

@@ -404,6 +404,16 @@ def funnel_runs(profile: FloatArray, *, z: float = CRITICAL_Z,
     return tuple(runs)
 
 
+def _run_steps(runs) -> tuple[int, ...]:
+    """Return every step of ``runs`` (:func:`funnel_runs`), in order."""
+    return tuple(sorted({step for run in runs for step in run}))
+
+
+def _steps_above(levels: FloatArray, z: float) -> tuple[int, ...]:
+    """Return the 1-based steps whose :func:`kink_levels` exceed ``z``."""
+    return tuple(int(s) for s in np.flatnonzero(levels > z))
+
+
 def funnel_steps(profile: FloatArray, *, z: float = CRITICAL_Z,
                  longest: int = CRITICAL_RUN, flat_z: float | None = None
                  ) -> tuple[int, ...]:
@@ -413,8 +423,7 @@ def funnel_steps(profile: FloatArray, *, z: float = CRITICAL_Z,
     Every step of every run :func:`funnel_runs` finds (same arguments): what the covariance
     support takes, where a miss costs more than a false alarm.
     """
-    return tuple(sorted({step for run in funnel_runs(profile, z=z, longest=longest,
-                                                     flat_z=flat_z) for step in run}))
+    return _run_steps(funnel_runs(profile, z=z, longest=longest, flat_z=flat_z))
 
 
 def reported_funnel_steps(runs, levels: FloatArray, *, z: float = RUN_BEND_Z
@@ -441,8 +450,7 @@ def kink_steps(mean: FloatArray, projection: FloatArray, *, z: float = KINK_Z
 
     The steps whose :func:`kink_levels` exceed ``z`` noise levels.
     """
-    level = kink_levels(mean, projection)
-    return tuple(int(s) for s in np.flatnonzero(level > z))
+    return _steps_above(kink_levels(mean, projection), z)
 
 
 def kink_levels(mean: FloatArray, projection: FloatArray) -> FloatArray:
@@ -519,15 +527,20 @@ class DemonstratedShape:
     projection: FloatArray
     profile: FloatArray
     """:func:`spread_profile` of ``cov``, ``(T,)``."""
-    bends: tuple[int, ...]
-    """:func:`kink_steps` of ``mean``."""
-    funnels: tuple[int, ...]
-    """:func:`funnel_steps` of ``profile`` at :data:`CRITICAL_Z`: every step of the
-    reported funnels' runs (what the covariance support joins)."""
     levels: FloatArray
     """:func:`kink_levels` of ``mean``, ``(T + 1,)``."""
     runs: tuple[tuple[int, ...], ...]
     """:func:`funnel_runs` of ``profile`` at :data:`CRITICAL_Z`."""
+
+    @property
+    def bends(self) -> tuple[int, ...]:
+        """:func:`kink_steps` of ``mean``: the steps whose level exceeds :data:`KINK_Z`."""
+        return _steps_above(self.levels, KINK_Z)
+
+    @property
+    def funnels(self) -> tuple[int, ...]:
+        """:func:`funnel_steps` at :data:`CRITICAL_Z`: every step of :attr:`runs`."""
+        return _run_steps(self.runs)
 
     def fits(self, mean: FloatArray, cov: FloatArray, projection: FloatArray) -> bool:
         """Tell whether this was computed from these arrays (the same or equal ones)."""
@@ -541,12 +554,8 @@ def demonstrated_shape(mean: FloatArray, cov: FloatArray, projection: FloatArray
                        ) -> DemonstratedShape:
     """Return the spread profile of ``cov``, its funnels and the bends of ``mean``, once."""
     profile = spread_profile(cov, projection)
-    levels = kink_levels(mean, projection)
-    runs = funnel_runs(profile)
-    return DemonstratedShape(mean, cov, projection, profile,
-                             tuple(int(s) for s in np.flatnonzero(levels > KINK_Z)),
-                             tuple(sorted({step for run in runs for step in run})),
-                             levels, runs)
+    return DemonstratedShape(mean, cov, projection, profile, kink_levels(mean, projection),
+                             funnel_runs(profile))
 
 
 def _shape_of(mean, cov, projection, shape: DemonstratedShape | None) -> DemonstratedShape:
