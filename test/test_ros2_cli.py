@@ -160,8 +160,12 @@ def test_param_service_and_a_volatile_publisher(env_of):
 
 def echo_once(env, topic, type_name, timeout=60):
     # the outputs are latched: ask for transient_local explicitly (echo otherwise adapts
-    # to the publishers it has discovered so far, and may start volatile)
-    result = ros2(env, 'topic', 'echo', '--once', '--no-daemon', '--timeout', str(timeout),
+    # to the publishers it has discovered so far, and may start volatile). Without
+    # --no-lost-messages echo prints a 'message was lost' report (tab-indented, not YAML)
+    # whenever the depth-1 latched history moved on to a newer update while the late
+    # joiner was being served: seen once in CI, expected for a latched topic that changes
+    result = ros2(env, 'topic', 'echo', '--once', '--no-daemon', '--no-lost-messages',
+                  '--timeout', str(timeout),
                   '--qos-durability', 'transient_local', '--qos-reliability', 'reliable',
                   topic, type_name, timeout=timeout + 30)
     assert result.returncode == 0 and result.stdout.strip(), result.stdout + result.stderr
