@@ -320,16 +320,19 @@ def format_table(result: dict, task) -> str:
     lines = [f"{result['method']}: {result['iterations']} iterations, status "
              f"{status}, {result['wall_time_s']:.2f} s",
              f"critical steps (learned): {result['critical_steps'] or 'none'}"]
-    header = f"{'step':>5}{'learned task-space goal':>{width * d}}{'weight tr':>13}"
+    learned_title = 'learned task-space goal'
+    # a task space of one or two dimensions is narrower than its column's title
+    goal_width = max(width * d, len(learned_title) + 1)
+    header = f"{'step':>5}{learned_title:>{goal_width}}{'weight tr':>13}"
     if true_goals:
-        header += f"{'true goal':>{width * d}}"
+        header += f"{'true goal':>{goal_width}}"
     lines.append(header)
     for step in steps:
         goal = result['goals_task'][step - 1]
-        row = f'{step:>5}' + _cells(goal, width) + _cells([result['weight_trace'][step - 1]],
-                                                          13)
+        row = f'{step:>5}' + _cells(goal, width).rjust(goal_width) + \
+            _cells([result['weight_trace'][step - 1]], 13)
         if step in true_goals:
-            row += _cells(true_goals[step], width)
+            row += _cells(true_goals[step], width).rjust(goal_width)
         if step not in result['critical_steps']:
             row += '  (not detected as critical)'
         lines.append(row)

@@ -82,6 +82,26 @@ def test_table_columns_stay_apart_for_large_values():
         assert len(cells) >= 8, line              # every number is its own column
 
 
+def test_table_columns_line_up_for_a_one_dimensional_task_space():
+    from irl_msd_ros.cli import format_table
+    from irl_msd_ros.core.task import task_from_dict
+    task = task_from_dict({'joints': 1, 'dt': 0.1, 'horizon': 4, 'projection': [[1]],
+                           'action_cost': 0.01, 'position_variance': 0.05,
+                           'velocity_variance': 1.0, 'initial_variance': 0.01,
+                           'via_points': [{'step': 3, 'goal': [0.5], 'weight': 1}]})
+    result = {'method': 'msd-reg', 'iterations': 3, 'status': 'converged',
+              'wall_time_s': 0.1, 'critical_steps': [3], 'task_dims': 1,
+              'goals_task': [[0.55729]] * 4, 'weight_trace': [6.47882] * 4}
+    header, row = format_table(result, task).splitlines()[2:4]
+    assert header.split() == ['step', 'learned', 'task-space', 'goal', 'weight', 'tr',
+                              'true', 'goal'], header
+    # each title ends where its column's numbers end
+    for title, number in (('goal', '0.55729'), ('weight tr', '6.47882'),
+                          ('true goal', '0.50000')):
+        assert header.index(title) + len(title) == row.index(number) + len(number), \
+            (header, row)
+
+
 def test_broken_pipe_ends_silently(tmp_path):
     import subprocess
     import sys
