@@ -16,6 +16,9 @@
     loop: false
     # Also play each demonstration on demonstrated_joint_states at 1/dt (default False)
     stream_joint_states: false
+    # Hold the first demonstration until a subscriber on demonstrations has matched (a
+    # volatile one receives nothing published before it matched) (default True)
+    wait_for_subscribers: true
 
 /**/inference:
   ros__parameters:

@@ -40,8 +40,9 @@ from conftest import ROOT  # noqa: E402,I100
 TRUE_GOALS = {25: np.array([10.0, -5.0, 3.0]), 50: np.array([20.0, 5.0, -4.0])}
 # DDS domains 20-99 belong to this file (test_ros2_run.py uses 150-170)
 _domains = itertools.count(int(os.environ.get('ROS_DOMAIN_ID', '44')))
-# the demonstrator starts publishing at once: a transient_local subscription gets the
-# demonstrations published before it matched (the node's default is volatile)
+# a transient_local subscription also gets what a transient_local publisher sent before
+# it matched (the node's default is volatile): the tests' demonstrators wait for the first
+# subscriber only, and a probe or a second node may be that one
 LATE_JOINER = {'demonstrations_durability': 'transient_local'}
 
 
@@ -207,6 +208,26 @@ def test_player_waits_for_the_named_node_not_any_subscriber():
         late = replay.add(InferenceNode, demonstrations_durability='volatile')
         assert player.wait_done(30) and player.published == 7
         assert late.wait_for_update(received=7).demonstrations == 7
+
+
+def test_the_demonstrator_holds_its_demonstrations_until_a_subscriber_matches(graph):
+    """Started before the inference node, it loses nothing to a volatile subscription."""
+    from irl_msd_ros.nodes.demonstrator import DemonstratorNode
+    from trajectory_msgs.msg import JointTrajectory
+    waiting = graph.add(DemonstratorNode, num_demos=3, period=0.02, seed=7)
+    eager = graph.add(DemonstratorNode, namespace='eager', num_demos=3, period=0.02, seed=7,
+                      wait_for_subscribers=False)
+    graph.wait(lambda: eager.published == 3, 10, 'the eager demonstrator')
+    time.sleep(0.5)                 # 25 periods: the waiting one keeps its first
+    assert waiting.published == 0
+    received = []
+    listener = graph.probe('listener')
+    listener.create_subscription(JointTrajectory, '/demonstrations', received.append,
+                                 demonstrations_subscription('volatile', 10))
+    graph.wait(lambda: len(received) == 3, 20, 'three demonstrations')
+    states = sample_demonstrations(make_expert(DEFAULT_TASK), 3, seed=7).states
+    got = np.array([[point.positions for point in msg.points] for msg in received])
+    np.testing.assert_allclose(got, states[:, :, :DEFAULT_TASK.joints])
 
 
 @pytest.mark.parametrize('name', ['in ference', '2inference', 'arm1//inference', '/'])

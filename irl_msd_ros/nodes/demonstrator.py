@@ -18,11 +18,15 @@ Publishes ``demonstrations`` (``trajectory_msgs/msg/JointTrajectory``, one messa
 demonstration, reliable + transient_local with a history of at least ``num_demos``) every
 ``period`` seconds; with ``stream_joint_states`` it also plays each demonstration on
 ``demonstrated_joint_states`` (``sensor_msgs/msg/JointState``) at 1/dt (the controller
-owns ``joint_states``).  Demonstration ``i`` is the same as demonstration ``i`` of
+owns ``joint_states``).  With ``wait_for_subscribers`` (the default) the first
+demonstration waits until a subscriber on ``demonstrations`` has matched: DDS delivers
+nothing to a volatile subscriber that was published before discovery matched it, which
+takes 0.5-3 s across processes.  Demonstration ``i`` is the same as demonstration ``i`` of
 ``irl-msd simulate --seed`` with the same seed.
 """
 
 from collections import deque
+import time
 
 from irl_msd_ros.conversions import demonstration_to_msg, joint_state
 from irl_msd_ros.core.expert import make_expert, simulate
@@ -45,7 +49,13 @@ PARAMETERS = (
     Parameter('loop', False, 'Keep publishing new demonstrations'),
     Parameter('stream_joint_states', False,
               'Also play each demonstration on demonstrated_joint_states at 1/dt'),
+    Parameter('wait_for_subscribers', True,
+              'Hold the first demonstration until a subscriber on demonstrations has '
+              'matched (a volatile one receives nothing published before it matched)'),
 )
+
+WAIT_POLL = 0.05
+"""Seconds between checks for a matched subscriber while the first demonstration waits."""
 
 
 class DemonstratorNode(Node):
@@ -68,7 +78,14 @@ class DemonstratorNode(Node):
         self.published = 0
         self._pub = self.create_publisher(JointTrajectory, 'demonstrations',
                                           demonstrations_publisher(self.num_demos))
-        self._timer = self.create_timer(values['period'], self._publish_next)
+        self._period = values['period']
+        self._timer = None
+        self._waiting_since = None
+        if values['wait_for_subscribers']:
+            # polled at its own rate: the period may be an hour
+            self._wait_timer = self.create_timer(WAIT_POLL, self._await_subscriber)
+        else:
+            self._start_publishing()
         self._stream_queue = deque()
         if self.stream:
             self._joint_pub = self.create_publisher(JointState, 'demonstrated_joint_states',
@@ -77,6 +94,21 @@ class DemonstratorNode(Node):
         self.get_logger().info(f'demonstrator: {self.num_demos} demonstrations every '
                                f'{values["period"]} s (seed {values["seed"]}, loop '
                                f'{self.loop})')
+
+    def _start_publishing(self) -> None:
+        self._timer = self.create_timer(self._period, self._publish_next)
+
+    def _await_subscriber(self) -> None:
+        if self._pub.get_subscription_count() == 0:
+            if self._waiting_since is None:
+                self._waiting_since = time.monotonic()
+                self.get_logger().info(f'waiting for a subscriber on {self._pub.topic_name}')
+            return
+        self.destroy_timer(self._wait_timer)
+        if self._waiting_since is not None:
+            self.get_logger().info(f'a subscriber on {self._pub.topic_name} matched after '
+                                   f'{time.monotonic() - self._waiting_since:.1f} s')
+        self._start_publishing()
 
     def _publish_next(self) -> None:
         if self.published >= self.num_demos and not self.loop:
