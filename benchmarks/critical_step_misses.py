@@ -33,6 +33,7 @@ instead: the check that a rule chosen on the suite holds on tasks it was not cho
     python benchmarks/critical_step_misses.py --demos 20 --z 2.5 --flat-z 5
     python benchmarks/critical_step_misses.py --demos 20 --z 2.5 --kink-z 4 5 6
     python benchmarks/critical_step_misses.py --demos 20 --run-bend-z -1
+    python benchmarks/critical_step_misses.py --demos 20 --wall 1
 """
 
 import argparse
@@ -40,8 +41,8 @@ from collections import Counter
 
 from irl_msd_ros.core.expert import make_expert, sample_demonstrations
 from irl_msd_ros.core.extraction import (
-    CRITICAL_RUN, CRITICAL_Z, funnel_runs, funnel_steps, kink_levels, kink_steps, KINK_Z,
-    reported_funnel_steps, RUN_BEND_Z, spread_profile)
+    CRITICAL_RUN, CRITICAL_Z, funnel_runs, funnel_steps, FUNNEL_WALL, kink_levels,
+    kink_steps, KINK_Z, reported_funnel_steps, RUN_BEND_Z, spread_profile)
 from irl_msd_ros.core.inference import targets_from_states
 from irl_msd_ros.core.options import SolverConfig
 from irl_msd_ros.evaluation.suite import demonstration_seed
@@ -57,10 +58,12 @@ def _rule(z: float, kink_z: float | None, args):
     """Return the critical-step rule of funnels at ``z`` and bends at ``kink_z`` (or none)."""
     def rule(profile, mean, projection) -> set:
         if kink_z is None:
-            return set(funnel_steps(profile, z=z, longest=args.longest, flat_z=args.flat_z))
+            return set(funnel_steps(profile, z=z, longest=args.longest, flat_z=args.flat_z,
+                                    wall=args.wall))
         # the product's rule (extraction.critical_steps): each flat run's last step, its
         # other steps where the path bends by --run-bend-z, and the bends at kink_z
-        runs = funnel_runs(profile, z=z, longest=args.longest, flat_z=args.flat_z)
+        runs = funnel_runs(profile, z=z, longest=args.longest, flat_z=args.flat_z,
+                           wall=args.wall)
         found = set(reported_funnel_steps(runs, kink_levels(mean, projection),
                                           z=args.run_bend_z))
         found.update(kink_steps(mean, projection, z=kink_z))
@@ -85,6 +88,10 @@ def main(argv=None) -> int:
                         help="bend, in noise levels, that reports a flat run's steps before "
                         'its last (default %(default)s; inf: the last step alone; -1: the '
                         'whole run, the rule before 2026-12-25)')
+    parser.add_argument('--wall', type=int, default=FUNNEL_WALL,
+                        help='steps before a funnel run whose highest spread is its left wall '
+                        '(default %(default)s; 1: the step before, the rule before '
+                        '2026-12-25, second session)')
     parser.add_argument('--generated', type=int, nargs=2, metavar=('FIRST', 'STOP'),
                         help='generated tasks of seeds FIRST..STOP-1 instead of the suite')
     args = parser.parse_args(argv)

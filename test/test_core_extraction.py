@@ -15,9 +15,9 @@
 
 from irl_msd_ros.core.expert import make_expert, sample_demonstrations
 from irl_msd_ros.core.extraction import (
-    critical_steps, demonstrated_extent, demonstrated_shape, extract_goals, funnel_steps,
-    GOAL_REACH, goals_from_mean, kink_steps, position_terms, roundoff_floors,
-    spread_profile, velocity_solve)
+    critical_steps, demonstrated_extent, demonstrated_shape, extract_goals, funnel_runs,
+    funnel_steps, GOAL_REACH, goals_from_mean, kink_steps, position_terms,
+    reported_funnel_steps, roundoff_floors, spread_profile, velocity_solve)
 from irl_msd_ros.core.targets import estimate_targets
 from irl_msd_ros.core.task import DEFAULT_TASK_DICT, task_from_dict
 from irl_msd_ros.evaluation.tasks import generated_task
@@ -282,7 +282,7 @@ def test_funnel_steps_from_samples_ignore_the_first_two_steps(task, expert):
     assert funnel_steps(np.array([0.0, -5.0, 1.0, 2.0, 3.0])) == ()
 
 
-def _funnel_steps_by_definition(v, z, longest=4, flat_z=None):
+def _funnel_steps_by_definition(v, z, longest=4, flat_z=None, wall=4):
     """Apply the rule of ``funnel_steps``' docstring, run by run (slow, plain)."""
     T = len(v)
     if T < 4 or not np.all(np.isfinite(v[1:])):
@@ -299,8 +299,10 @@ def _funnel_steps_by_definition(v, z, longest=4, flat_z=None):
             if length > 1 and run.max() - run.min() >= tolerance:
                 break
             left = v[first - 2]
+            # the left wall: the highest of the `wall` steps before the run, from step 2
+            wall_top = v[max(first - 1 - wall, 1):first - 1].max()
             right = v[first + length - 1] if first + length - 1 < T else np.inf
-            if left - run[0] > threshold and right - run[-1] > threshold and \
+            if wall_top - run[0] > threshold and right - run[-1] > threshold and \
                     min(left, right) > run.max():
                 found.update(range(first, first + length))
                 break
@@ -318,10 +320,29 @@ def test_funnel_steps_follow_their_definition_on_random_profiles():
             v[t:t + int(rng.integers(1, 6))] -= rng.uniform(0.0, 20.0)
         z = float(rng.choice([1.0, 2.5]))
         flat_z = [None, 1.0, 5.0][int(rng.integers(0, 3))]
-        expected = _funnel_steps_by_definition(v, z, flat_z=flat_z)
-        assert funnel_steps(v, z=z, flat_z=flat_z) == expected
+        wall = int(rng.choice([1, 2, 4]))
+        expected = _funnel_steps_by_definition(v, z, flat_z=flat_z, wall=wall)
+        assert funnel_steps(v, z=z, flat_z=flat_z, wall=wall) == expected
         nonempty += bool(expected)
     assert nonempty > 200
+
+
+def test_a_funnel_whose_spread_narrows_over_several_steps_has_its_left_wall_there():
+    """The demonstrator narrows the spread gradually and widens it at once (FUNNEL_WALL)."""
+    noise = 0.05 * np.sin(np.arange(40) * 1.7)
+    v = np.linspace(0.0, 4.0, 40) + noise
+    second = np.diff(v[1:], 2)
+    level = 1.4826 * np.median(np.abs(second - np.median(second)))
+    # steps 17-20 descend by 1.5 noise levels each, step 21 rises by 10 levels
+    v[16:20] = v[15] - 1.5 * level * np.arange(1, 5)
+    v[20] = v[19] + 10 * level
+    v[21:] = v[20] + np.linspace(0.1, 1.0, 19) + noise[21:]
+    assert funnel_runs(v, wall=1) == ()              # no single step descends 2.5 levels
+    # over the four steps before it the run descends by 4.5 levels, over two by 3; steps
+    # 19 and 20 lie within the flatness tolerance: a run, reported by its last step
+    assert funnel_runs(v) == ((19, 20),)
+    assert funnel_runs(v, wall=2) == ((19, 20),)
+    assert reported_funnel_steps(funnel_runs(v), np.zeros(41)) == (20,)
 
 
 def test_the_flatness_tolerance_decides_whether_an_uneven_pair_is_one_run():
@@ -437,16 +458,19 @@ def test_critical_steps_join_funnels_and_bends(task, expert):
     mean, cov = expert.marginals.mean, expert.marginals.cov
     assert critical_steps(mean, cov, task.projection) == (25, 50)
     # gen-11 of the suite: two pairs of adjacent via points, 35-36 and 67-68; with these
-    # 20 demonstrations sampling noise breaks up the first pair's funnel
+    # 20 demonstrations sampling noise breaks up the first pair's funnel where its left
+    # wall is the step before alone, and the bends find it; the four steps before it make
+    # it a funnel again (FUNNEL_WALL)
     suite_task = generated_task(11)
     projection = suite_task.task.projection
     demos = sample_demonstrations(make_expert(suite_task.task), 20, seed=2)
     targets = estimate_targets(demos.states)
-    funnels = set(funnel_steps(spread_profile(targets.cov, projection)))
+    profile = spread_profile(targets.cov, projection)
     bends = set(kink_steps(targets.mean, projection))
     found = critical_steps(targets.mean, targets.cov, projection)
-    assert not {35, 36} & funnels and bends == {35, 36, 67, 68}
-    assert set(found) == funnels | bends == {35, 36, 67, 68}
+    assert not {35, 36} & set(funnel_steps(profile, wall=1)) and bends == {35, 36, 67, 68}
+    assert funnel_runs(profile) == ((35, 36), (67, 68))
+    assert set(found) == bends == {35, 36, 67, 68}
     T, n = targets.mean.shape
     assert found == extract_goals(np.zeros((T, n, n)), np.zeros((T, n)), projection,
                                   targets.mean, targets.cov).critical_steps

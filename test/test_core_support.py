@@ -415,6 +415,8 @@ def test_every_reported_funnel_is_on_the_support():
     # funnel has a flat bottom at 64-66; at SUPPORT_Z the flatness tolerance is too tight
     # for that run and each step is too shallow against its flat neighbours, so funnels at
     # SUPPORT_Z alone left the via point at 65 off the support (gap 175.7%, no goal there)
+    # while the left wall was the step before alone; the four steps before the run
+    # (FUNNEL_WALL) make it a funnel at SUPPORT_Z as well
     from irl_msd_ros.evaluation.suite import demonstration_seed
     suite_task = generated_task(446)
     task = suite_task.task
@@ -423,7 +425,8 @@ def test_every_reported_funnel_is_on_the_support():
     targets = targets_from_states(sample_demonstrations(
         expert, 20, demonstration_seed(suite_task.name, 0)).states, config)
     profile = spread_profile(targets.cov, task.projection)
-    assert not {64, 65, 66} & set(funnel_steps(profile, z=SUPPORT_Z))
+    assert not {64, 65, 66} & set(funnel_steps(profile, z=SUPPORT_Z, wall=1))
+    assert {65, 66} <= set(funnel_steps(profile, z=SUPPORT_Z))
     runs = funnel_steps(profile)             # the reported funnels' whole runs
     assert {64, 65, 66, 73} <= set(runs)
     weights = covariance_support(targets.cov, task.projection, config.support_margin,

@@ -293,6 +293,15 @@ from 11.8x to 14.5x the largest true goal (docs/math.md section 5)."""
 CRITICAL_RUN = 4
 """The longest run of adjacent steps one funnel may hold flat (adjacent via points)."""
 
+FUNNEL_WALL = 4
+"""A funnel's left wall is the highest spread within this many steps before its run
+(:func:`funnel_runs`), not the step before alone: the demonstrator narrows its spread
+over several steps before a via point (by 0.1-0.5 of the log variance per step on the
+generated tasks' exact statistics) and widens it within one step after, so a single
+step's descent is often within the noise where the descent over four is not.  Measured
+against 1 (the step before, the rule until 2026-12-25) in the README ("Evaluation
+suite"): recall up at every number of demonstrations, precision within a point."""
+
 RUN_BEND_Z = 3.0
 """A reported flat funnel run (:func:`reported_funnel_steps`) names its last step, and its
 other steps only where the mean path bends by more than this many noise levels
@@ -349,8 +358,8 @@ def spread_sampling_sd(samples: int | None) -> float:
 
 
 def funnel_runs(profile: FloatArray, *, z: float = CRITICAL_Z,
-                longest: int = CRITICAL_RUN, flat_z: float | None = None
-                ) -> tuple[tuple[int, ...], ...]:
+                longest: int = CRITICAL_RUN, flat_z: float | None = None,
+                wall: int = FUNNEL_WALL) -> tuple[tuple[int, ...], ...]:
     """
     Return the runs of 1-based steps where the task-space spread has a significant funnel.
 
@@ -360,12 +369,15 @@ def funnel_runs(profile: FloatArray, *, z: float = CRITICAL_Z,
     Adjacent via points hold the spread flat over their run of steps instead.  A run of
     ``L <= longest`` steps ``t .. t+L-1`` (``L = 1``: a single step) is critical when it is
     flat (its values lie within ``z`` noise levels of each other, ``L > 1``), lies below
-    both outer neighbours, and its first and last steps lie more than ``z`` noise levels
-    below the neighbour on their side.  The noise level is estimated from the data: the
+    both outer neighbours, and its last step lies more than ``z`` noise levels below the
+    right neighbour and its first step more than ``z`` below the highest of the ``wall``
+    steps before the run (:data:`FUNNEL_WALL`; 1: the left neighbour alone, the rule
+    until 2026-12-25).  The noise level is estimated from the data: the
     robust spread (1.4826 MAD) of the second differences of ``v`` over all steps, which
     sampling noise dominates and the few via points do not move.  The last step has no
     right neighbour; the left one alone decides there.  Steps 1 and 2 are never
-    critical: no action reaches the positions there.  Measured precision and recall per
+    critical: no action reaches the positions there, and a left wall starts at step 2
+    (step 1's spread is the initial state's).  Measured precision and recall per
     number of demonstrations, on the suite's and on unseen generated tasks: README,
     "Evaluation suite" (``benchmarks/critical_step_misses.py``).
 
@@ -388,18 +400,24 @@ def funnel_runs(profile: FloatArray, *, z: float = CRITICAL_Z,
     # floats, as the loop visits up to 4 T short runs (numpy scalars cost 10x more here)
     values = v.tolist()
     below = [math.inf] + values + [math.inf] * (longest + 1)
+    wall = max(int(wall), 1)
     runs = []
     for t in range(2, T):          # 0-based index of the run's first step, t + 1 >= 3
         top = bottom = values[t]
+        # the highest of the `wall` steps before the run, from step 2 (index 1) on
+        left = max(values[max(t - wall, 1):t])
         for length in range(1, min(longest, T - t) + 1):
             last = values[t + length - 1]
             top, bottom = max(top, last), min(bottom, last)
             if length > 1 and top - bottom >= flat:
                 break              # not flat: no longer run starting here is either
             prev, after = below[t], below[t + length + 1]
-            if prev - values[t] > threshold and after - last > threshold and \
+            if left - values[t] > threshold and after - last > threshold and \
                     min(prev, after) > top:
-                runs.append(tuple(range(t + 1, t + length + 1)))
+                # a gradual descent makes a funnel's last step a run of its own, inside the
+                # flat run found from the step before: the same funnel, counted once
+                if not (runs and t + length <= runs[-1][-1]):
+                    runs.append(tuple(range(t + 1, t + length + 1)))
                 break
     return tuple(runs)
 
@@ -415,15 +433,15 @@ def _steps_above(levels: FloatArray, z: float) -> tuple[int, ...]:
 
 
 def funnel_steps(profile: FloatArray, *, z: float = CRITICAL_Z,
-                 longest: int = CRITICAL_RUN, flat_z: float | None = None
-                 ) -> tuple[int, ...]:
+                 longest: int = CRITICAL_RUN, flat_z: float | None = None,
+                 wall: int = FUNNEL_WALL) -> tuple[int, ...]:
     """
     1-based steps where the demonstrated task-space spread has a significant funnel.
 
     Every step of every run :func:`funnel_runs` finds (same arguments): what the covariance
     support takes, where a miss costs more than a false alarm.
     """
-    return _run_steps(funnel_runs(profile, z=z, longest=longest, flat_z=flat_z))
+    return _run_steps(funnel_runs(profile, z=z, longest=longest, flat_z=flat_z, wall=wall))
 
 
 def reported_funnel_steps(runs, levels: FloatArray, *, z: float = RUN_BEND_Z
