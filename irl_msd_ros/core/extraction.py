@@ -297,10 +297,10 @@ FUNNEL_WALL = 4
 """A funnel's left wall is the highest spread within this many steps before its run
 (:func:`funnel_runs`), not the step before alone: the demonstrator narrows its spread
 over several steps before a via point (by 0.1-0.5 of the log variance per step on the
-generated tasks' exact statistics) and widens it within one step after, so a single
-step's descent is often within the noise where the descent over four is not.  Measured
-against 1 (the step before, the rule until 2026-12-25) in the README ("Evaluation
-suite"): recall up at every number of demonstrations, precision within a point."""
+exact statistics of generated tasks outside the suite) and widens it within one step
+after, so a single step's descent is often within the noise where the descent over four
+is not.  Measured against 1 (the step before, the rule until 2026-12-25) in docs/math.md
+section 9: recall up at every number of demonstrations, precision within 3 points."""
 
 RUN_BEND_Z = 3.0
 """A reported flat funnel run (:func:`reported_funnel_steps`) names its last step, and its
