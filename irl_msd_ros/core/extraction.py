@@ -375,7 +375,7 @@ def funnel_runs(profile: FloatArray, *, z: float = CRITICAL_Z,
     until 2026-12-25).  The noise level is estimated from the data: the
     robust spread (1.4826 MAD) of the second differences of ``v`` over all steps, which
     sampling noise dominates and the few via points do not move.  The last step has no
-    right neighbour; the left one alone decides there.  Steps 1 and 2 are never
+    right neighbour; the left wall alone decides there.  Steps 1 and 2 are never
     critical: no action reaches the positions there, and a left wall starts at step 2
     (step 1's spread is the initial state's).  Measured precision and recall per
     number of demonstrations, on the suite's and on unseen generated tasks: README,
