@@ -146,6 +146,24 @@ def test_the_shoulder_stays_on_a_plateau_and_goes_beside_a_wall():
     assert {t: weights[t - 1] for t in expected} == expected
 
 
+def test_a_reported_funnel_that_breaks_up_at_support_z_joins_the_support():
+    # a flat bottom of three steps, 0.9 noise levels apart: flat at CRITICAL_Z (2.5), a
+    # funnel there; at SUPPORT_Z (1.0) the run is not flat and no shorter part of it lies
+    # 1 level below its right neighbour, so the support's own funnels miss it
+    # (funnel_steps is not monotone in z: gen-446's kind before the 4-step left wall)
+    T = 40
+    v = np.linspace(0.0, 4.0, T) + 0.05 * np.sin(np.arange(T) * 1.7)
+    second = np.diff(v[1:], 2)
+    level = 1.4826 * np.median(np.abs(second - np.median(second)))
+    v[9:12] = -2.0 + 0.9 * level * np.arange(3)          # steps 10-12
+    cov = np.exp(v)[:, None, None]
+    profile = spread_profile(cov, np.eye(1))
+    assert funnel_steps(profile) == (10, 11, 12)
+    assert funnel_steps(profile, z=SUPPORT_Z) == ()
+    weights = covariance_support(cov, np.eye(1), 1, 1e-3)
+    assert weights is not None and all(weights[t - 1] == 1.0 for t in (10, 11, 12))
+
+
 def test_the_margin_never_reaches_below_step_3():
     # a funnel at step 3 with a margin of 2 would reach steps 1 and 2, which keep weight 1
     # because no action reaches their positions (their match changes no policy)
