@@ -299,7 +299,8 @@ FUNNEL_WALL = 4
 over several steps before a via point (by 0.1-0.5 of the log variance per step on the
 exact statistics of generated tasks outside the suite) and widens it within one step
 after, so a single step's descent is often within the noise where the descent over four
-is not.  Measured against 1 (the step before, the rule until 2026-12-25) in docs/math.md
+is not.  Measured against 1 (the step before, the rule until the second session of
+2026-12-25) in docs/math.md
 section 9: recall up at every number of demonstrations, precision within 3 points."""
 
 RUN_BEND_Z = 3.0
@@ -372,7 +373,7 @@ def funnel_runs(profile: FloatArray, *, z: float = CRITICAL_Z,
     both outer neighbours, and its last step lies more than ``z`` noise levels below the
     right neighbour and its first step more than ``z`` below the highest of the ``wall``
     steps before the run (:data:`FUNNEL_WALL`; 1: the left neighbour alone, the rule
-    until 2026-12-25).  The noise level is estimated from the data: the
+    until the second session of 2026-12-25).  The noise level is estimated from the data: the
     robust spread (1.4826 MAD) of the second differences of ``v`` over all steps, which
     sampling noise dominates and the few via points do not move.  The last step has no
     right neighbour; the left wall alone decides there.  Steps 1 and 2 are never
