@@ -52,8 +52,8 @@ bench: $(STAMP)
 	$(VPY) benchmarks/bench_latency.py
 	$(VPY) benchmarks/summary.py
 
-# Chapter 5 of the thesis re-run (about 5 minutes): docs/results/README.md, results.json
-# and the figures.  matplotlib (the `report` extra) is installed with the environment.
+# Chapter 5 of the thesis re-run (about 3 minutes, README "Set-up"): docs/results/README.md,
+# results.json and the figures.  matplotlib (the `report` extra) is installed with the environment.
 report: $(STAMP)
 	$(VENV)/bin/irl-msd reproduce --out docs/results
 
