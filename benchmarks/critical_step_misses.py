@@ -34,6 +34,7 @@ instead: the check that a rule chosen on the suite holds on tasks it was not cho
     python benchmarks/critical_step_misses.py --demos 20 --z 2.5 --kink-z 4 5 6
     python benchmarks/critical_step_misses.py --demos 20 --run-bend-z -1
     python benchmarks/critical_step_misses.py --demos 20 --wall 1
+    python benchmarks/critical_step_misses.py --demos 20 --bend-reach 0 --support-bend-z inf
 """
 
 import argparse
@@ -41,8 +42,9 @@ from collections import Counter
 
 from irl_msd_ros.core.expert import make_expert, sample_demonstrations
 from irl_msd_ros.core.extraction import (
-    CRITICAL_RUN, CRITICAL_Z, funnel_runs, funnel_steps, FUNNEL_WALL, kink_levels,
-    kink_steps, KINK_Z, reported_funnel_steps, RUN_BEND_Z, spread_profile)
+    BEND_REACH, bending_funnel_steps, CRITICAL_RUN, CRITICAL_Z, funnel_runs, funnel_steps,
+    FUNNEL_WALL, kink_levels, kink_steps, KINK_Z, reported_funnel_steps, RUN_BEND_Z,
+    spread_profile, SUPPORT_Z)
 from irl_msd_ros.core.inference import targets_from_states
 from irl_msd_ros.core.options import SolverConfig
 from irl_msd_ros.evaluation.suite import demonstration_seed
@@ -60,13 +62,18 @@ def _rule(z: float, kink_z: float | None, args):
         if kink_z is None:
             return set(funnel_steps(profile, z=z, longest=args.longest, flat_z=args.flat_z,
                                     wall=args.wall))
-        # the product's rule (extraction.critical_steps): each flat run's last step, its
-        # other steps where the path bends by --run-bend-z, and the bends at kink_z
+        # the product's rule (extraction.critical_steps): each flat run's last step unless
+        # a bend follows within --bend-reach, its steps where the path bends by
+        # --run-bend-z, the bends at kink_z, and the steps of the shallower funnels at
+        # SUPPORT_Z that bend by --support-bend-z
         runs = funnel_runs(profile, z=z, longest=args.longest, flat_z=args.flat_z,
                            wall=args.wall)
-        found = set(reported_funnel_steps(runs, kink_levels(mean, projection),
-                                          z=args.run_bend_z))
+        levels = kink_levels(mean, projection)
+        found = set(reported_funnel_steps(runs, levels, z=args.run_bend_z,
+                                          reach=args.bend_reach, kink_z=kink_z))
         found.update(kink_steps(mean, projection, z=kink_z))
+        shallow = funnel_runs(profile, z=SUPPORT_Z, longest=args.longest, wall=args.wall)
+        found.update(bending_funnel_steps(shallow, levels, z=args.support_bend_z))
         return found
     return rule
 
@@ -88,6 +95,14 @@ def main(argv=None) -> int:
                         help="bend, in noise levels, that reports a flat run's steps before "
                         'its last (default %(default)s; inf: the last step alone; -1: the '
                         'whole run, the rule before 2026-12-25)')
+    parser.add_argument('--bend-reach', type=int, default=BEND_REACH,
+                        help="steps after a flat run's last step within which a bend drops "
+                        'it (default %(default)s; 0: never, the rule before 2026-12-25, '
+                        'third session)')
+    parser.add_argument('--support-bend-z', type=float, default=RUN_BEND_Z,
+                        help='bend, in noise levels, that reports a step of a shallower '
+                        'funnel at SUPPORT_Z (default %(default)s; inf: none, the rule '
+                        'before 2026-12-25, third session)')
     parser.add_argument('--wall', type=int, default=FUNNEL_WALL,
                         help='steps before a funnel run whose highest spread is its left wall '
                         '(default %(default)s; 1: the step before, the rule before '

@@ -504,6 +504,65 @@ def test_a_flat_funnel_run_reports_its_last_step_and_its_bending_steps():
     assert not kink_levels(mean[:4], suite_task.task.projection).any()   # < 5 steps
 
 
+def test_a_funnel_that_ends_just_before_a_bend_is_that_bend_seen_early():
+    from irl_msd_ros.core.extraction import BEND_REACH, KINK_Z, RUN_BEND_Z
+    runs = ((19, 20),)
+    levels = np.zeros(61)
+    assert reported_funnel_steps(runs, levels) == (20,)
+    for after in range(1, BEND_REACH + 1):          # a bend 1..BEND_REACH steps after
+        bent = levels.copy()
+        bent[20 + after] = KINK_Z + 0.1
+        assert reported_funnel_steps(runs, bent) == ()
+        assert reported_funnel_steps(runs, bent, reach=0) == (20,)
+        bent[20] = RUN_BEND_Z + 0.1                 # the step bends itself: kept
+        assert reported_funnel_steps(runs, bent) == (20,)
+        bent[20], bent[20 + after] = 0.0, KINK_Z - 0.1    # not a bend kink_steps reports
+        assert reported_funnel_steps(runs, bent) == (20,)
+    farther = levels.copy()
+    farther[21 + BEND_REACH] = KINK_Z + 0.1
+    assert reported_funnel_steps(runs, farther) == (20,)
+    before = levels.copy()
+    before[19] = before[18] = KINK_Z + 0.1          # a bend before the run's end drops nothing
+    assert reported_funnel_steps(runs, before) == (19, 20)
+    # gen-02 of the suite, via points 42, 43 (adjacent) and 105, 20 demonstrations of seed
+    # 12: the pair's spread is lowest at 41, one step before the bends that find it
+    suite_task = generated_task(2)
+    projection = suite_task.task.projection
+    targets = estimate_targets(sample_demonstrations(make_expert(suite_task.task), 20,
+                                                     seed=12).states)
+    shape = demonstrated_shape(targets.mean, targets.cov, projection)
+    assert shape.runs == ((41,), (43,), (105,)) and shape.bends == (42, 43)
+    assert 41 in reported_funnel_steps(shape.runs, shape.levels, reach=0)
+    assert critical_steps(targets.mean, targets.cov, projection) == (42, 43, 105)
+
+
+def test_a_shallow_funnel_that_bends_is_critical():
+    from irl_msd_ros.core.extraction import (
+        bending_funnel_steps, CRITICAL_Z, kink_levels, RUN_BEND_Z, SUPPORT_Z)
+    runs = ((9, 10), (30,))
+    levels = np.zeros(41)
+    assert bending_funnel_steps(runs, levels) == ()
+    levels[10] = levels[30] = RUN_BEND_Z + 0.1
+    levels[20] = 100.0                                 # not in a run: kink_steps' business
+    assert bending_funnel_steps(runs, levels) == (10, 30)
+    assert bending_funnel_steps(runs, levels, z=RUN_BEND_Z + 0.2) == ()
+    # gen-104 (outside the suite; via points at 9 and 17 of 23, the one at 9 100x the
+    # other), 20 demonstrations of seed 3: the funnel at 8-9 is found at SUPPORT_Z, not at
+    # CRITICAL_Z, and no step bends by KINK_Z, but step 9 bends by more than RUN_BEND_Z
+    suite_task = generated_task(104)
+    projection = suite_task.task.projection
+    targets = estimate_targets(sample_demonstrations(make_expert(suite_task.task), 20,
+                                                     seed=3).states)
+    shape = demonstrated_shape(targets.mean, targets.cov, projection)
+    assert shape.runs == () and shape.bends == ()
+    assert shape.support_runs[0] == (8, 9)
+    assert shape.support_funnels == funnel_steps(shape.profile, z=SUPPORT_Z)
+    assert shape.runs == funnel_runs(shape.profile, z=CRITICAL_Z)
+    levels = kink_levels(targets.mean, projection)
+    assert levels[9] > RUN_BEND_Z >= levels[8]
+    assert critical_steps(targets.mean, targets.cov, projection) == (9,)
+
+
 def test_a_demonstrated_shape_is_read_only_for_the_arrays_it_came_from():
     suite_task = generated_task(11)
     projection = suite_task.task.projection
@@ -516,7 +575,7 @@ def test_a_demonstrated_shape_is_read_only_for_the_arrays_it_came_from():
     assert critical_steps(targets.mean, targets.cov, projection, shape=shape) == found
     # equal copies fit too; other demonstrations' shape is not used for these
     assert shape.fits(targets.mean.copy(), targets.cov.copy(), projection.copy())
-    other = estimate_targets(sample_demonstrations(expert, 5, seed=9).states)
+    other = estimate_targets(sample_demonstrations(expert, 5, seed=10).states)
     other_shape = demonstrated_shape(other.mean, other.cov, projection)
     assert not other_shape.fits(targets.mean, targets.cov, projection)
     assert critical_steps(other.mean, other.cov, projection) != found

@@ -313,6 +313,18 @@ suite), while adjacent via points each bend the path (10-42 noise levels on the 
 pairs).  Two weak signals together, so a lower threshold than :data:`KINK_Z`; 2 and 4
 lie within 0.04 of it in precision and recall (README, "Evaluation suite")."""
 
+BEND_REACH = 3
+"""A reported funnel's last step that does not bend the mean path by :data:`RUN_BEND_Z`
+itself is not reported when a bend (:data:`KINK_Z`) lies within this many steps after it
+(:func:`reported_funnel_steps`).  Close via points hold the spread low over several steps
+before the last of them, and from samples the spread's minimum often falls on an early
+step of that stretch, while the bends locate each of them at its own step (10-42 noise
+levels on the suite's pairs): a funnel that ends 1-3 steps before a bend and does not
+bend itself is those via points seen early.  Measured on the suite and on 160 generated
+tasks outside it (docs/math.md section 9, "A funnel just before a bend"): precision up
+at every number of demonstrations, the same via points found in every set; 4 steps also
+drop via points."""
+
 
 def _row_space_basis(projection: FloatArray) -> FloatArray:
     """Return an orthonormal basis ``(r, N_a)`` of the row space of ``P`` (``r = rank P >= 1``)."""
@@ -445,21 +457,44 @@ def funnel_steps(profile: FloatArray, *, z: float = CRITICAL_Z,
     return _run_steps(funnel_runs(profile, z=z, longest=longest, flat_z=flat_z, wall=wall))
 
 
-def reported_funnel_steps(runs, levels: FloatArray, *, z: float = RUN_BEND_Z
+def reported_funnel_steps(runs, levels: FloatArray, *, z: float = RUN_BEND_Z,
+                          reach: int = BEND_REACH, kink_z: float = KINK_Z
                           ) -> tuple[int, ...]:
     """
     Return the steps of funnel runs that :func:`critical_steps` reports.
 
-    Each run's last step, and its other steps where the mean path bends by more than
-    ``z`` noise levels (:data:`RUN_BEND_Z`).
+    Each run's steps where the mean path bends by more than ``z`` noise levels
+    (:data:`RUN_BEND_Z`), and its last step unless a bend of more than ``kink_z``
+    (:data:`KINK_Z`, a step :func:`kink_steps` reports) lies within ``reach`` steps after
+    it (:data:`BEND_REACH`; 0: always).
 
     :param runs: :func:`funnel_runs`; :param levels: :func:`kink_levels`, ``(T + 1,)``.
     """
     found = set()
     for run in runs:
-        found.add(run[-1])
-        found.update(step for step in run[:-1] if levels[step] > z)
+        found.update(step for step in run if levels[step] > z)
+        last = run[-1]
+        # levels[i] is step i's, so this slice is the steps last + 1 .. last + reach
+        if not np.any(levels[last + 1:last + 1 + max(int(reach), 0)] > kink_z):
+            found.add(last)
     return tuple(sorted(found))
+
+
+def bending_funnel_steps(runs, levels: FloatArray, *, z: float = RUN_BEND_Z
+                         ) -> tuple[int, ...]:
+    """
+    Return the steps of ``runs`` where the mean path bends by more than ``z`` noise levels.
+
+    Two weak signals together: :func:`critical_steps` reports these steps of the shallower
+    funnels the covariance support takes (:data:`SUPPORT_Z`), where neither the funnel
+    (:data:`CRITICAL_Z`) nor the bend (:data:`KINK_Z`) alone would be (the reasoning of
+    :data:`RUN_BEND_Z`, and its threshold).  Measured in docs/math.md section 9 ("A
+    shallow funnel that bends").
+
+    :param runs: :func:`funnel_runs` (at :data:`SUPPORT_Z`); :param levels:
+        :func:`kink_levels`, ``(T + 1,)``.
+    """
+    return tuple(step for step in _run_steps(runs) if levels[step] > z)
 
 
 def kink_steps(mean: FloatArray, projection: FloatArray, *, z: float = KINK_Z
@@ -550,6 +585,8 @@ class DemonstratedShape:
     """:func:`kink_levels` of ``mean``, ``(T + 1,)``."""
     runs: tuple[tuple[int, ...], ...]
     """:func:`funnel_runs` of ``profile`` at :data:`CRITICAL_Z`."""
+    support_runs: tuple[tuple[int, ...], ...]
+    """:func:`funnel_runs` of ``profile`` at :data:`SUPPORT_Z`: the covariance support's."""
 
     @property
     def bends(self) -> tuple[int, ...]:
@@ -560,6 +597,11 @@ class DemonstratedShape:
     def funnels(self) -> tuple[int, ...]:
         """:func:`funnel_steps` at :data:`CRITICAL_Z`: every step of :attr:`runs`."""
         return _run_steps(self.runs)
+
+    @property
+    def support_funnels(self) -> tuple[int, ...]:
+        """:func:`funnel_steps` at :data:`SUPPORT_Z`: every step of :attr:`support_runs`."""
+        return _run_steps(self.support_runs)
 
     def fits(self, mean: FloatArray, cov: FloatArray, projection: FloatArray) -> bool:
         """Tell whether this was computed from these arrays (the same or equal ones)."""
@@ -574,7 +616,7 @@ def demonstrated_shape(mean: FloatArray, cov: FloatArray, projection: FloatArray
     """Return the spread profile of ``cov``, its funnels and the bends of ``mean``, once."""
     profile = spread_profile(cov, projection)
     return DemonstratedShape(mean, cov, projection, profile, kink_levels(mean, projection),
-                             funnel_runs(profile))
+                             funnel_runs(profile), funnel_runs(profile, z=SUPPORT_Z))
 
 
 def _shape_of(mean, cov, projection, shape: DemonstratedShape | None) -> DemonstratedShape:
@@ -589,10 +631,12 @@ def critical_steps(mean: FloatArray, cov: FloatArray, projection: FloatArray, *,
     1-based critical steps of demonstrations: funnels of the spread or bends of the mean.
 
     The union of :func:`reported_funnel_steps` of the funnel runs in the spread of ``cov``
-    (each run's last step, its other steps where the path bends by :data:`RUN_BEND_Z`)
-    and :func:`kink_steps` on ``mean``.  Each sees via points the other misses: the funnel
-    rule the last steps, and the kink rule adjacent via points whose joint funnel sampling
-    noise breaks up.  Their measured precision and recall: README, "Evaluation suite"
+    (each run's last step unless a bend follows within :data:`BEND_REACH` steps, its steps
+    where the path bends by :data:`RUN_BEND_Z`), :func:`kink_steps` on ``mean``, and
+    :func:`bending_funnel_steps` of the shallower funnels at :data:`SUPPORT_Z`.  Each sees
+    via points the other misses: the funnel rule the last steps, and the kink rule
+    adjacent via points whose joint funnel sampling noise breaks up.  Their measured
+    precision and recall: README, "Evaluation suite"
     (``benchmarks/critical_step_misses.py``).
 
     :param mean: demonstrated means ``(T, 2 N_a)`` (the velocities sharpen the bends) or
@@ -605,6 +649,7 @@ def critical_steps(mean: FloatArray, cov: FloatArray, projection: FloatArray, *,
     shape = _shape_of(mean, cov, projection, shape)
     found = set(reported_funnel_steps(shape.runs, shape.levels))
     found.update(shape.bends)
+    found.update(bending_funnel_steps(shape.support_runs, shape.levels))
     return tuple(sorted(found))
 
 
@@ -650,10 +695,11 @@ def covariance_support(cov: FloatArray, projection: FloatArray, margin: int,
     if mean is None:
         profile = spread_profile(cov, projection)
         reported_funnels = funnel_steps(profile)
+        funnels = set(funnel_steps(profile, z=z))
     else:
         shape = _shape_of(mean, cov, projection, shape)
         profile, reported_funnels = shape.profile, shape.funnels
-    funnels = set(funnel_steps(profile, z=z))
+        funnels = set(shape.support_funnels if z == SUPPORT_Z else funnel_steps(profile, z=z))
     found = set(funnels)
     if mean is not None:
         # a bend is found at its own threshold: its false alarms are rare at any count
