@@ -35,6 +35,7 @@ instead: the check that a rule chosen on the suite holds on tasks it was not cho
     python benchmarks/critical_step_misses.py --demos 20 --run-bend-z -1
     python benchmarks/critical_step_misses.py --demos 20 --wall 1
     python benchmarks/critical_step_misses.py --demos 20 --bend-reach 0 --support-bend-z inf
+    python benchmarks/critical_step_misses.py --demos 20 --next-bend-z inf
 """
 
 import argparse
@@ -63,14 +64,16 @@ def _rule(z: float, kink_z: float | None, args):
             return set(funnel_steps(profile, z=z, longest=args.longest, flat_z=args.flat_z,
                                     wall=args.wall))
         # the product's rule (extraction.critical_steps): each flat run's last step unless
-        # a bend follows within --bend-reach, its steps where the path bends by
-        # --run-bend-z, the bends at kink_z, and the steps of the shallower funnels at
-        # SUPPORT_Z that bend by --support-bend-z
+        # a bend follows within --bend-reach or at the next step by --next-bend-z (which
+        # is then reported instead), its steps where the path bends by --run-bend-z, the
+        # bends at kink_z, and the steps of the shallower funnels at SUPPORT_Z that bend
+        # by --support-bend-z
         runs = funnel_runs(profile, z=z, longest=args.longest, flat_z=args.flat_z,
                            wall=args.wall)
         levels = kink_levels(mean, projection)
         found = set(reported_funnel_steps(runs, levels, z=args.run_bend_z,
-                                          reach=args.bend_reach, kink_z=kink_z))
+                                          reach=args.bend_reach, kink_z=kink_z,
+                                          next_z=args.next_bend_z))
         found.update(kink_steps(mean, projection, z=kink_z))
         shallow = funnel_runs(profile, z=SUPPORT_Z, longest=args.longest, wall=args.wall)
         found.update(bending_funnel_steps(shallow, levels, z=args.support_bend_z))
@@ -99,6 +102,10 @@ def main(argv=None) -> int:
                         help="steps after a flat run's last step within which a bend drops "
                         'it (default %(default)s; 0: never, the rule before 2026-12-25, '
                         'third session)')
+    parser.add_argument('--next-bend-z', type=float, default=RUN_BEND_Z,
+                        help="bend, in noise levels, of the step right after a flat run's last "
+                        'that reports it in place of the last (default %(default)s; inf: '
+                        'never, the rule before 2026-12-25, fourth session)')
     parser.add_argument('--support-bend-z', type=float, default=RUN_BEND_Z,
                         help='bend, in noise levels, that reports a step of a shallower '
                         'funnel at SUPPORT_Z (default %(default)s; inf: none, the rule '

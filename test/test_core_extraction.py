@@ -509,15 +509,17 @@ def test_a_funnel_that_ends_just_before_a_bend_is_that_bend_seen_early():
     runs = ((19, 20),)
     levels = np.zeros(61)
     assert reported_funnel_steps(runs, levels) == (20,)
+    # the reach alone: the next step's own rule (next_z) is the test below
+    alone = {'next_z': np.inf}
     for after in range(1, BEND_REACH + 1):          # a bend 1..BEND_REACH steps after
         bent = levels.copy()
         bent[20 + after] = KINK_Z + 0.1
-        assert reported_funnel_steps(runs, bent) == ()
-        assert reported_funnel_steps(runs, bent, reach=0) == (20,)
+        assert reported_funnel_steps(runs, bent, **alone) == ()
+        assert reported_funnel_steps(runs, bent, reach=0, **alone) == (20,)
         bent[20] = RUN_BEND_Z + 0.1                 # the step bends itself: kept
-        assert reported_funnel_steps(runs, bent) == (20,)
+        assert reported_funnel_steps(runs, bent, **alone) == (20,)
         bent[20], bent[20 + after] = 0.0, KINK_Z - 0.1    # not a bend kink_steps reports
-        assert reported_funnel_steps(runs, bent) == (20,)
+        assert reported_funnel_steps(runs, bent, **alone) == (20,)
     farther = levels.copy()
     farther[21 + BEND_REACH] = KINK_Z + 0.1
     assert reported_funnel_steps(runs, farther) == (20,)
@@ -532,8 +534,38 @@ def test_a_funnel_that_ends_just_before_a_bend_is_that_bend_seen_early():
                                                      seed=12).states)
     shape = demonstrated_shape(targets.mean, targets.cov, projection)
     assert shape.runs == ((41,), (43,), (105,)) and shape.bends == (42, 43)
-    assert 41 in reported_funnel_steps(shape.runs, shape.levels, reach=0)
+    assert 41 in reported_funnel_steps(shape.runs, shape.levels, reach=0, next_z=np.inf)
     assert critical_steps(targets.mean, targets.cov, projection) == (42, 43, 105)
+
+
+def test_a_funnel_a_step_early_is_the_bending_step_after_it():
+    from irl_msd_ros.core.extraction import KINK_Z, RUN_BEND_Z
+    from irl_msd_ros.core.inference import targets_from_states
+    from irl_msd_ros.core.options import SolverConfig
+    from irl_msd_ros.evaluation.suite import demonstration_seed
+    runs = ((19, 20), (40,))
+    levels = np.zeros(61)
+    assert reported_funnel_steps(runs, levels) == (20, 40)
+    levels[21] = RUN_BEND_Z + 0.1                   # the step after the first run bends
+    assert reported_funnel_steps(runs, levels) == (21, 40)
+    assert reported_funnel_steps(runs, levels, next_z=np.inf) == (20, 40)
+    assert reported_funnel_steps(runs, levels, next_z=KINK_Z) == (20, 40)
+    levels[20] = RUN_BEND_Z + 0.1                   # and the last step bends itself: both
+    assert reported_funnel_steps(runs, levels) == (20, 21, 40)
+    ends = np.zeros(41)                             # a run at the last step has no step after
+    assert reported_funnel_steps(((40,),), ends) == (40,)
+    # gen-00 of the suite (via points 58, 68, 69), 20 demonstrations of its seed 4: the
+    # spread is lowest at 57, one step before the via point, where the path bends by 4.3
+    suite_task = generated_task(0)
+    projection = suite_task.task.projection
+    states = sample_demonstrations(make_expert(suite_task.task), 50,
+                                   demonstration_seed(suite_task.name, 4)).states[:20]
+    targets = targets_from_states(states, SolverConfig())
+    shape = demonstrated_shape(targets.mean, targets.cov, projection)
+    assert (57,) in shape.runs and RUN_BEND_Z < shape.levels[58] < KINK_Z
+    assert 57 in reported_funnel_steps(shape.runs, shape.levels, next_z=np.inf)
+    found = critical_steps(targets.mean, targets.cov, projection)
+    assert 58 in found and 57 not in found
 
 
 def test_a_shallow_funnel_that_bends_is_critical():

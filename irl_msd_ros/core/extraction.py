@@ -323,7 +323,8 @@ levels on the suite's pairs): a funnel that ends 1-3 steps before a bend and doe
 bend itself is those via points seen early.  Measured on the suite and on 160 generated
 tasks outside it (docs/math.md section 9, "A funnel just before a bend"): precision up
 at every number of demonstrations, the same via points found in every set; 4 steps also
-drop via points."""
+drop via points.  The step right after the funnel is the via point itself when it bends
+by :data:`RUN_BEND_Z`: reported instead (:func:`reported_funnel_steps`'s ``next_z``)."""
 
 
 def _row_space_basis(projection: FloatArray) -> FloatArray:
@@ -458,15 +459,21 @@ def funnel_steps(profile: FloatArray, *, z: float = CRITICAL_Z,
 
 
 def reported_funnel_steps(runs, levels: FloatArray, *, z: float = RUN_BEND_Z,
-                          reach: int = BEND_REACH, kink_z: float = KINK_Z
-                          ) -> tuple[int, ...]:
+                          reach: int = BEND_REACH, kink_z: float = KINK_Z,
+                          next_z: float = RUN_BEND_Z) -> tuple[int, ...]:
     """
     Return the steps of funnel runs that :func:`critical_steps` reports.
 
     Each run's steps where the mean path bends by more than ``z`` noise levels
-    (:data:`RUN_BEND_Z`), and its last step unless a bend of more than ``kink_z``
-    (:data:`KINK_Z`, a step :func:`kink_steps` reports) lies within ``reach`` steps after
-    it (:data:`BEND_REACH`; 0: always).
+    (:data:`RUN_BEND_Z`), the step right after the run where the path bends by more than
+    ``next_z`` (:data:`RUN_BEND_Z`; ``inf``: never), and the run's last step unless it
+    does not bend by ``z`` itself and that next step bends or a bend of more than
+    ``kink_z`` (:data:`KINK_Z`, a step :func:`kink_steps` reports) lies within ``reach``
+    steps after it (:data:`BEND_REACH`; 0: never).  The demonstrator widens its spread
+    at once after a via point but narrows it gradually before, so from samples a
+    funnel's minimum falls a step early far more often than a step late; where the path
+    bends at the step after, that step is the via point (docs/math.md section 9, "A
+    funnel a step early").
 
     :param runs: :func:`funnel_runs`; :param levels: :func:`kink_levels`, ``(T + 1,)``.
     """
@@ -474,8 +481,15 @@ def reported_funnel_steps(runs, levels: FloatArray, *, z: float = RUN_BEND_Z,
     for run in runs:
         found.update(step for step in run if levels[step] > z)
         last = run[-1]
+        following = last + 1
+        next_bends = following < len(levels) and bool(levels[following] > next_z)
+        if next_bends:
+            found.add(following)
+        if levels[last] > z:
+            continue               # reported above, as a bending step
         # levels[i] is step i's, so this slice is the steps last + 1 .. last + reach
-        if not np.any(levels[last + 1:last + 1 + max(int(reach), 0)] > kink_z):
+        if not (next_bends or
+                np.any(levels[following:following + max(int(reach), 0)] > kink_z)):
             found.add(last)
     return tuple(sorted(found))
 
@@ -632,7 +646,8 @@ def critical_steps(mean: FloatArray, cov: FloatArray, projection: FloatArray, *,
 
     The union of :func:`reported_funnel_steps` of the funnel runs in the spread of ``cov``
     (each run's last step unless a bend follows within :data:`BEND_REACH` steps, its steps
-    where the path bends by :data:`RUN_BEND_Z`), :func:`kink_steps` on ``mean``, and
+    and the step after it where the path bends by :data:`RUN_BEND_Z`, the step after in
+    place of the last), :func:`kink_steps` on ``mean``, and
     :func:`bending_funnel_steps` of the shallower funnels at :data:`SUPPORT_Z`.  Each sees
     via points the other misses: the funnel rule the last steps, and the kink rule
     adjacent via points whose joint funnel sampling noise breaks up.  Their measured
