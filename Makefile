@@ -59,8 +59,8 @@ report: $(STAMP)
 
 # The evaluation suite (irl-msd evaluate): every method and matching on 14 tasks, N = 5,
 # 10, 20, 50 (and 7 on up to 4 joints), 10 seeds, known statistics.  Writes
-# docs/evaluation/README.md, results.json and suite.png.  35.4 minutes on 2 cores in
-# the latest run (98ae5a1), 32.3 in the one before; 76.9-108.8 on the slower kernels and
+# docs/evaluation/README.md, results.json and suite.png.  34.7 minutes on 2 cores in
+# the latest run (78cebc2), 35.4 on 98ae5a1; 76.9-108.8 on the slower kernels and
 # hosts of earlier runs (README, "Evaluation suite").
 quality: $(STAMP)
 	$(VENV)/bin/irl-msd evaluate --out docs/evaluation
