@@ -39,11 +39,14 @@ from irl_msd_ros.core.inference import solve, targets_from_states
 from irl_msd_ros.core.irl_msd import make_problem
 from irl_msd_ros.core.options import BY_NAME, MATCHINGS, SolverConfig
 from irl_msd_ros.core.targets import reachable_targets
+from irl_msd_ros.core.task import DEFAULT_TASK
 from irl_msd_ros.evaluation.suite import demonstration_seed
 from irl_msd_ros.evaluation.tasks import suite_tasks
 import numpy as np
 
-DEFAULT_ACTION_COST = BY_NAME['alpha'].default / (2.0 * BY_NAME['sigma0_sq'].default)
+DEFAULT_ACTION_COST = BY_NAME['alpha'].default / (
+    2.0 * SolverConfig().reference_variance(DEFAULT_TASK.dynamics()))
+"""The built-in task's default ``H = alpha / (2 sigma0^2)`` (5e-6), held for every task."""
 RELATIVE_STEP = 1e-7
 
 

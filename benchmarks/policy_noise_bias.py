@@ -51,11 +51,14 @@ from irl_msd_ros.core.inference import solve, summarize, targets_from_states
 from irl_msd_ros.core.lqg import expected_rewards, state_marginals
 from irl_msd_ros.core.options import BY_NAME, MATCHINGS, SolverConfig
 from irl_msd_ros.core.results import hard_controller_scores, relative_gap
+from irl_msd_ros.core.task import DEFAULT_TASK
 from irl_msd_ros.evaluation.suite import demonstration_seed
 from irl_msd_ros.evaluation.tasks import generated_task, suite_tasks
 import numpy as np
 
-DEFAULT_ACTION_COST = BY_NAME['alpha'].default / (2.0 * BY_NAME['sigma0_sq'].default)
+DEFAULT_ACTION_COST = BY_NAME['alpha'].default / (
+    2.0 * SolverConfig().reference_variance(DEFAULT_TASK.dynamics()))
+"""The built-in task's default ``H = alpha / (2 sigma0^2)`` (5e-6), held for every task."""
 
 
 def configs(alphas, action_cost: float, matching: str,

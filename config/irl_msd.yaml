@@ -38,9 +38,12 @@
     # P x), positions (of the joint positions) or full (positions and velocities) (default
     # 'task')
     matching: 'task'
-    # Variance of the reference policy q0 = N(0, sigma0^2 I): the regulariser of msd-reg,
-    # the initial policy of msd-acl [msd-reg, msd-acl] (default 100000.0)
-    sigma0_sq: 100000.0
+    # Variance of the reference policy q0 = N(0, sigma0^2 I): the regulariser of msd-reg
+    # and msd-acl (the initial policy of msd-acl), in squared action units; 0 = 1000
+    # times the dynamics noise in action units (velocity variance per step / dt^2: 1e5 on
+    # the built-in task), so that the answer does not depend on the units or the
+    # sampling rate [msd-reg, msd-acl] (default 0.0)
+    sigma0_sq: 0.0
     # Weight of the policy KL, the temperature of the soft policy [msd-reg, msd-acl]
     # (default 1.0)
     alpha: 1.0

@@ -41,7 +41,8 @@ import time
 
 from irl_msd_ros.core.expert import make_expert, sample_demonstrations
 from irl_msd_ros.core.inference import solve, summarize, targets_from_states
-from irl_msd_ros.core.options import BY_NAME, MATCHINGS, METHODS, PARAMETERS, SolverConfig
+from irl_msd_ros.core.options import (
+    BY_NAME, MATCHINGS, METHODS, MSD_METHODS, PARAMETERS, SolverConfig)
 from irl_msd_ros.core.results import relative_gap
 from irl_msd_ros.core.task import resolve_task
 import numpy as np
@@ -270,6 +271,9 @@ def run_inference(task, targets, config: SolverConfig, *, source: dict, expert=N
         'rounding_level': result.extras.get('rounding_level'),
         'horizon': task.horizon, 'joints': task.joints, 'task_dims': task.task_dims,
         'options': config.to_mapping(),
+        # sigma0^2 in effect (sigma0_sq 0: derived from the dynamics noise); null: maxent
+        'sigma0_sq_in_effect': (config.reference_variance(task.dynamics())
+                                if config.method in MSD_METHODS else None),
         'goals_task': _finite_list(goals.goals_task),
         'weights_task': goals.weights_task.tolist(),
         'weight_trace': goals.weight_trace.tolist(),

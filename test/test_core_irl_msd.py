@@ -521,3 +521,64 @@ def test_invalid_targets(task, expert):
 def _short_reward(task):
     from irl_msd_ros.core.task import task_from_dict, DEFAULT_TASK_DICT
     return task_from_dict(dict(DEFAULT_TASK_DICT, horizon=60)).true_reward()
+
+
+@pytest.mark.parametrize('method', ['msd-reg', 'msd-acl'])
+@pytest.mark.parametrize('scale', [1e-3, 1e3])
+def test_the_default_answer_does_not_depend_on_the_units(method, scale):
+    """
+    The built-in task in other units (``x -> scale x``) gives the same controller.
+
+    ``sigma0_sq`` 0 scales the reference policy with the dynamics noise (docs/math.md
+    section 3, "Units and sampling rate").  A fixed ``sigma0^2 = 1e5`` made the built-in
+    task in millimetres a controller 500x worse than the expert.
+    """
+    from irl_msd_ros.core.expert import make_expert
+    from irl_msd_ros.core.inference import solve as solve_task, summarize, targets_from_states
+    from irl_msd_ros.core.results import hard_controller_scores, relative_gap
+    from irl_msd_ros.evaluation.tasks import builtin_task, rescaled
+    base = builtin_task().task
+    other = rescaled(base, scale)
+    config = SolverConfig(method=method, matching='positions', max_iterations=50)
+    answers = []
+    for task in (base, other):
+        expert = make_expert(task)
+        q = targets_from_states(sample_demonstrations(expert, 20, 4).states, config)
+        result = solve_task(task, q, config)
+        value = hard_controller_scores(task.dynamics(), result.policy, [task.true_reward()],
+                                       task.initial_mean, task.initial_cov)[0]
+        answers.append((relative_gap(value, expert.expected_reward), result.policy.K,
+                        summarize(task, q, result, config).goals_task, result.iterations))
+    (gap, K, goals_found, iterations), (gap_o, K_o, goals_o, iterations_o) = answers
+    assert iterations_o == iterations
+    assert gap_o == pytest.approx(gap, rel=1e-6, abs=1e-9)
+    # gains map positions to actions: both scale together, so K does not change
+    np.testing.assert_allclose(K_o, K, rtol=1e-6, atol=1e-9 * np.abs(K).max())
+    np.testing.assert_allclose(goals_o, scale * goals_found, rtol=1e-6, equal_nan=True)
+    assert SolverConfig().reference_variance(other.dynamics()) == pytest.approx(
+        1e5 * scale ** 2, rel=1e-11)
+
+
+def test_at_100hz_the_default_stays_near_the_expert():
+    """
+    The built-in task at 100 Hz (T = 491), exact statistics: within 5% of the expert.
+
+    The reference policy's velocity noise per step is ``dt^2 sigma0^2``: a fixed
+    ``sigma0^2 = 1e5`` gives it a tenth of its ratio to the dynamics noise at 10 Hz, and a
+    controller 45% worse than the expert (asserted below as above 30%).
+    """
+    from irl_msd_ros.core.expert import make_expert
+    from irl_msd_ros.core.inference import solve as solve_task
+    from irl_msd_ros.core.results import hard_controller_scores, relative_gap
+    from irl_msd_ros.evaluation.tasks import builtin_at_100hz
+    task = builtin_at_100hz().task
+    expert = make_expert(task)
+    found = []
+    for sigma0_sq in (0.0, 1e5):
+        config = SolverConfig(matching='positions', sigma0_sq=sigma0_sq)
+        result = solve_task(task, expert.marginals, config)
+        assert result.converged
+        value = hard_controller_scores(task.dynamics(), result.policy, [task.true_reward()],
+                                       task.initial_mean, task.initial_cov)[0]
+        found.append(relative_gap(value, expert.expected_reward))
+    assert found[0] < 0.05 < 0.3 < found[1]

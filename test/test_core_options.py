@@ -15,10 +15,13 @@
 
 from dataclasses import replace
 
+from irl_msd_ros.core.containers import LinearGaussianDynamics
 from irl_msd_ros.core.options import (
     BY_NAME, DEFAULT_ACL_STEP, DEFAULT_MAX_ITERATIONS, MATCHINGS, METHODS, PARAMETERS,
-    SolverConfig, STEP_RULES)
+    SIGMA0_NOISE_RATIO, SolverConfig, STEP_RULES)
 from irl_msd_ros.core.steps import RULES
+from irl_msd_ros.core.task import DEFAULT_TASK, task_from_dict
+import numpy as np
 import pytest
 
 
@@ -36,7 +39,7 @@ def test_step_rules_are_the_registry():
 
 
 @pytest.mark.parametrize('name,value', [
-    ('method', 'magic'), ('matching', 'velocities'), ('sigma0_sq', 0.0),
+    ('method', 'magic'), ('matching', 'velocities'),
     ('sigma0_sq', -1.0), ('sigma0_sq', float('nan')), ('sigma0_sq', float('inf')),
     ('alpha', 'one'), ('damping', 1.5), ('min_step', 0.0), ('anderson_depth', 0),
     ('anderson_depth', 2.5), ('anderson_mixing', 0.0), ('max_iterations', -1),
@@ -99,3 +102,39 @@ def test_acl_step_in_effect_is_the_matchings_default_unless_set():
         assert chosen.acl_step_in_effect == 3.0
     # the suite's choice (README, "Defaults chosen on the suite"); the thesis' 1 for full
     assert (DEFAULT_ACL_STEP['task'], DEFAULT_ACL_STEP['full']) == (0.25, 1.0)
+
+
+def test_sigma0_sq_in_effect_follows_the_dynamics_noise_unless_set():
+    config = SolverConfig()
+    assert config.sigma0_sq == 0.0
+    # the built-in task: velocity variance 1 per step, dt 0.1: 100 in action units, and
+    # the thesis-task default 1e5 to the bit
+    assert DEFAULT_TASK.dynamics().action_noise == pytest.approx(100.0, rel=1e-12)
+    assert config.reference_variance(DEFAULT_TASK.dynamics()) == 1e5
+    # per joint noise and another rate: the mean of velocity_variance / dt^2
+    task = task_from_dict({'joints': 2, 'dt': 0.01, 'horizon': 5, 'action_cost': 0.01,
+                           'position_variance': 0.0, 'velocity_variance': [1e-4, 3e-4],
+                           'initial_variance': 0.0, 'projection': [[1.0, 0.0]]})
+    assert task.dynamics().action_noise == pytest.approx(2.0, rel=1e-12)
+    assert config.reference_variance(task.dynamics()) == pytest.approx(
+        SIGMA0_NOISE_RATIO * 2.0, rel=1e-11)
+    assert SolverConfig(sigma0_sq=7.0).reference_variance(task.dynamics()) == 7.0
+
+
+def test_action_noise_is_the_noise_through_the_pseudo_inverse_of_B():
+    rng = np.random.default_rng(3)
+    A, B = rng.standard_normal((4, 4)), rng.standard_normal((4, 2))
+    root = rng.standard_normal((4, 4))
+    dynamics = LinearGaussianDynamics(A, B, np.zeros(4), root @ root.T)
+    # a = B^+ eps is the action that moves the state along eps' actuated part
+    actions = rng.standard_normal((200000, 4)) @ root.T @ np.linalg.pinv(B).T
+    assert dynamics.action_noise == pytest.approx(actions.var(axis=0).mean(), rel=0.02)
+
+
+def test_sigma0_sq_0_without_actuated_noise_names_the_parameter():
+    task = task_from_dict({'joints': 1, 'dt': 0.1, 'horizon': 5, 'action_cost': 0.01,
+                           'position_variance': 0.05, 'velocity_variance': 0.0,
+                           'initial_variance': 0.0, 'projection': [[1.0]]})
+    with pytest.raises(ValueError, match='sigma0_sq: 0 takes the reference variance'):
+        SolverConfig().reference_variance(task.dynamics())
+    assert SolverConfig(sigma0_sq=1e5).reference_variance(task.dynamics()) == 1e5

@@ -35,7 +35,9 @@ from irl_msd_ros.evaluation import report
 from irl_msd_ros.evaluation.metrics import weight_sparsity
 from irl_msd_ros.evaluation.report import combine, plot, QUICK_SPEC, targets_table, write_report
 from irl_msd_ros.evaluation.suite import aggregate, check_targets, run, summarize_records
-from irl_msd_ros.evaluation.tasks import generated_task
+from irl_msd_ros.evaluation.tasks import (
+    builtin_at_100hz, builtin_in_millimetres, builtin_task, generated_task, resampled, rescaled,
+    suite_tasks)
 import numpy as np
 import pytest
 
@@ -238,7 +240,8 @@ def test_bias_on_a_long_stretch_without_via_points_is_the_soft_policys_noise():
     expert = make_expert(task)
     # the thesis' objective: every step's covariance matched (support 'critical' removes
     # this bias: test_core_support.py)
-    default = SolverConfig(support='all')
+    # at the thesis task's sigma0^2 (the ratio to gen-01's noise the default once had)
+    default = SolverConfig(support='all', sigma0_sq=1e5)
     action_cost = default.alpha / (2 * default.sigma0_sq)
     gaps, weight_before_via = [], []
     for alpha in (default.alpha, 0.1 * default.alpha):
@@ -296,3 +299,40 @@ def test_an_iteration_limit_set_for_every_solve_replaces_the_suites_budgets(tmp_
     text = (tmp_path / 'README.md').read_text()
     assert 'the method and the matching, max_iterations = 7.' in text
     assert 'MSD-ACL 300' not in text
+
+
+def test_a_rescaled_task_is_the_same_task_in_other_units():
+    base = builtin_task().task
+    other = builtin_in_millimetres().task
+    expert, expert_o = make_expert(base), make_expert(other)
+    # the same controller: the same expected reward, every state x1000
+    assert expert_o.expected_reward == pytest.approx(expert.expected_reward, rel=1e-10)
+    mean, cov = 1e3 * expert.marginals.mean, 1e6 * expert.marginals.cov
+    np.testing.assert_allclose(expert_o.marginals.mean, mean, rtol=1e-8,
+                               atol=1e-10 * np.abs(mean).max())
+    np.testing.assert_allclose(expert_o.marginals.cov, cov, rtol=1e-8,
+                               atol=1e-10 * np.abs(cov).max())
+    back = rescaled(other, 1e-3)
+    for via, via_b in zip(base.via_points, back.via_points):
+        np.testing.assert_allclose(via_b.goal, via.goal, rtol=1e-12)
+        np.testing.assert_allclose(via_b.weight, via.weight, rtol=1e-12)
+
+
+def test_a_resampled_task_keeps_the_times_of_its_steps():
+    task = builtin_at_100hz().task
+    base = builtin_task().task
+    assert (task.dt, task.horizon) == (0.01, 491)
+    assert [via.step for via in task.via_points] == [241, 491]   # 2.4 s and 4.9 s
+    # noise and action cost per second are kept, the via points' weights are paid once
+    np.testing.assert_allclose(task.velocity_variance, 0.1 * base.velocity_variance)
+    np.testing.assert_allclose(task.action_cost, 0.1 * base.action_cost)
+    np.testing.assert_allclose(task.via_points[0].weight, base.via_points[0].weight)
+    assert resampled(base, 0.1).horizon == base.horizon
+    with pytest.raises(ValueError, match='not a whole multiple'):
+        resampled(base, 0.03)
+
+
+def test_the_suite_holds_the_units_and_rate_tasks():
+    names = [suite_task.name for suite_task in suite_tasks()]
+    assert names[:4] == ['builtin', 'arm7', 'builtin-mm', 'builtin-100hz']
+    assert len(set(names)) == len(names)

@@ -290,6 +290,33 @@ def test_reset_service_and_parameter_validation(graph):
     assert future.result().success and inference._estimator.count == 0
 
 
+def test_the_ready_log_names_sigma0_sq_in_effect():
+    from irl_msd_ros.nodes.inference import reference_text
+    assert reference_text(SolverConfig(), DEFAULT_TASK) == \
+        ', sigma0^2 100000 (1000 x the dynamics noise)'
+    assert reference_text(SolverConfig(sigma0_sq=1e3), DEFAULT_TASK) == ', sigma0^2 1000'
+    assert reference_text(SolverConfig(method='maxcausalent'), DEFAULT_TASK) == ''
+
+
+def test_sigma0_sq_0_needs_dynamics_noise_at_start_and_on_change(graph, tmp_path):
+    """A task without velocity noise has nothing to derive sigma0^2 from: set it."""
+    from irl_msd_ros.nodes import ConfigurationError
+    from irl_msd_ros.nodes.inference import InferenceNode
+    path = tmp_path / 'quiet.yaml'
+    path.write_text('joints: 1\ndt: 0.1\nhorizon: 10\naction_cost: 0.01\n'
+                    'position_variance: 0.05\nvelocity_variance: 0.0\n'
+                    'initial_variance: 0.01\nprojection: [[1.0]]\n')
+    with pytest.raises(ConfigurationError, match='sigma0_sq: 0 takes the reference'):
+        graph.add(InferenceNode, task_file=str(path))
+    inference = graph.add(InferenceNode, task_file=str(path), sigma0_sq=1e5)
+    result = inference.set_parameters([Parameter('sigma0_sq', value=0.0)])[0]
+    assert not result.successful and 'sigma0_sq' in result.reason
+    assert inference.config.sigma0_sq == 1e5
+    # MaxCausalEnt-IRL has no reference policy: nothing to derive
+    assert inference.set_parameters([Parameter('method', value='maxcausalent')])[0].successful
+    assert inference.set_parameters([Parameter('sigma0_sq', value=0.0)])[0].successful
+
+
 def test_parameter_changes_are_atomic(graph):
     """One invalid value in a batch rejects the whole batch: nothing changes."""
     from irl_msd_ros.nodes.inference import InferenceNode

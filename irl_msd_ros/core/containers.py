@@ -143,6 +143,21 @@ class LinearGaussianDynamics:
         return self.B.shape[1]
 
     @functools.cached_property
+    def action_noise(self) -> float:
+        """
+        Return the per-step noise in action units: the mean diagonal of ``B^+ Sigma_dyn B^+'``.
+
+        The variance of the actions that would spread the actuated coordinates as the
+        noise does (for the double integrator ``velocity_variance / dt^2``, averaged over
+        the joints; 100 on the built-in task).  It scales with the square of the units of
+        the state and with the sampling rate as a reference policy's variance must for the
+        answer not to depend on either (docs/math.md section 3).  0 without noise on the
+        actuated coordinates.
+        """
+        B_pinv = np.linalg.pinv(self.B)
+        return float(np.mean(np.einsum('ij,jk,ik->i', B_pinv, symmetrize(self.noise), B_pinv)))
+
+    @functools.cached_property
     def noise_factor(self) -> tuple[FloatArray, FloatArray] | None:
         """
         ``(R, R^+)`` with ``noise = R R'`` on the noise's support, or ``None`` without noise.

@@ -306,7 +306,7 @@ class _MsdProblem:
                        if self.clip_mode == kernels.HARD else np.zeros(self.T))
         self.zero_linear = np.zeros((self.T, self.k))
         self.zero_k = np.zeros((self.T - 1, self.m))
-        self.sigma0_sq = float(config.sigma0_sq)
+        self.sigma0_sq = config.reference_variance(dynamics)
         # alpha log q0 of q0 = N(0, sigma0^2 I), the reference of every formulation; the
         # kernels take writeable arrays, so the cached (read-only) ones are copied once
         # here, not by every evaluation

@@ -47,6 +47,15 @@ DEFAULT_ACL_STEP = {'task': 0.25, 'positions': 0.25, 'full': 1.0}
 suite (README, "Defaults chosen on the suite"): 0.25 makes no task- or positions-matching
 cell worse than the thesis' 1 and most better; with full matching it makes most cells
 worse, with the suite's 300 iterations as with 1200, so there the thesis' step stays."""
+SIGMA0_NOISE_RATIO = 1e3
+"""With ``sigma0_sq`` 0 (the default), ``sigma0^2`` is this times the dynamics noise in
+action units (:attr:`~irl_msd_ros.core.containers.LinearGaussianDynamics.action_noise`): the
+reference policy moves the velocities per step this many times as much as the dynamics
+noise does.  1e3 is the ratio of the thesis-task default it replaces (``sigma0^2 = 1e5``
+against 100 there), so the built-in task and the 7-joint arm solve as before; a fixed
+``sigma0^2`` made the answer depend on the units and the sampling rate (the built-in task
+in millimetres: a controller 500x worse than the expert; at 100 Hz 45% worse on exact
+statistics; README, "Units and sampling rate")."""
 CLIP_MODES = ('smooth', 'hard')
 MATCHINGS = ('task', 'positions', 'full')
 """What the demonstrated distributions are matched on (:func:`irl_msd.matching_matrix`)."""
@@ -139,9 +148,13 @@ PARAMETERS = (
     Parameter('matching', 'task', 'What is matched (thesis eq. 4.8): task (the marginals of '
               'the task-space positions y = P x), positions (of the joint positions) or full '
               '(positions and velocities)', choices=MATCHINGS),
-    Parameter('sigma0_sq', 1e5, 'Variance of the reference policy q0 = N(0, sigma0^2 I): '
-              'the regulariser of msd-reg and msd-acl (the initial policy of msd-acl)',
-              low=0.0, low_open=True, high=1e12, methods=MSD_METHODS),
+    Parameter('sigma0_sq', 0.0, 'Variance of the reference policy q0 = N(0, sigma0^2 I): '
+              'the regulariser of msd-reg and msd-acl (the initial policy of msd-acl), in '
+              'squared action units; 0 = '
+              f'{SIGMA0_NOISE_RATIO:g} times the dynamics noise in action units (velocity '
+              'variance per step / dt^2: 1e5 on the built-in task), so that the answer does '
+              'not depend on the units or the sampling rate',
+              low=0.0, high=1e12, methods=MSD_METHODS),
     Parameter('alpha', 1.0, 'Weight of the policy KL, the temperature of the soft policy',
               low=0.0, low_open=True, high=1e6, methods=MSD_METHODS),
     Parameter('step', '', "Step rule of the fixed-point iteration: '' (the method's "
@@ -292,6 +305,26 @@ class SolverConfig:
     def acl_step_in_effect(self) -> float:
         """Return MSD-ACL's step in effect (``acl_step`` or the matching's default)."""
         return self.acl_step or DEFAULT_ACL_STEP[self.matching]
+
+    def reference_variance(self, dynamics) -> float:
+        """
+        Return ``sigma0^2`` in effect on ``dynamics`` (squared action units).
+
+        ``sigma0_sq``, or if that is 0 :data:`SIGMA0_NOISE_RATIO` times
+        ``dynamics.action_noise``.
+
+        :raises ValueError: for 0 on dynamics without noise on the actuated coordinates.
+        """
+        if self.sigma0_sq:
+            return self.sigma0_sq
+        noise = dynamics.action_noise
+        if not noise > 0.0:
+            raise ValueError('sigma0_sq: 0 takes the reference variance from the dynamics '
+                             'noise on the actuated coordinates (velocity_variance), and '
+                             'this task has none: set sigma0_sq to a positive variance')
+        # 12 significant digits: the built-in task's 1000 x 1.0 / 0.1^2 is 1e5 to the bit,
+        # as the fixed default was, instead of 99999.99999999999
+        return float(f'{SIGMA0_NOISE_RATIO * noise:.12g}')
 
     @property
     def uses_exact_mean(self) -> bool:

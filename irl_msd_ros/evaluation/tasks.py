@@ -14,6 +14,10 @@
 """
 The tasks of the evaluation suite: the built-in task, a 7-joint arm, generated tasks.
 
+Beside them the built-in task in millimetres and at 100 Hz (:func:`rescaled`,
+:func:`resampled`): the same task in other units and at another rate, whose answers a
+default must not lose.
+
 A generated task comes from a seed and varies everything the issue that introduced the
 suite lists: 1-7 joints, horizon 20-200, 1-4 via points at any step from 2 to ``T``
 (adjacent steps included), a task space of dimension 1 to ``N_a`` with orthonormal,
@@ -23,6 +27,7 @@ non-orthogonal or rank-deficient projections, via-point weights that differ by u
 space, like the thesis task's.
 """
 
+import dataclasses
 from dataclasses import dataclass
 
 from irl_msd_ros.core.task import default_projection, DEFAULT_TASK, Task, task_from_dict
@@ -119,6 +124,66 @@ def builtin_task() -> SuiteTask:
     return SuiteTask('builtin', DEFAULT_TASK, '3 joints, T=50, d=3, via points at [25, 50]')
 
 
+def rescaled(task: Task, scale: float) -> Task:
+    """
+    Return ``task`` with its lengths in other units: every position ``x -> scale x``.
+
+    Goals and the initial mean scale by ``scale``, every variance by ``scale^2``, the
+    via-point weights and the action cost by ``1 / scale^2``: the same task, whose expert
+    has the same expected reward and whose answer must not change.
+    """
+    square = scale * scale
+    vias = tuple(dataclasses.replace(via, goal=scale * via.goal, weight=via.weight / square)
+                 for via in task.via_points)
+    return dataclasses.replace(
+        task, action_cost=task.action_cost / square,
+        position_variance=task.position_variance * square,
+        velocity_variance=task.velocity_variance * square,
+        initial_mean=scale * task.initial_mean, initial_variance=task.initial_variance * square,
+        via_points=vias)
+
+
+def resampled(task: Task, dt: float) -> Task:
+    """
+    Return ``task`` sampled every ``dt`` seconds (a rate ``task.dt / dt`` times as high).
+
+    Step ``t`` at time ``(t - 1) task.dt`` becomes step ``(t - 1) task.dt / dt + 1``; the
+    noise and the action cost per step scale with ``dt`` (a noise and a cost per second), the
+    via points' weights do not (they are paid once).
+
+    :raises ValueError: if the horizon or a via point does not fall on the new grid.
+    """
+    ratio = task.dt / dt
+    steps = round(ratio)
+    if steps < 1 or abs(steps - ratio) > 1e-9 * ratio:
+        raise ValueError(f'dt: {task.dt:g} is not a whole multiple of {dt:g}')
+    k = dt / task.dt
+    vias = tuple(dataclasses.replace(via, step=(via.step - 1) * steps + 1)
+                 for via in task.via_points)
+    return dataclasses.replace(
+        task, dt=dt, horizon=(task.horizon - 1) * steps + 1, action_cost=task.action_cost * k,
+        position_variance=task.position_variance * k,
+        velocity_variance=task.velocity_variance * k, via_points=vias)
+
+
+def builtin_in_millimetres() -> SuiteTask:
+    """Return the built-in task with its lengths x1000 (metres to millimetres)."""
+    return SuiteTask('builtin-mm', rescaled(DEFAULT_TASK, 1e3),
+                     'the built-in task, lengths x1000 (mm)')
+
+
+def builtin_at_100hz() -> SuiteTask:
+    """Return the built-in task sampled at 100 Hz (dt = 0.01, T = 491)."""
+    return SuiteTask('builtin-100hz', resampled(DEFAULT_TASK, 0.01),
+                     'the built-in task at 100 Hz: T=491, via points at [241, 491]')
+
+
 def suite_tasks(generated=GENERATED_SEEDS) -> list[SuiteTask]:
-    """Return the built-in task, the 7-joint arm and the generated tasks of ``generated``."""
-    return [builtin_task(), arm7_task()] + [generated_task(seed) for seed in generated]
+    """
+    Return the suite's tasks.
+
+    The built-in task, the 7-joint arm, the built-in task in other units and at another
+    rate, and the generated tasks of ``generated``.
+    """
+    return [builtin_task(), arm7_task(), builtin_in_millimetres(), builtin_at_100hz()] + [
+        generated_task(seed) for seed in generated]

@@ -49,7 +49,8 @@ from irl_msd_ros.conversions import (
     msg_to_demonstration, reward_to_msg, WEIGHT_LABELS)
 from irl_msd_ros.core.extraction import Goals
 from irl_msd_ros.core.inference import solve, summarize
-from irl_msd_ros.core.options import Parameter, PARAMETERS, SolverConfig
+from irl_msd_ros.core.options import (
+    MSD_METHODS, Parameter, PARAMETERS, SIGMA0_NOISE_RATIO, SolverConfig)
 from irl_msd_ros.core.results import SolverResult
 from irl_msd_ros.core.targets import TargetEstimator
 from irl_msd_ros.core.task import resolve_task
@@ -141,6 +142,19 @@ class UpdateRecord:
     goals' extraction and the publishing."""
 
 
+def reference_text(config: SolverConfig, task) -> str:
+    """
+    ``', sigma0^2 1e+05 (1000 x the dynamics noise)'`` for the ready log, or ``''``.
+
+    :raises ValueError: where ``sigma0_sq`` 0 has no dynamics noise to derive it from.
+    """
+    if config.method not in MSD_METHODS:
+        return ''
+    value = config.reference_variance(task.dynamics())
+    derived = f' ({SIGMA0_NOISE_RATIO:g} x the dynamics noise)' if not config.sigma0_sq else ''
+    return f', sigma0^2 {value:g}{derived}'
+
+
 class InferenceNode(Node):
     """Online IRL-MSD on the demonstrations it receives."""
 
@@ -153,6 +167,7 @@ class InferenceNode(Node):
         try:
             self.config = SolverConfig.from_mapping(solver)
             self.task = resolve_task(own['task_file'])
+            sigma0_sq = reference_text(self.config, self.task)
         except ValueError as error:
             raise ConfigurationError(str(error)) from None
         self._check_buffer_limits(own['min_demos'], own['max_demos'])
@@ -197,8 +212,8 @@ class InferenceNode(Node):
             step += f' of {self.config.acl_step_in_effect:g}'
         self.get_logger().info(
             f'inference ready: T={self.task.horizon}, {self.task.joints} joints, method '
-            f'{self.config.method} ({self.config.matching} matching, step {step}), '
-            f'min_demos={own["min_demos"]}, demonstrations '
+            f'{self.config.method} ({self.config.matching} matching, step {step}'
+            f'{sigma0_sq}), min_demos={own["min_demos"]}, demonstrations '
             f'{own["demonstrations_durability"]}')
 
     # --- public state (tests, benchmarks, the demo) -------------------------------------
@@ -258,7 +273,9 @@ class InferenceNode(Node):
         own = dict(self._settings, **checked(
             NODE_PARAMETERS, {k: v for k, v in changes.items() if k in self._settings}))
         self._check_buffer_limits(own['min_demos'], own['max_demos'])
-        return SolverConfig.from_mapping(solver, base=self.config), own
+        config = SolverConfig.from_mapping(solver, base=self.config)
+        reference_text(config, self.task)
+        return config, own
 
     def _validate_parameters(self, parameters) -> SetParametersResult:
         try:
