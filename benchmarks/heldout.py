@@ -15,11 +15,12 @@
 The defaults on generated tasks the suite does not hold, which they were not chosen on.
 
 Every default (``SolverConfig``, the critical-step rule) was chosen on the evaluation
-suite's 14 tasks.  This runs the suite's own generator on other seeds (default
-100-111), MSD-REG with the defaults and task and positions matching, for the suite's
-demonstration counts (7 on tasks with up to 4 joints; 20 and 50; and the exact
-statistics), and prints the issue's targets, the per-count table and the per-task table
-at 20 demonstrations in the suite's format, so that the two can be read side by side.
+suite's generated, built-in and 7-joint tasks.  This runs the suite's own generator on
+other seeds (default 100-111), MSD-REG with the defaults and task and positions
+matching, for the suite's demonstration counts (7 on tasks with up to 4 joints; 20 and
+50; and the exact statistics), and prints the issue's targets, the per-count table and
+the per-task table at 20 demonstrations in the suite's format, so that the two can be
+read side by side.
 Writes ``benchmarks/results_heldout.json``.  0.9 min for the defaults with ``--jobs 1``,
 beside a running suite.
 

@@ -194,5 +194,5 @@ def test_the_ready_log_names_msd_acls_step_in_effect(context, capfd, matching, s
     made = inference.InferenceNode(context=context, parameter_overrides=[
         Parameter('method', value='msd-acl'), Parameter('matching', value=matching)])
     made.destroy_node()
-    assert f'method msd-acl ({matching} matching, step literal of {step})' in \
-        capfd.readouterr().err
+    assert f'method msd-acl ({matching} matching, step literal of {step}, sigma0^2 100000 ' \
+        '(1000 x the dynamics noise))' in capfd.readouterr().err
