@@ -57,11 +57,12 @@ bench: $(STAMP)
 report: $(STAMP)
 	$(VENV)/bin/irl-msd reproduce --out docs/results
 
-# The evaluation suite (irl-msd evaluate): every method and matching on 14 tasks, N = 5,
+# The evaluation suite (irl-msd evaluate): every method and matching on 16 tasks, N = 5,
 # 10, 20, 50 (and 7 on up to 4 joints), 10 seeds, known statistics.  Writes
-# docs/evaluation/README.md, results.json and suite.png.  34.7 minutes on 2 cores in
-# the latest run (78cebc2), 35.4 on 98ae5a1; 76.9-108.8 on the slower kernels and
-# hosts of earlier runs (README, "Evaluation suite").
+# docs/evaluation/README.md, results.json and suite.png.  49.5 minutes on 2 cores in
+# the latest run (ac1a6ad, 16 tasks: the 100 Hz task's 491 steps are the most of it);
+# 34.7 on 78cebc2 with 14; 76.9-108.8 on the slower kernels and hosts of earlier runs
+# (README, "Evaluation suite").
 quality: $(STAMP)
 	$(VENV)/bin/irl-msd evaluate --out docs/evaluation
 
