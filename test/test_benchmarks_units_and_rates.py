@@ -13,23 +13,15 @@
 # limitations under the License.
 """benchmarks/units_and_rates.py: the defaults' answer does not change with the units."""
 
-import importlib.util
 from pathlib import Path
+import sys
 
-import pytest
-
-SCRIPT = Path(__file__).resolve().parents[1] / 'benchmarks' / 'units_and_rates.py'
-
-
-@pytest.fixture(scope='module')
-def script():
-    spec = importlib.util.spec_from_file_location('units_and_rates', SCRIPT)
-    module = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(module)
-    return module
+sys.path.insert(0, str(Path(__file__).resolve().parents[1] / 'benchmarks'))
+import pytest  # noqa: E402
+import units_and_rates as script  # noqa: E402
 
 
-def test_the_defaults_row_is_the_same_in_every_unit(script, capsys):
+def test_the_defaults_row_is_the_same_in_every_unit(capsys):
     assert script.main(['--scales', '1', '1000', '--rates', '--seeds', '1',
                         '--demos', '10']) == 0
     rows = [line.split(' | ') for line in capsys.readouterr().out.splitlines()
@@ -41,7 +33,7 @@ def test_the_defaults_row_is_the_same_in_every_unit(script, capsys):
     assert float(millimetres[3].split('%')[0]) > 100 * float(metres[3].split('%')[0])
 
 
-def test_a_rate_off_the_grid_and_an_unknown_task_are_refused(script):
+def test_a_rate_off_the_grid_and_an_unknown_task_are_refused():
     with pytest.raises(SystemExit, match='not a whole multiple'):
         script.main(['--rates', '25', '--scales', '1'])
     with pytest.raises(SystemExit, match='a task is builtin, arm7 or gen-N'):
