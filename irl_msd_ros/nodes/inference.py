@@ -144,7 +144,7 @@ class UpdateRecord:
 
 def reference_text(config: SolverConfig, task) -> str:
     """
-    ``', sigma0^2 1e+05 (1000 x the dynamics noise)'`` for the ready log, or ``''``.
+    ``', sigma0^2 100000 (1000 x the dynamics noise)'`` for the ready log, or ``''``.
 
     :raises ValueError: where ``sigma0_sq`` 0 has no dynamics noise to derive it from.
     """
