@@ -53,7 +53,7 @@ from irl_msd_ros.core.options import BY_NAME, MATCHINGS, SolverConfig
 from irl_msd_ros.core.results import hard_controller_scores, relative_gap
 from irl_msd_ros.core.task import DEFAULT_TASK
 from irl_msd_ros.evaluation.suite import demonstration_seed
-from irl_msd_ros.evaluation.tasks import generated_task, suite_tasks
+from irl_msd_ros.evaluation.tasks import named_task, suite_tasks
 import numpy as np
 
 DEFAULT_ACTION_COST = BY_NAME['alpha'].default / (
@@ -147,9 +147,11 @@ def main(argv=None) -> int:
     wanted = [args.explain] if args.explain else (args.tasks or list(tasks))
     for name in wanted:
         # a generated task outside the suite, by its generator seed (gen-205)
-        seed = name.removeprefix('gen-')
-        if name not in tasks and seed != name and seed.isdigit():
-            tasks[name] = generated_task(int(seed))
+        if name not in tasks and name.startswith('gen-'):
+            try:
+                tasks[name] = named_task(name)
+            except KeyError:
+                pass               # refused below, with the suite's names
     unknown = sorted(set(wanted) - set(tasks))
     if unknown:
         parser.error(f'unknown task(s) {", ".join(unknown)}; the suite has '

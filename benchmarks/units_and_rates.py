@@ -28,7 +28,7 @@ of each.  About 20 s for the defaults (the 100 Hz task has 491 steps).
     python benchmarks/units_and_rates.py --task arm7 --method msd-acl
     python benchmarks/units_and_rates.py --method maxcausalent --rates 10 --against ''
 
-A task is ``builtin``, ``arm7`` or ``gen-N`` (the suite's generator, any seed).
+A task is one of the suite's by name or ``gen-N`` (the suite's generator, any seed).
 """
 
 import argparse
@@ -40,20 +40,16 @@ from irl_msd_ros.core.inference import solve, summarize, targets_from_states
 from irl_msd_ros.core.options import MATCHINGS, METHODS, SolverConfig
 from irl_msd_ros.evaluation.metrics import score
 from irl_msd_ros.evaluation.suite import demonstration_seed
-from irl_msd_ros.evaluation.tasks import (
-    arm7_task, builtin_task, generated_task, resampled, rescaled)
+from irl_msd_ros.evaluation.tasks import named_task, resampled, rescaled
 import numpy as np
 
 
 def base_task(name: str):
     """Return the named task (module docstring); ``SystemExit`` with a message otherwise."""
-    if name == 'builtin':
-        return builtin_task().task
-    if name == 'arm7':
-        return arm7_task().task
-    if name.startswith('gen-') and name[4:].isdigit():
-        return generated_task(int(name[4:])).task
-    raise SystemExit(f'{name}: a task is builtin, arm7 or gen-N (N a generator seed)')
+    try:
+        return named_task(name).task
+    except KeyError as error:
+        raise SystemExit(error.args[0]) from None
 
 
 def variants(task, scales, rates) -> list[tuple[str, object]]:

@@ -36,5 +36,6 @@ def test_the_defaults_row_is_the_same_in_every_unit(capsys):
 def test_a_rate_off_the_grid_and_an_unknown_task_are_refused():
     with pytest.raises(SystemExit, match='not a whole multiple'):
         script.main(['--rates', '25', '--scales', '1'])
-    with pytest.raises(SystemExit, match='a task is builtin, arm7 or gen-N'):
+    with pytest.raises(SystemExit,
+                       match='a task is builtin, arm7, builtin-mm, builtin-100hz or gen-N'):
         script.main(['--task', 'arm9'])

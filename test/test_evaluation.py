@@ -336,3 +336,13 @@ def test_the_suite_holds_the_units_and_rate_tasks():
     names = [suite_task.name for suite_task in suite_tasks()]
     assert names[:4] == ['builtin', 'arm7', 'builtin-mm', 'builtin-100hz']
     assert len(set(names)) == len(names)
+
+
+def test_a_task_is_named_by_the_suite_or_by_its_generator_seed():
+    from irl_msd_ros.evaluation.tasks import named_task
+    assert named_task('builtin-100hz').task.horizon == 491
+    assert named_task('gen-205').name == 'gen-205'          # outside the suite's seeds
+    with pytest.raises(KeyError, match='arm9: a task is builtin, arm7, builtin-mm'):
+        named_task('arm9')
+    with pytest.raises(KeyError):
+        named_task('gen-x')

@@ -178,6 +178,22 @@ def builtin_at_100hz() -> SuiteTask:
                      'the built-in task at 100 Hz: T=491, via points at [241, 491]')
 
 
+def named_task(name: str) -> SuiteTask:
+    """
+    Return the suite task called ``name``, or ``gen-N``: the generated task of any seed N.
+
+    :raises KeyError: naming the suite's tasks, for any other name.
+    """
+    seed = name.removeprefix('gen-')
+    if seed != name and seed.isdigit():
+        return generated_task(int(seed))
+    for suite_task in suite_tasks(()):
+        if suite_task.name == name:
+            return suite_task
+    raise KeyError(f'{name}: a task is {", ".join(t.name for t in suite_tasks(()))} or gen-N '
+                   '(N a generator seed)')
+
+
 def suite_tasks(generated=GENERATED_SEEDS) -> list[SuiteTask]:
     """
     Return the suite's tasks.
