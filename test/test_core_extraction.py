@@ -13,14 +13,17 @@
 # limitations under the License.
 """Goals, weights and critical steps of a learned reward (``docs/math.md`` sections 8-9)."""
 
+import dataclasses
+
 from irl_msd_ros.core.expert import make_expert, sample_demonstrations
 from irl_msd_ros.core.extraction import (
-    critical_steps, demonstrated_extent, demonstrated_shape, extract_goals, funnel_runs,
-    funnel_steps, GOAL_REACH, goals_from_mean, kink_steps, position_terms,
-    reported_funnel_steps, roundoff_floors, spread_profile, velocity_solve)
+    critical_steps, demonstrated_extent, demonstrated_shape, DemonstratedShape, extract_goals,
+    funnel_runs, funnel_steps, GOAL_REACH, goals_from_mean, kink_steps, merge_close_steps,
+    position_terms, READING_INTERVAL, reading_stride, reported_funnel_steps, roundoff_floors,
+    spread_profile, velocity_solve)
 from irl_msd_ros.core.targets import estimate_targets
 from irl_msd_ros.core.task import DEFAULT_TASK_DICT, task_from_dict
-from irl_msd_ros.evaluation.tasks import generated_task
+from irl_msd_ros.evaluation.tasks import generated_task, named_task, resampled
 import numpy as np
 import pytest
 
@@ -282,28 +285,34 @@ def test_funnel_steps_from_samples_ignore_the_first_two_steps(task, expert):
     assert funnel_steps(np.array([0.0, -5.0, 1.0, 2.0, 3.0])) == ()
 
 
-def _funnel_steps_by_definition(v, z, longest=4, flat_z=None, wall=4):
-    """Apply the rule of ``funnel_steps``' docstring, run by run (slow, plain)."""
-    T = len(v)
-    if T < 4 or not np.all(np.isfinite(v[1:])):
+def _funnel_steps_by_definition(v, z, longest=4, flat_z=None, wall=4, stride=1):
+    """Apply the rule of ``funnel_runs``' docstring, run by run (slow, plain)."""
+    T, k = len(v), stride
+    if T < max(4, 2 * k + 2) or not np.all(np.isfinite(v[1:])):
         return ()
-    second = v[3:] - 2.0 * v[2:-1] + v[1:-2]
+    second = v[1 + 2 * k:] - 2.0 * v[1 + k:T - k] + v[1:T - 2 * k]
     noise = 1.4826 * np.median(np.abs(second - np.median(second)))
     level = max(noise, 1e-12 * max(np.abs(v[1:]).max(), 1.0))
     threshold = z * level
     tolerance = threshold if flat_z is None else flat_z * level
+    half = max(k // 2, 1)
+    padded = np.concatenate([v, np.full(k, np.inf)])    # +inf past the last step
     found = set()
-    for first in range(3, T + 1):                       # 1-based steps
+    for first in range(2 * k + 1, T + 1):               # 1-based steps
         for length in range(1, min(longest, T - first + 1) + 1):
             run = v[first - 1:first - 1 + length]
             if length > 1 and run.max() - run.min() >= tolerance:
                 break
-            left = v[first - 2]
-            # the left wall: the highest of the `wall` steps before the run, from step 2
-            wall_top = v[max(first - 1 - wall, 1):first - 1].max()
-            right = v[first + length - 1] if first + length - 1 < T else np.inf
+            after = first + length - 1                  # 0-based index of the step after
+            # the left wall: the highest of the `wall k` steps before the run, from step 2;
+            # the right wall: the highest of the k steps after it
+            wall_top = v[max(first - 1 - wall * k, 1):first - 1].max()
+            right = padded[after:after + k].max()
+            # below every step within half an interval either side (k = 1: the neighbours)
+            left_low = v[first - 1 - half:first - 1].min()
+            right_low = padded[after:after + half].min()
             if wall_top - run[0] > threshold and right - run[-1] > threshold and \
-                    min(left, right) > run.max():
+                    min(left_low, right_low) > run.max():
                 found.update(range(first, first + length))
                 break
     return tuple(sorted(found))
@@ -311,7 +320,7 @@ def _funnel_steps_by_definition(v, z, longest=4, flat_z=None, wall=4):
 
 def test_funnel_steps_follow_their_definition_on_random_profiles():
     rng = np.random.default_rng(5)
-    nonempty = 0
+    nonempty = strided = 0
     for _ in range(600):
         T = int(rng.integers(2, 90))
         v = np.cumsum(rng.normal(size=T)) * rng.choice([0.01, 1.0, 10.0])
@@ -321,10 +330,12 @@ def test_funnel_steps_follow_their_definition_on_random_profiles():
         z = float(rng.choice([1.0, 2.5]))
         flat_z = [None, 1.0, 5.0][int(rng.integers(0, 3))]
         wall = int(rng.choice([1, 2, 4]))
-        expected = _funnel_steps_by_definition(v, z, flat_z=flat_z, wall=wall)
-        assert funnel_steps(v, z=z, flat_z=flat_z, wall=wall) == expected
+        stride = int(rng.choice([1, 1, 2, 3, 10]))
+        expected = _funnel_steps_by_definition(v, z, flat_z=flat_z, wall=wall, stride=stride)
+        assert funnel_steps(v, z=z, flat_z=flat_z, wall=wall, stride=stride) == expected
         nonempty += bool(expected)
-    assert nonempty > 200
+        strided += bool(expected) and stride > 1
+    assert nonempty > 200 and strided > 60
 
 
 def test_a_funnel_whose_spread_narrows_over_several_steps_has_its_left_wall_there():
@@ -612,3 +623,59 @@ def test_a_demonstrated_shape_is_read_only_for_the_arrays_it_came_from():
     assert not other_shape.fits(targets.mean, targets.cov, projection)
     assert critical_steps(other.mean, other.cov, projection) != found
     assert critical_steps(targets.mean, targets.cov, projection, shape=other_shape) == found
+
+
+def test_reading_stride_counts_the_steps_of_a_tenth_of_a_second():
+    assert READING_INTERVAL == 0.1
+    assert [reading_stride(dt) for dt in (None, 0.2, 0.1, 0.07, 0.05, 0.02, 0.01, 0.001)] \
+        == [1, 1, 1, 1, 2, 5, 10, 100]
+
+
+@pytest.mark.parametrize('name', ['builtin', 'gen-00', 'gen-02', 'gen-11'])
+def test_critical_steps_of_known_statistics_are_the_via_points_at_any_rate(name):
+    # gen-00, gen-02 and gen-11 hold adjacent via points (5 and 10 steps apart at 50 and
+    # 100 Hz), which the bends at lag k blurred together and the merge must keep apart
+    for dt in (0.05, 0.02, 0.01):
+        task = resampled(named_task(name).task, dt)
+        marginals = make_expert(task).marginals
+        found = critical_steps(marginals.mean, marginals.cov, task.projection,
+                               stride=reading_stride(dt))
+        assert found == tuple(via.step for via in task.via_points), dt
+
+
+def test_at_100_hz_the_rule_reads_intervals_where_single_steps_report_noise():
+    task = named_task('builtin-100hz').task
+    expert = make_expert(task)
+    vias = {via.step for via in task.via_points}
+    assert vias == {241, 491}
+    hits = found = single_hits = single_found = 0
+    for seed in range(10):
+        targets = estimate_targets(sample_demonstrations(expert, 20, seed=seed).states)
+        steps = set(critical_steps(targets.mean, targets.cov, task.projection, stride=10))
+        hits, found = hits + len(steps & vias), found + len(steps)
+        single = set(critical_steps(targets.mean, targets.cov, task.projection))
+        single_hits, single_found = single_hits + len(single & vias), single_found + len(single)
+    # measured: 20 of 20 via points on their own steps, 20 steps found; in single steps
+    # the noise of the spread makes up the most
+    assert hits >= 18 and found - hits <= 2
+    assert single_found - single_hits > 3 * (found - hits) + 10
+
+
+def test_steps_within_half_an_interval_are_one_event_at_the_least_spread():
+    profile = np.zeros(60)
+    profile[40] = -3.0                                  # step 41 holds the least spread
+    levels = np.zeros(61)
+    levels[[39, 11, 15]] = (9.0, 7.0, 8.0)
+    shape = DemonstratedShape(None, None, None, profile, levels, ((41,),), ((40, 41),), 10)
+    # a bend two steps early and the funnel: one via point, at the funnel's least spread
+    assert merge_close_steps({39, 41}, shape) == (41,)
+    assert merge_close_steps({39, 40}, shape) == (40,)  # the run steps in its span only
+    # bends alone: the strongest; a group spans half an interval (5 steps) from its first
+    assert merge_close_steps({11, 15}, shape) == (15,)
+    assert merge_close_steps({5, 11}, shape) == (5, 11)
+    assert merge_close_steps({11, 41}, shape) == (11, 41)
+    assert merge_close_steps({10, 15, 20}, shape) == (15, 20)
+    assert merge_close_steps(set(), shape) == ()
+    # at one step per interval nothing is merged
+    single = dataclasses.replace(shape, stride=1)
+    assert merge_close_steps({39, 40, 41}, single) == (39, 40, 41)

@@ -31,7 +31,7 @@ from irl_msd_ros.core.irl_msd import make_problem
 from irl_msd_ros.core.options import SolverConfig
 from irl_msd_ros.core.results import hard_controller_scores, relative_gap
 from irl_msd_ros.core.targets import reachable_targets
-from irl_msd_ros.evaluation.tasks import generated_task
+from irl_msd_ros.evaluation.tasks import generated_task, named_task
 import numpy as np
 import pytest
 
@@ -469,3 +469,32 @@ def test_every_reported_funnel_is_on_the_support():
                                          mean=targets.mean)
             for step in critical_steps(targets.mean, targets.cov, projection):
                 assert weights[step - 1] >= min(SUPPORT_SHOULDER), (suite_task.name, seed, step)
+
+
+def test_at_100_hz_the_support_reads_funnels_in_intervals_and_keeps_its_margin_in_steps():
+    task = named_task('builtin-100hz').task
+    cov = make_expert(task).marginals.cov
+    weights = covariance_support(cov, task.projection, 1, 1e-3, margin_z=np.inf,
+                                 shoulder_z=np.inf, stride=10)
+    # as at 10 Hz (the first test): the funnel, one step either side, two shoulder steps
+    assert tuple(np.flatnonzero(weights == 1.0) + 1) == (1, 2, 240, 241, 242, 490, 491)
+    assert tuple(np.flatnonzero(weights == SUPPORT_SHOULDER[0]) + 1) == (
+        238, 239, 243, 244, 488, 489)
+
+
+def test_a_problem_reads_the_demonstrations_in_intervals_of_its_dynamics_dt():
+    task = named_task('builtin-100hz').task
+    expert = make_expert(task)
+    assert task.dynamics().dt == 0.01
+    config = SolverConfig.from_mapping({'matching': 'positions'})
+    targets = targets_from_states(sample_demonstrations(expert, 20, 0).states, config)
+    problem = make_problem(task.dynamics(), task.initial_mean, task.initial_cov, targets,
+                           config, projection=task.projection)
+    assert problem.shape.stride == 10
+    expected = covariance_support(targets.cov, task.projection, config.support_margin,
+                                  config.off_support_weight, samples=20, mean=targets.mean,
+                                  stride=10)
+    np.testing.assert_array_equal(problem.support, expected)
+    single = covariance_support(targets.cov, task.projection, config.support_margin,
+                                config.off_support_weight, samples=20, mean=targets.mean)
+    assert np.sum(single == 1.0) != np.sum(expected == 1.0)

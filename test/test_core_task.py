@@ -16,6 +16,7 @@
 import json
 from pathlib import Path
 
+from irl_msd_ros.core.containers import LinearGaussianDynamics
 from irl_msd_ros.core.expert import make_expert, sample_demonstrations
 from irl_msd_ros.core.matching import influenced_coordinates
 from irl_msd_ros.core.task import (
@@ -129,3 +130,13 @@ def test_reachable_positions_are_read_once_per_task(task):
         reachable, influenced_coordinates(task.dynamics(), task.horizon, positions).all(axis=1))
     assert not reachable[0] and not reachable[1] and reachable[2:].all()
     assert task.reachable_positions is reachable and not reachable.flags.writeable
+
+
+def test_the_dynamics_carry_the_tasks_seconds_per_step():
+    task = task_from_dict(dict(DEFAULT_TASK_DICT, dt=0.02))
+    dynamics = task.dynamics()
+    assert dynamics.dt == 0.02
+    assert LinearGaussianDynamics(dynamics.A, dynamics.B, dynamics.b, dynamics.noise).dt is None
+    for bad in (0.0, -0.1, float('nan'), float('inf'), True, '0.1'):
+        with pytest.raises(ValueError, match='dt'):
+            LinearGaussianDynamics(dynamics.A, dynamics.B, dynamics.b, dynamics.noise, dt=bad)

@@ -23,6 +23,7 @@ arrays have ``T - 1`` entries.  Every container validates its shapes and finiten
 
 from dataclasses import dataclass
 import functools
+import math
 
 import numpy as np
 from numpy.typing import NDArray
@@ -118,6 +119,10 @@ class LinearGaussianDynamics:
     """Drift, shape ``(n,)``."""
     noise: FloatArray
     """Covariance ``Sigma_dyn`` of the per-step noise, shape ``(n, n)``, PSD."""
+    dt: float | None = None
+    """Seconds per step when the model samples a continuous-time system (``None``: not
+    known).  Only the rules that read the demonstrations in time use it
+    (:func:`irl_msd_ros.core.extraction.reading_stride`)."""
 
     def __post_init__(self):
         A = as_float_array(self.A, 'A', (None, None))
@@ -129,6 +134,12 @@ class LinearGaussianDynamics:
         noise = as_float_array(self.noise, 'noise', (n, n))
         if np.linalg.eigvalsh(symmetrize(noise))[0] < -1e-12 * max(1.0, np.abs(noise).max()):
             raise ValueError('noise: covariance is not positive semi-definite')
+        if self.dt is not None:
+            if isinstance(self.dt, bool) or not isinstance(self.dt, (int, float)) or \
+                    not math.isfinite(self.dt) or self.dt <= 0:
+                raise ValueError(f'dt: expected a positive number of seconds or None, '
+                                 f'got {self.dt!r}')
+            object.__setattr__(self, 'dt', float(self.dt))
         for key, value in (('A', A), ('B', B), ('b', b), ('noise', noise)):
             object.__setattr__(self, key, value)
 

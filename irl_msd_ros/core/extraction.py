@@ -220,6 +220,15 @@ section 8 gives the measurement; README, "Evaluation suite")."""
 CRITICAL_Z = 2.5
 """A funnel must be deeper than this many noise levels to make a step critical."""
 
+READING_INTERVAL = 0.1
+"""Seconds: the sampling interval the step rules' constants count in (``dt`` of the thesis'
+task and of every generated suite task, where each was measured).  A task sampled faster
+is read in intervals of :func:`reading_stride` steps: a via point's funnel and the spread's
+sampling noise span a time, not a number of steps (at 100 Hz the rules read in single
+steps reported 2-10 times as many steps as there are via points; docs/math.md section 9,
+"Other sampling rates")."""
+
+
 KINK_Z = 6.0
 """A bend of the mean acceleration must exceed this many noise levels to make a step
 critical (:func:`kink_steps`).  The sampling noise of the demonstrated mean is Gaussian,
@@ -327,6 +336,19 @@ drop via points.  The step right after the funnel is the via point itself when i
 by :data:`RUN_BEND_Z`: reported instead (:func:`reported_funnel_steps`'s ``next_z``)."""
 
 
+def reading_stride(dt: float | None) -> int:
+    """
+    Return the steps per reading interval: ``round(READING_INTERVAL / dt)``, at least 1.
+
+    1 at 10 Hz and slower (the rules as measured), 2 at 20 Hz, 10 at 100 Hz.
+
+    :param dt: seconds per step, or ``None`` (unknown: one step per interval).
+    """
+    if dt is None:
+        return 1
+    return max(1, round(READING_INTERVAL / float(dt)))
+
+
 def _row_space_basis(projection: FloatArray) -> FloatArray:
     """Return an orthonormal basis ``(r, N_a)`` of the row space of ``P`` (``r = rank P >= 1``)."""
     _, values, rows = np.linalg.svd(projection, full_matrices=False)
@@ -373,7 +395,7 @@ def spread_sampling_sd(samples: int | None) -> float:
 
 def funnel_runs(profile: FloatArray, *, z: float = CRITICAL_Z,
                 longest: int = CRITICAL_RUN, flat_z: float | None = None,
-                wall: int = FUNNEL_WALL) -> tuple[tuple[int, ...], ...]:
+                wall: int = FUNNEL_WALL, stride: int = 1) -> tuple[tuple[int, ...], ...]:
     """
     Return the runs of 1-based steps where the task-space spread has a significant funnel.
 
@@ -399,13 +421,25 @@ def funnel_runs(profile: FloatArray, *, z: float = CRITICAL_Z,
     a larger one finds more adjacent via points and marks more neighbours of single ones,
     a smaller one the reverse (measured in the README; no value beats ``z`` on both).
 
+    ``stride`` (:func:`reading_stride`; 1: the rule above) reads a faster-sampled profile
+    in reading intervals of ``k = stride`` steps: the noise level from second differences
+    at lag ``k`` (the spread's sampling noise is smooth over adjacent steps, so at lag 1
+    it is underestimated as the rate grows), the left wall over ``wall k`` steps, the right
+    wall the highest of the ``k`` steps after the run (the spread widens within one
+    interval, not one step), a run below every step within ``k // 2`` either side (half an
+    interval: slow wiggles of the sampled spread are local minima over a step or two), and
+    no run before step ``2 k + 1`` (the first two intervals, as steps 1 and 2 at ``k = 1``).
+
     :return: the runs in order of their first step, each the tuple of its steps.
     """
     v = np.asarray(profile, dtype=np.float64)
     T = v.size
     if T < 4 or not np.all(np.isfinite(v[1:])):
         return ()
-    second = v[3:] - 2.0 * v[2:-1] + v[1:-2]
+    k = max(int(stride), 1)
+    if T < 2 * k + 2:
+        return ()
+    second = v[1 + 2 * k:] - 2.0 * v[1 + k:T - k] + v[1:T - 2 * k]
     noise = 1.4826 * float(np.median(np.abs(second - np.median(second))))
     scale = max(noise, 1e-12 * max(float(np.abs(v[1:]).max()), 1.0))
     threshold = z * scale
@@ -413,10 +447,11 @@ def funnel_runs(profile: FloatArray, *, z: float = CRITICAL_Z,
     # padded so that below[i] is v at 1-based step i, +inf past the last step; Python
     # floats, as the loop visits up to 4 T short runs (numpy scalars cost 10x more here)
     values = v.tolist()
-    below = [math.inf] + values + [math.inf] * (longest + 1)
-    wall = max(int(wall), 1)
+    below = [math.inf] + values + [math.inf] * (longest + k)
+    wall = max(int(wall), 1) * k
+    half = max(k // 2, 1)
     runs = []
-    for t in range(2, T):          # 0-based index of the run's first step, t + 1 >= 3
+    for t in range(2 * k, T):      # 0-based index of the run's first step, t + 1 >= 2 k + 1
         top = bottom = values[t]
         # the highest of the `wall` steps before the run, from step 2 (index 1) on
         left = max(values[max(t - wall, 1):t])
@@ -426,7 +461,12 @@ def funnel_runs(profile: FloatArray, *, z: float = CRITICAL_Z,
             if length > 1 and top - bottom >= flat:
                 break              # not flat: no longer run starting here is either
             prev, after = below[t], below[t + length + 1]
-            if left - values[t] > threshold and after - last > threshold and \
+            right = after
+            if k > 1:
+                right = max(below[t + length + 1:t + length + 1 + k])
+                prev = min(below[t - half + 1:t + 1])
+                after = min(below[t + length + 1:t + length + 1 + half])
+            if left - values[t] > threshold and right - last > threshold and \
                     min(prev, after) > top:
                 # a gradual descent makes a funnel's last step a run of its own, inside the
                 # flat run found from the step before: the same funnel, counted once
@@ -448,19 +488,20 @@ def _steps_above(levels: FloatArray, z: float) -> tuple[int, ...]:
 
 def funnel_steps(profile: FloatArray, *, z: float = CRITICAL_Z,
                  longest: int = CRITICAL_RUN, flat_z: float | None = None,
-                 wall: int = FUNNEL_WALL) -> tuple[int, ...]:
+                 wall: int = FUNNEL_WALL, stride: int = 1) -> tuple[int, ...]:
     """
     1-based steps where the demonstrated task-space spread has a significant funnel.
 
     Every step of every run :func:`funnel_runs` finds (same arguments): what the covariance
     support takes, where a miss costs more than a false alarm.
     """
-    return _run_steps(funnel_runs(profile, z=z, longest=longest, flat_z=flat_z, wall=wall))
+    return _run_steps(funnel_runs(profile, z=z, longest=longest, flat_z=flat_z, wall=wall,
+                                  stride=stride))
 
 
 def reported_funnel_steps(runs, levels: FloatArray, *, z: float = RUN_BEND_Z,
                           reach: int = BEND_REACH, kink_z: float = KINK_Z,
-                          next_z: float = RUN_BEND_Z) -> tuple[int, ...]:
+                          next_z: float = RUN_BEND_Z, stride: int = 1) -> tuple[int, ...]:
     """
     Return the steps of funnel runs that :func:`critical_steps` reports.
 
@@ -473,23 +514,26 @@ def reported_funnel_steps(runs, levels: FloatArray, *, z: float = RUN_BEND_Z,
     at once after a via point but narrows it gradually before, so from samples a
     funnel's minimum falls a step early far more often than a step late; where the path
     bends at the step after, that step is the via point (docs/math.md section 9, "A
-    funnel a step early").
+    funnel a step early").  With ``stride = k`` (:func:`reading_stride`) "the step after"
+    is any of the ``k`` steps after the run, and ``reach`` counts intervals of ``k`` steps.
 
     :param runs: :func:`funnel_runs`; :param levels: :func:`kink_levels`, ``(T + 1,)``.
     """
+    k = max(int(stride), 1)
     found = set()
     for run in runs:
         found.update(step for step in run if levels[step] > z)
         last = run[-1]
         following = last + 1
-        next_bends = following < len(levels) and bool(levels[following] > next_z)
-        if next_bends:
-            found.add(following)
+        # levels[i] is step i's: the steps last + 1 .. last + k that bend
+        next_bends = [step for step in range(following, min(following + k, len(levels)))
+                      if levels[step] > next_z]
+        found.update(next_bends)
         if levels[last] > z:
             continue               # reported above, as a bending step
-        # levels[i] is step i's, so this slice is the steps last + 1 .. last + reach
+        # the steps last + 1 .. last + reach k
         if not (next_bends or
-                np.any(levels[following:following + max(int(reach), 0)] > kink_z)):
+                np.any(levels[following:following + max(int(reach), 0) * k] > kink_z)):
             found.add(last)
     return tuple(sorted(found))
 
@@ -601,6 +645,8 @@ class DemonstratedShape:
     """:func:`funnel_runs` of ``profile`` at :data:`CRITICAL_Z`."""
     support_runs: tuple[tuple[int, ...], ...]
     """:func:`funnel_runs` of ``profile`` at :data:`SUPPORT_Z`: the covariance support's."""
+    stride: int = 1
+    """The steps per reading interval both rules read in (:func:`reading_stride`)."""
 
     @property
     def bends(self) -> tuple[int, ...]:
@@ -625,22 +671,31 @@ class DemonstratedShape:
                                         (self.projection, projection)))
 
 
-def demonstrated_shape(mean: FloatArray, cov: FloatArray, projection: FloatArray
-                       ) -> DemonstratedShape:
-    """Return the spread profile of ``cov``, its funnels and the bends of ``mean``, once."""
+def demonstrated_shape(mean: FloatArray, cov: FloatArray, projection: FloatArray, *,
+                       stride: int = 1) -> DemonstratedShape:
+    """
+    Return the spread profile of ``cov``, its funnels and the bends of ``mean``, once.
+
+    :param stride: steps per reading interval (:func:`reading_stride` of the task's ``dt``).
+    """
     profile = spread_profile(cov, projection)
     return DemonstratedShape(mean, cov, projection, profile, kink_levels(mean, projection),
-                             funnel_runs(profile), funnel_runs(profile, z=SUPPORT_Z))
+                             funnel_runs(profile, stride=stride),
+                             funnel_runs(profile, z=SUPPORT_Z, stride=stride),
+                             max(int(stride), 1))
 
 
-def _shape_of(mean, cov, projection, shape: DemonstratedShape | None) -> DemonstratedShape:
-    if shape is not None and shape.fits(mean, cov, projection):
+def _shape_of(mean, cov, projection, shape: DemonstratedShape | None,
+              stride: int) -> DemonstratedShape:
+    if shape is not None and shape.fits(mean, cov, projection) and \
+            shape.stride == max(int(stride), 1):
         return shape
-    return demonstrated_shape(mean, cov, projection)
+    return demonstrated_shape(mean, cov, projection, stride=stride)
 
 
 def critical_steps(mean: FloatArray, cov: FloatArray, projection: FloatArray, *,
-                   shape: DemonstratedShape | None = None) -> tuple[int, ...]:
+                   stride: int = 1, shape: DemonstratedShape | None = None
+                   ) -> tuple[int, ...]:
     """
     1-based critical steps of demonstrations: funnels of the spread or bends of the mean.
 
@@ -650,29 +705,74 @@ def critical_steps(mean: FloatArray, cov: FloatArray, projection: FloatArray, *,
     place of the last), :func:`kink_steps` on ``mean``, and
     :func:`bending_funnel_steps` of the shallower funnels at :data:`SUPPORT_Z`.  Each sees
     via points the other misses: the funnel rule the last steps, and the kink rule
-    adjacent via points whose joint funnel sampling noise breaks up.  Their measured
-    precision and recall: README, "Evaluation suite"
-    (``benchmarks/critical_step_misses.py``).
+    adjacent via points whose joint funnel sampling noise breaks up.  With ``stride > 1``
+    (a task sampled faster than :data:`READING_INTERVAL`) the steps found are then merged
+    to one per half interval (:func:`merge_close_steps`).  Their measured precision and
+    recall: README, "Evaluation suite" (``benchmarks/critical_step_misses.py``, with
+    ``--dt`` at other rates).
 
     :param mean: demonstrated means ``(T, 2 N_a)`` (the velocities sharpen the bends) or
         ``(T, N_a)``; :param cov: their covariances ``(T, n, n)`` or ``(T, N_a, N_a)``;
         :param projection: ``P``, ``(d, N_a)``.
-    :param shape: the spread and bends already computed from these arrays (a solve's,
-        ``SolverResult.extras['demonstrated_shape']``); computed here when ``None`` or
-        computed from other arrays.
+    :param stride: steps per reading interval, :func:`reading_stride` of the task's ``dt``.
+    :param shape: the spread and bends already computed from these arrays at this stride
+        (a solve's, ``SolverResult.extras['demonstrated_shape']``); computed here when
+        ``None`` or computed from other arrays.
     """
-    shape = _shape_of(mean, cov, projection, shape)
-    found = set(reported_funnel_steps(shape.runs, shape.levels))
+    shape = _shape_of(mean, cov, projection, shape, stride)
+    found = set(reported_funnel_steps(shape.runs, shape.levels, stride=shape.stride))
     found.update(shape.bends)
     found.update(bending_funnel_steps(shape.support_runs, shape.levels))
-    return tuple(sorted(found))
+    return merge_close_steps(found, shape)
+
+
+def merge_close_steps(found, shape: DemonstratedShape) -> tuple[int, ...]:
+    """
+    Return ``found`` with the steps within half a reading interval of each other merged.
+
+    At ``stride = k > 1`` the rules resolve events half an interval (``k // 2`` steps)
+    apart, as they resolve adjacent steps at ``k = 1``: the bends read in single steps
+    (their fourth differences at lag ``k`` blur adjacent via points together, so the
+    bends keep lag 1) fire a step or two before a via point, where the demonstrator's
+    correction is largest, and a funnel's flat bottom holds several low steps.  Sorted,
+    each group of steps within ``k // 2`` of its first is one event, reported at the step
+    of least spread among the funnel runs' steps in its span (the spread widens at once
+    after a via point, so its minimum locates the via point best; the strongest bend
+    instead was worse, docs/math.md section 9), or at its strongest bend when no funnel
+    lies there.  A group of one step is kept as it is.  At ``k < 2`` nothing is merged.
+
+    :param found: 1-based steps; :param shape: the :class:`DemonstratedShape` they came
+        from.
+    :return: the merged steps, sorted.
+    """
+    steps = sorted(found)
+    half = shape.stride // 2
+    if half < 1 or not steps:
+        return tuple(steps)
+    groups = [[steps[0]]]
+    for step in steps[1:]:
+        if step - groups[-1][0] <= half:
+            groups[-1].append(step)
+        else:
+            groups.append([step])
+    funnel_steps_ = _run_steps(tuple(shape.runs) + tuple(shape.support_runs))
+    merged = set()
+    for group in groups:
+        lows = [s for s in funnel_steps_ if group[0] <= s <= group[-1]]
+        if len(group) == 1:
+            merged.add(group[0])
+        elif lows:
+            merged.add(min(lows, key=lambda s: shape.profile[s - 1]))
+        else:
+            merged.add(max(group, key=lambda s: shape.levels[s]))
+    return tuple(sorted(merged))
 
 
 def covariance_support(cov: FloatArray, projection: FloatArray, margin: int,
                        off_weight: float, *, samples: int | None = None,
                        z: float = SUPPORT_Z, margin_z: float = SUPPORT_MARGIN_Z,
                        shoulder_z: float = SUPPORT_SHOULDER_Z,
-                       mean: FloatArray | None = None,
+                       mean: FloatArray | None = None, stride: int = 1,
                        shape: DemonstratedShape | None = None) -> FloatArray | None:
     """
     Per step, the weight of the covariance match of ``support = 'critical'``, ``(T,)``.
@@ -702,19 +802,29 @@ def covariance_support(cov: FloatArray, projection: FloatArray, margin: int,
         dropped).
     :param mean: the demonstrated means ``(T, n)`` or ``(T, N_a)``, for the bends; ``None``:
         funnels alone.
+    :param stride: steps per reading interval (:func:`reading_stride` of the task's ``dt``),
+        which the funnels are read in (:func:`funnel_runs`).  The margin and the shoulder
+        stay in steps: each matched step costs the soft policy's noise bias there, and at
+        100 Hz the funnels read in intervals lie within a step or two of their via points
+        (the built-in task at 100 Hz, positions matching: 4.0% from the expert on exact
+        statistics with the margin in steps, 6.9% and 8.5% with it over half and a whole
+        interval; docs/math.md section 9, "Other sampling rates").
     :param shape: the spread and bends of ``mean`` and ``cov`` (:func:`demonstrated_shape`),
-        used when computed from these arrays; with ``mean = None`` its bends are not read.
+        used when computed from these arrays at this stride; with ``mean = None`` its bends
+        are not read.
     :return: the weights, or ``None`` when no step is critical (every step is matched).
     """
     T = np.asarray(cov).shape[0]
+    stride = max(int(stride), 1)
     if mean is None:
         profile = spread_profile(cov, projection)
-        reported_funnels = funnel_steps(profile)
-        funnels = set(funnel_steps(profile, z=z))
+        reported_funnels = funnel_steps(profile, stride=stride)
+        funnels = set(funnel_steps(profile, z=z, stride=stride))
     else:
-        shape = _shape_of(mean, cov, projection, shape)
+        shape = _shape_of(mean, cov, projection, shape, stride)
         profile, reported_funnels = shape.profile, shape.funnels
-        funnels = set(shape.support_funnels if z == SUPPORT_Z else funnel_steps(profile, z=z))
+        funnels = set(shape.support_funnels if z == SUPPORT_Z else
+                      funnel_steps(profile, z=z, stride=stride))
     found = set(funnels)
     if mean is not None:
         # a bend is found at its own threshold: its false alarms are rare at any count
@@ -772,7 +882,7 @@ def demonstrated_extent(mean: FloatArray, cov: FloatArray) -> float:
 def extract_goals(S: FloatArray, lin: FloatArray, projection: FloatArray,
                   demonstrated_mean: FloatArray, demonstrated_cov: FloatArray, *,
                   threshold: float = 1e-3, reachable: FloatArray | None = None,
-                  reach: float | None = GOAL_REACH,
+                  reach: float | None = GOAL_REACH, stride: int = 1,
                   shape: DemonstratedShape | None = None) -> Goals:
     """
     Goals and weights of the state reward ``-s'S_t s + s'l_t`` (module docstring).
@@ -794,6 +904,8 @@ def extract_goals(S: FloatArray, lin: FloatArray, projection: FloatArray,
     :param reach: :data:`GOAL_REACH`, in extents of the demonstrations
         (:func:`demonstrated_extent`); ``None``: goals may lie anywhere (the thesis' reading,
         which the report reproduces).
+    :param stride: steps per reading interval of the critical steps, :func:`reading_stride`
+        of the task's ``dt``.
     :param shape: the spread and bends of the demonstrations, when the solve computed them
         (:func:`critical_steps`).
     :return: :class:`Goals`.
@@ -817,4 +929,5 @@ def extract_goals(S: FloatArray, lin: FloatArray, projection: FloatArray,
     goals_task = goals @ projection.T
     trace = np.einsum('tii->t', weights_task)
     return Goals(goals, W, goals_task, weights_task, trace, determined,
-                 critical_steps(full_mean, demonstrated_cov, projection, shape=shape))
+                 critical_steps(full_mean, demonstrated_cov, projection, stride=stride,
+                                shape=shape))

@@ -23,7 +23,7 @@ the live node give the same answer on the same data.
 from typing import Callable
 
 from irl_msd_ros.core.containers import FloatArray, GaussianSequence, QuadraticReward
-from irl_msd_ros.core.extraction import extract_goals, GOAL_READ_WEIGHT, Goals
+from irl_msd_ros.core.extraction import extract_goals, GOAL_READ_WEIGHT, Goals, reading_stride
 from irl_msd_ros.core.irl_msd import irl_msd
 from irl_msd_ros.core.maxent_irl import maxent_irl
 from irl_msd_ros.core.options import SolverConfig
@@ -83,5 +83,5 @@ def summarize(task: Task, targets: GaussianSequence, result: SolverResult,
     return extract_goals(result.state_cost, result.state_linear, task.projection,
                          targets.mean, targets.cov,
                          threshold=config.goal_threshold, reachable=read,
-                         reach=config.goal_reach,
+                         reach=config.goal_reach, stride=reading_stride(task.dt),
                          shape=result.extras.get('demonstrated_shape'))

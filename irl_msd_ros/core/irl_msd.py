@@ -66,7 +66,7 @@ from irl_msd_ros.core.containers import (
     as_float_array, FloatArray, GaussianSequence, LinearGaussianDynamics, LinearGaussianPolicy,
     precision_and_logdet, QuadraticReward, symmetrize)
 from irl_msd_ros.core.extraction import (
-    covariance_support, demonstrated_shape, DemonstratedShape, MEAN_MATCH_FLOOR)
+    covariance_support, demonstrated_shape, DemonstratedShape, MEAN_MATCH_FLOOR, reading_stride)
 from irl_msd_ros.core.lqg import action_first, homogeneous_transition, LOG_2PI
 from irl_msd_ros.core.matching import matching_matrix
 from irl_msd_ros.core.options import SolverConfig
@@ -764,10 +764,11 @@ def make_problem(dynamics: LinearGaussianDynamics, initial_mean, initial_cov,
         if config.support == 'critical':
             cov = targets.cov if spread_cov is None else spread_cov
             task_projection = np.eye(n // 2) if projection is None else projection
-            shape = demonstrated_shape(targets.mean, cov, task_projection)
+            stride = reading_stride(dynamics.dt)
+            shape = demonstrated_shape(targets.mean, cov, task_projection, stride=stride)
             support = covariance_support(
                 cov, task_projection, config.support_margin, config.off_support_weight,
-                samples=targets.samples, mean=targets.mean, shape=shape)
+                samples=targets.samples, mean=targets.mean, stride=stride, shape=shape)
         return SplitMsd(dynamics, initial_mean, initial_cov, prepared, config, support,
                         shape)
     return CoupledMsd(dynamics, initial_mean, initial_cov, prepared, config)

@@ -115,7 +115,7 @@ class Task:
         A = np.block([[eye, dt * eye], [np.zeros((N, N)), eye]])
         B = np.vstack([np.zeros((N, N)), dt * eye])
         noise = np.diag(np.concatenate([self.position_variance, self.velocity_variance]))
-        return LinearGaussianDynamics(A, B, np.zeros(2 * N), noise)
+        return LinearGaussianDynamics(A, B, np.zeros(2 * N), noise, dt=dt)
 
     @functools.cached_property
     def reachable_positions(self) -> np.ndarray:
