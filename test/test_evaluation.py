@@ -32,7 +32,7 @@ from irl_msd_ros.core.inference import solve, summarize
 from irl_msd_ros.core.options import SolverConfig
 from irl_msd_ros.core.results import hard_controller_scores, relative_gap
 from irl_msd_ros.evaluation import report
-from irl_msd_ros.evaluation.metrics import weight_sparsity
+from irl_msd_ros.evaluation.metrics import matched_steps, step_tolerance, weight_sparsity
 from irl_msd_ros.evaluation.report import combine, plot, QUICK_SPEC, targets_table, write_report
 from irl_msd_ros.evaluation.suite import aggregate, check_targets, run, summarize_records
 from irl_msd_ros.evaluation.tasks import (
@@ -346,3 +346,16 @@ def test_a_task_is_named_by_the_suite_or_by_its_generator_seed():
         named_task('arm9')
     with pytest.raises(KeyError):
         named_task('gen-x')
+
+
+def test_a_critical_step_finds_a_via_point_within_half_a_reading_interval():
+    assert step_tolerance(builtin_task().task) == 0
+    assert step_tolerance(builtin_at_100hz().task) == 5
+    # at tolerance 0 it is the intersection of the steps
+    assert matched_steps({24, 25, 50}, [25, 50]) == 2
+    assert matched_steps({24}, [25]) == 0
+    # each found step finds one via point at most, and each via point counts once
+    assert matched_steps({239}, [241, 243], 5) == 1
+    assert matched_steps({238, 240}, [241], 5) == 1
+    assert matched_steps({236, 246}, [241, 247], 5) == 2   # 236 -> 241, 246 -> 247
+    assert matched_steps({235}, [241], 5) == 0

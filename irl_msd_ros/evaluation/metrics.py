@@ -24,6 +24,9 @@ Scores of one inference on a task with a known true reward.
   in the critical-step recall.  ``mean_error`` is the same for the demonstrated mean
   itself: the sampling error no goal read from the demonstrations escapes.
 - critical steps: true positives, detections and via points, for precision and recall.
+  A detection finds a via point within half a reading interval of it
+  (:func:`step_tolerance`: the same step at 10 Hz, 5 steps = 50 ms at 100 Hz), each
+  detection finding one via point at most (:func:`matched_steps`).
 - ``sparsity``: the share of the total task-space weight trace at the via-point steps;
   NaN where there is no weight or where that total is rounding (below
   :data:`ROUNDING_TRACE` times the largest state weight), as when MSD-ACL with full
@@ -38,7 +41,7 @@ from dataclasses import asdict, dataclass
 
 from irl_msd_ros.core.containers import symmetrize
 from irl_msd_ros.core.expert import Expert
-from irl_msd_ros.core.extraction import Goals, SCHUR_ROUNDOFF
+from irl_msd_ros.core.extraction import Goals, reading_stride, SCHUR_ROUNDOFF
 from irl_msd_ros.core.lqg import hard_backward_pass
 from irl_msd_ros.core.results import hard_controller_scores, relative_gap, SolverResult
 from irl_msd_ros.core.task import Task
@@ -101,6 +104,39 @@ def oracle_gap(task: Task, expert: Expert, demonstrated_mean: np.ndarray) -> flo
     return relative_gap(value, expert.expected_reward)
 
 
+def step_tolerance(task: Task) -> int:
+    """
+    Return how many steps off a via point a critical step may lie and still find it.
+
+    Half a reading interval (:func:`~irl_msd_ros.core.extraction.reading_stride` // 2):
+    0 at 10 Hz, the suite's rate, where the score asks for the via point's own step; at
+    100 Hz 5 steps, the 50 ms that one step is off at 20 Hz.  The rule resolves events
+    that far apart at any rate (``extraction.merge_close_steps``), so an exact step would
+    ask for ten times its timing at 100 Hz what it asks at 10 Hz.
+    """
+    return reading_stride(task.dt) // 2
+
+
+def matched_steps(found, via_steps, tolerance: int = 0) -> int:
+    """
+    Return how many via points lie within ``tolerance`` steps of a step of ``found``.
+
+    Each found step finds one via point at most: in time order each via point takes the
+    earliest unused step within reach, which is a largest matching when every via point
+    reaches equally far.  ``tolerance = 0``: ``len(set(found) & set(via_steps))``.
+    """
+    steps = sorted(set(found))
+    used = [False] * len(steps)
+    matched = 0
+    for via in sorted(set(via_steps)):
+        for index, step in enumerate(steps):
+            if not used[index] and abs(step - via) <= tolerance:
+                used[index] = True
+                matched += 1
+                break
+    return matched
+
+
 def weight_sparsity(weight_trace: np.ndarray, via_steps: list[int],
                     state_cost: np.ndarray) -> float:
     """
@@ -147,5 +183,6 @@ def score(task: Task, expert: Expert, result: SolverResult, goals: Goals | None,
     finite = bool(np.all(np.isfinite(result.reward.M)) and np.isfinite(value))
     return Score(float(gap), float(oracle), float(max(errors)) if errors else np.nan,
                  float(max(mean_errors)) if mean_errors else np.nan,
-                 len(detected & set(vias)), len(detected), len(vias), sparsity, ratio,
+                 matched_steps(detected, vias, step_tolerance(task)), len(detected),
+                 len(vias), sparsity, ratio,
                  int(result.iterations), float(wall_time), result.status, finite)
