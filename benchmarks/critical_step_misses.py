@@ -26,6 +26,11 @@ statistics (what no amount of demonstrations improves).  12 s for the suite's ta
 
 ``--generated 100 130`` runs generated tasks the suite does not hold (seeds 100-129)
 instead: the check that a rule chosen on the suite holds on tasks it was not chosen on.
+``--dt 0.01`` samples every 10 Hz task at 100 Hz (``evaluation.tasks.resampled``: the same
+times, noise and costs per second); the rule reads in ``reading_stride(dt)`` steps, and a
+detection finds a via point within ``step_tolerance`` steps (the suite's score), so the
+lines also give the precision and recall on the exact steps.  ``--stride 1`` reads in
+single steps at any rate (the rule before 2026-12-25, sixth session).
 
     python benchmarks/critical_step_misses.py --demos 20
     python benchmarks/critical_step_misses.py --demos 20 --generated 100 130
@@ -36,6 +41,8 @@ instead: the check that a rule chosen on the suite holds on tasks it was not cho
     python benchmarks/critical_step_misses.py --demos 20 --wall 1
     python benchmarks/critical_step_misses.py --demos 20 --bend-reach 0 --support-bend-z inf
     python benchmarks/critical_step_misses.py --demos 20 --next-bend-z inf
+    python benchmarks/critical_step_misses.py --demos 20 --dt 0.01
+    python benchmarks/critical_step_misses.py --demos 20 --dt 0.01 --stride 1
 """
 
 import argparse
@@ -43,13 +50,15 @@ from collections import Counter
 
 from irl_msd_ros.core.expert import make_expert, sample_demonstrations
 from irl_msd_ros.core.extraction import (
-    BEND_REACH, bending_funnel_steps, CRITICAL_RUN, CRITICAL_Z, funnel_runs, funnel_steps,
-    FUNNEL_WALL, kink_levels, kink_steps, KINK_Z, reported_funnel_steps, RUN_BEND_Z,
-    spread_profile, SUPPORT_Z)
+    BEND_REACH, bending_funnel_steps, CRITICAL_RUN, CRITICAL_Z, DemonstratedShape,
+    funnel_runs, funnel_steps, FUNNEL_WALL, kink_levels, kink_steps, KINK_Z,
+    merge_close_steps, reading_stride, reported_funnel_steps, RUN_BEND_Z, spread_profile,
+    SUPPORT_Z)
 from irl_msd_ros.core.inference import targets_from_states
 from irl_msd_ros.core.options import SolverConfig
+from irl_msd_ros.evaluation.metrics import matched_steps, step_tolerance
 from irl_msd_ros.evaluation.suite import demonstration_seed
-from irl_msd_ros.evaluation.tasks import generated_task, suite_tasks
+from irl_msd_ros.evaluation.tasks import generated_task, resampled, suite_tasks, SuiteTask
 import numpy as np
 
 
@@ -59,26 +68,35 @@ def weight_of(via) -> float:
 
 def _rule(z: float, kink_z: float | None, args):
     """Return the critical-step rule of funnels at ``z`` and bends at ``kink_z`` (or none)."""
-    def rule(profile, mean, projection) -> set:
+    def rule(profile, mean, projection, stride) -> set:
         if kink_z is None:
             return set(funnel_steps(profile, z=z, longest=args.longest, flat_z=args.flat_z,
-                                    wall=args.wall))
+                                    wall=args.wall, stride=stride))
         # the product's rule (extraction.critical_steps): each flat run's last step unless
         # a bend follows within --bend-reach or at the next step by --next-bend-z (which
         # is then reported instead), its steps where the path bends by --run-bend-z, the
         # bends at kink_z, and the steps of the shallower funnels at SUPPORT_Z that bend
         # by --support-bend-z
+        # and with stride > 1 the steps within half an interval merged to one
         runs = funnel_runs(profile, z=z, longest=args.longest, flat_z=args.flat_z,
-                           wall=args.wall)
+                           wall=args.wall, stride=stride)
         levels = kink_levels(mean, projection)
         found = set(reported_funnel_steps(runs, levels, z=args.run_bend_z,
                                           reach=args.bend_reach, kink_z=kink_z,
-                                          next_z=args.next_bend_z))
+                                          next_z=args.next_bend_z, stride=stride))
         found.update(kink_steps(mean, projection, z=kink_z))
-        shallow = funnel_runs(profile, z=SUPPORT_Z, longest=args.longest, wall=args.wall)
+        shallow = funnel_runs(profile, z=SUPPORT_Z, longest=args.longest, wall=args.wall,
+                              stride=stride)
         found.update(bending_funnel_steps(shallow, levels, z=args.support_bend_z))
-        return found
+        shape = DemonstratedShape(mean, None, projection, profile, levels, runs, shallow,
+                                  stride)
+        return set(merge_close_steps(found, shape))
     return rule
+
+
+def _stride(suite_task: SuiteTask, args) -> int:
+    """Return the steps per reading interval the rule reads ``suite_task`` in."""
+    return args.stride or reading_stride(suite_task.task.dt)
 
 
 def main(argv=None) -> int:
@@ -116,9 +134,19 @@ def main(argv=None) -> int:
                         '2026-12-25, second session)')
     parser.add_argument('--generated', type=int, nargs=2, metavar=('FIRST', 'STOP'),
                         help='generated tasks of seeds FIRST..STOP-1 instead of the suite')
+    parser.add_argument('--dt', type=float, default=None,
+                        help='sample every task sampled slower than this at dt seconds '
+                        '(default: as they are)')
+    parser.add_argument('--stride', type=int, default=None,
+                        help='steps per reading interval (default: reading_stride of each '
+                        "task's dt; 1: single steps, the rule before 2026-12-25, sixth "
+                        'session)')
     args = parser.parse_args(argv)
     tasks = [generated_task(seed) for seed in range(*args.generated)] if args.generated \
         else suite_tasks()
+    if args.dt is not None:
+        tasks = [SuiteTask(f'{t.name}@{args.dt:g}s', resampled(t.task, args.dt),
+                           t.description) if t.task.dt > args.dt else t for t in tasks]
     profiles, exact_profiles = [], []
     for suite_task in tasks:
         expert = make_expert(suite_task.task)
@@ -137,21 +165,30 @@ def main(argv=None) -> int:
             [(CRITICAL_Z, kink_z) for kink_z in args.kink_z]:
         rule = _rule(z, kink_z, args)
         missed, total, wrong = Counter(), Counter(), Counter()
-        hits = detections = 0
+        hits = same_step = detections = 0
+        by_task = {}
         for suite_task, profile, mean in profiles:
             vias = {via.step: via for via in suite_task.task.via_points}
-            found = rule(profile, mean, suite_task.task.projection)
-            hits += len(found & set(vias))
+            found = rule(profile, mean, suite_task.task.projection, _stride(suite_task, args))
+            tolerance = step_tolerance(suite_task.task)
+            found_here = matched_steps(found, vias, tolerance)
+            hits += found_here
+            counts = by_task.setdefault(suite_task.name, [0, 0, 0])
+            counts[0] += found_here
+            counts[1] += len(found)
+            counts[2] += len(vias)
+            same_step += len(found & set(vias))
             detections += len(found)
             strongest = max(weight_of(v) for v in vias.values())
             for step, via in vias.items():
                 near = sorted(s - step for s in vias if 0 < abs(s - step) <= 2)
                 key = (suite_task.name, step, weight_of(via) / strongest, tuple(near))
                 total[key] += 1
-                missed[key] += step not in found
-            for step in found - set(vias):
+                missed[key] += not any(abs(s - step) <= tolerance for s in found)
+            for step in found:
                 offset = min((step - s for s in vias), key=abs)
-                wrong[offset if abs(offset) <= 2 else 'other'] += 1
+                if abs(offset) > tolerance:
+                    wrong[offset if abs(offset) <= 2 + tolerance else 'other'] += 1
         via_count = sum(total.values())
         builtin = [(missed[k], total[k]) for k in total if k[0] == 'builtin']
         builtin_recall = (f', built-in task recall '
@@ -159,15 +196,19 @@ def main(argv=None) -> int:
                           if builtin else '')
         exact_hits = exact_found = exact_total = 0
         for suite_task, profile, mean in exact_profiles:
-            found = rule(profile, mean, suite_task.task.projection)
+            found = rule(profile, mean, suite_task.task.projection, _stride(suite_task, args))
             truth = {via.step for via in suite_task.task.via_points}
-            exact_hits += len(found & truth)
+            exact_hits += matched_steps(found, truth, step_tolerance(suite_task.task))
             exact_found += len(found)
             exact_total += len(truth)
         label = 'funnels' if kink_z is None else f'funnels and bends at {kink_z:g}'
+        steps = '' if same_step == hits else (
+            f" (on the via points' own steps: precision {same_step / max(detections, 1):.3f}, "
+            f'recall {same_step / via_count:.3f})')
         print(f'{label}, z = {z:g}, N = {args.demos}: precision {hits / max(detections, 1):.3f}, '
-              f'recall {hits / via_count:.3f}{builtin_recall}; exact statistics: precision '
-              f'{exact_hits / max(exact_found, 1):.3f}, recall {exact_hits / exact_total:.3f}')
+              f'recall {hits / via_count:.3f}{steps}{builtin_recall}; exact statistics: '
+              f'precision {exact_hits / max(exact_found, 1):.3f}, recall '
+              f'{exact_hits / exact_total:.3f}')
         if z == CRITICAL_Z and kink_z == KINK_Z:
             print('  missed via points (task, step, weight / strongest, other via points '
                   'within 2 steps): missed / seeds')
@@ -178,6 +219,9 @@ def main(argv=None) -> int:
                           f'{missed[key]} / {total[key]}')
             print('  false detections by offset from the nearest via point:',
                   dict(sorted(wrong.items(), key=str)))
+            print('  precision / recall per task: ' + ', '.join(
+                f'{name} {hit / max(detected, 1):.2f}/{hit / max(count, 1):.2f}'
+                for name, (hit, detected, count) in by_task.items()))
     return 0
 
 
