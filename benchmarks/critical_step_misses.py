@@ -155,7 +155,7 @@ def main(argv=None) -> int:
                                expert.marginals.mean))
         for seed in range(args.seeds):
             states = sample_demonstrations(
-                expert, max(args.demos, 50), demonstration_seed(suite_task.name, seed)
+                expert, max(args.demos, 50), demonstration_seed(suite_task.seed_name, seed)
             ).states[:args.demos]
             # the targets the suite's solves (and so their critical steps) are built from
             targets = targets_from_states(states, SolverConfig())

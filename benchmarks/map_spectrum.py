@@ -118,7 +118,7 @@ def targets_of(suite_task, demos: int, seed: int, config: SolverConfig):
     if demos == 0:
         return expert.marginals
     states = sample_demonstrations(expert, demos,
-                                   demonstration_seed(suite_task.name, seed)).states
+                                   demonstration_seed(suite_task.seed_name, seed)).states
     return targets_from_states(states, config)
 
 

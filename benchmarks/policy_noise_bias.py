@@ -103,7 +103,7 @@ def gaps_of_task(suite_task, alphas, action_cost, matching, demos, seeds, overri
         sets = [None]
     else:
         sets = [sample_demonstrations(expert, demos,
-                                      demonstration_seed(suite_task.name, seed)).states
+                                      demonstration_seed(suite_task.seed_name, seed)).states
                 for seed in range(seeds)]
     rows = []
     for config in configs(alphas, action_cost, matching, overrides):

@@ -28,7 +28,7 @@ import json
 import re
 
 from irl_msd_ros.core.expert import make_expert
-from irl_msd_ros.core.inference import solve, summarize
+from irl_msd_ros.core.inference import solve, summarize, targets_from_states
 from irl_msd_ros.core.options import SolverConfig
 from irl_msd_ros.core.results import hard_controller_scores, relative_gap
 from irl_msd_ros.evaluation import report
@@ -359,3 +359,28 @@ def test_a_critical_step_finds_a_via_point_within_half_a_reading_interval():
     assert matched_steps({238, 240}, [241], 5) == 1
     assert matched_steps({236, 246}, [241, 247], 5) == 2   # 236 -> 241, 246 -> 247
     assert matched_steps({235}, [241], 5) == 0
+
+
+def test_the_millimetre_task_draws_the_builtin_tasks_demonstrations_in_millimetres():
+    from irl_msd_ros.core.expert import sample_demonstrations
+    from irl_msd_ros.evaluation.suite import demonstration_seed
+    metres, millimetres = builtin_task(), builtin_in_millimetres()
+    assert millimetres.seed_name == 'builtin' == metres.seed_name
+    assert generated_task(3).seed_name == 'gen-03'
+    draws = [sample_demonstrations(make_expert(t.task), 20,
+                                   demonstration_seed(t.seed_name, 4)).states
+             for t in (metres, millimetres)]
+    # the same draws, up to the rounding of the two experts' gains (measured: 4e-9)
+    np.testing.assert_allclose(draws[1], 1e3 * draws[0], rtol=1e-7, atol=1e-7)
+    # so the suite's rows of the two tasks differ only where a method depends on units
+    config = SolverConfig(matching='positions')
+    gaps = []
+    for suite_task, states in zip((metres, millimetres), draws):
+        expert = make_expert(suite_task.task)
+        result = solve(suite_task.task, targets_from_states(states, config), config)
+        value = hard_controller_scores(suite_task.task.dynamics(), result.policy,
+                                       [suite_task.task.true_reward()],
+                                       suite_task.task.initial_mean,
+                                       suite_task.task.initial_cov)[0]
+        gaps.append(relative_gap(value, expert.expected_reward))
+    assert gaps[1] == pytest.approx(gaps[0], rel=1e-5, abs=1e-7)

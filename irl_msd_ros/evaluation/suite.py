@@ -119,7 +119,7 @@ def run_job(spec: SuiteSpec, suite_task: SuiteTask, count: int, seed: int) -> li
     task = suite_task.task
     expert = make_expert(task)
     states = None if count == 0 else sample_demonstrations(
-        expert, count, demonstration_seed(suite_task.name, seed)).states
+        expert, count, demonstration_seed(suite_task.seed_name, seed)).states
     records = []
     for matching in spec.matchings:
         for method in spec.methods:

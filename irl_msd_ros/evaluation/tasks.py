@@ -48,6 +48,13 @@ class SuiteTask:
     name: str
     task: Task
     description: str
+    seeded_as: str | None = None
+    """The task whose demonstration seeds this one draws (``None``: its own name's)."""
+
+    @property
+    def seed_name(self) -> str:
+        """Return the name its demonstrations are seeded by (``suite.demonstration_seed``)."""
+        return self.seeded_as or self.name
 
 
 def _projection(rng: np.random.Generator, dims: int, joints: int) -> tuple[np.ndarray, str]:
@@ -169,7 +176,8 @@ def resampled(task: Task, dt: float) -> Task:
 def builtin_in_millimetres() -> SuiteTask:
     """Return the built-in task with its lengths x1000 (metres to millimetres)."""
     return SuiteTask('builtin-mm', rescaled(DEFAULT_TASK, 1e3),
-                     'the built-in task, lengths x1000 (mm)')
+                     "the built-in task, lengths x1000 (mm), drawn with the built-in task's "
+                     'seeds', seeded_as='builtin')
 
 
 def builtin_at_100hz() -> SuiteTask:
