@@ -77,12 +77,13 @@ def thresholded_inverse(M: np.ndarray, threshold: float, rcond: float = 1e-12) -
 
 
 def velocity_thresholded_goals(S, lin, projection, mean, cov, threshold: float,
-                               reachable) -> extraction.Goals:
+                               reachable, stride: int = 1) -> extraction.Goals:
     """
     :func:`~irl_msd_ros.core.extraction.extract_goals` with the velocities thresholded.
 
     :param S: ``(T, 2 N_a, 2 N_a)``; :param lin: ``(T, 2 N_a)``.
     :param mean: the demonstrated mean states ``(T, 2 N_a)``.
+    :param stride: steps per reading interval of the critical steps (``reading_stride``).
     """
     joints = projection.shape[1]
     S = symmetrize(S)
@@ -103,7 +104,7 @@ def velocity_thresholded_goals(S, lin, projection, mean, cov, threshold: float,
     weights_task = symmetrize(pinv.T @ W @ pinv)
     return extraction.Goals(goals, W, goals @ projection.T, weights_task,
                             np.einsum('tii->t', weights_task), determined,
-                            extraction.critical_steps(mean, cov, projection))
+                            extraction.critical_steps(mean, cov, projection, stride=stride))
 
 
 def compare(job: tuple) -> dict:
@@ -125,7 +126,8 @@ def compare(job: tuple) -> dict:
     product = summarize(task, targets, result, config)
     alternative = velocity_thresholded_goals(result.state_cost, result.state_linear,
                                              task.projection, targets.mean, targets.cov,
-                                             config.goal_threshold, reachable)
+                                             config.goal_threshold, reachable,
+                                             extraction.reading_stride(task.dt))
     scores = [score(task, expert, result, goals, targets.mean, 0.0, 0.0)
               for goals in (product, alternative)]
     return {'job': job, 'goal_error': [s.goal_error for s in scores],

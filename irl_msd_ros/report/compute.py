@@ -29,7 +29,7 @@ import platform
 import time
 
 from irl_msd_ros.core.expert import Expert, make_expert, sample_demonstrations
-from irl_msd_ros.core.extraction import extract_goals
+from irl_msd_ros.core.extraction import extract_goals, reading_stride
 from irl_msd_ros.core.irl_msd import irl_msd
 from irl_msd_ros.core.lqg import hard_backward_pass, state_marginals
 from irl_msd_ros.core.maxent_irl import maxent_irl
@@ -178,7 +178,8 @@ def _goal_rows(task: Task, state_cost, state_linear, targets) -> dict:
     position error has zero weight in the first sense and a large one in the second.
     """
     goals = extract_goals(state_cost, state_linear, task.projection, targets.mean,
-                          targets.cov, threshold=0.0, reach=None)
+                          targets.cov, threshold=0.0, reach=None,
+                          stride=reading_stride(task.dt))
     pinv = np.linalg.pinv(task.projection)
     joints = task.joints
     block = np.einsum('ji,tjk,kl->til', pinv, state_cost[:, :joints, :joints], pinv)
@@ -244,7 +245,8 @@ def known_statistics(task: Task, expert: Expert, config: ReportConfig, log) -> d
         literal = _scored_msd(task, targets, thesis_config(sigma0_sq=sigma, step='literal',
                                                            max_iterations=1))
         goals = extract_goals(literal.state_cost, literal.state_linear, task.projection,
-                              targets.mean, targets.cov, threshold=0.0, reach=None)
+                              targets.mean, targets.cov, threshold=0.0, reach=None,
+                              stride=reading_stride(task.dt))
         out['literal_iteration_1'].append({
             'sigma0_sq': sigma,
             'gap': float(gap_of(literal.history['expected_true_reward'][1],
