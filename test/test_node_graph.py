@@ -298,6 +298,18 @@ def test_the_ready_log_names_sigma0_sq_in_effect():
     assert reference_text(SolverConfig(method='maxcausalent'), DEFAULT_TASK) == ''
 
 
+def test_the_ready_log_says_how_a_faster_task_is_read(graph, tmp_path, capfd):
+    from irl_msd_ros.nodes.inference import InferenceNode, sampling_text
+    assert sampling_text(DEFAULT_TASK) == ''
+    path = tmp_path / 'fast.yaml'
+    path.write_text('joints: 1\ndt: 0.01\nhorizon: 30\naction_cost: 0.01\n'
+                    'position_variance: 0.05\nvelocity_variance: 1.0\n'
+                    'initial_variance: 0.01\nprojection: [[1.0]]\n')
+    graph.add(InferenceNode, task_file=str(path))
+    assert 'inference ready: T=30 (dt 0.01 s: critical steps read in intervals of 10 ' \
+        'steps), 1 joints' in capfd.readouterr().err
+
+
 def test_sigma0_sq_0_needs_dynamics_noise_at_start_and_on_change(graph, tmp_path):
     """A task without velocity noise has nothing to derive sigma0^2 from: set it."""
     from irl_msd_ros.nodes import ConfigurationError

@@ -47,7 +47,7 @@ from irl_msd_ros.cdr import demonstration_from_cdr
 from irl_msd_ros.conversions import (
     array_to_multiarray, GOAL_LABELS, goal_markers, inference_diagnostics, invalidated_reward,
     msg_to_demonstration, reward_to_msg, WEIGHT_LABELS)
-from irl_msd_ros.core.extraction import Goals
+from irl_msd_ros.core.extraction import Goals, reading_stride
 from irl_msd_ros.core.inference import solve, summarize
 from irl_msd_ros.core.options import (
     MSD_METHODS, Parameter, PARAMETERS, SIGMA0_NOISE_RATIO, SolverConfig)
@@ -155,6 +155,19 @@ def reference_text(config: SolverConfig, task) -> str:
     return f', sigma0^2 {value:g}{derived}'
 
 
+def sampling_text(task) -> str:
+    """
+    ``' (dt 0.01 s: critical steps read in intervals of 10 steps)'`` for the ready log.
+
+    ``''`` at 10 Hz and slower, where the critical-step rule reads single steps
+    (:func:`~irl_msd_ros.core.extraction.reading_stride`).
+    """
+    stride = reading_stride(task.dt)
+    if stride == 1:
+        return ''
+    return f' (dt {task.dt:g} s: critical steps read in intervals of {stride} steps)'
+
+
 class InferenceNode(Node):
     """Online IRL-MSD on the demonstrations it receives."""
 
@@ -211,7 +224,8 @@ class InferenceNode(Node):
         if self.config.method == 'msd-acl':
             step += f' of {self.config.acl_step_in_effect:g}'
         self.get_logger().info(
-            f'inference ready: T={self.task.horizon}, {self.task.joints} joints, method '
+            f'inference ready: T={self.task.horizon}{sampling_text(self.task)}, '
+            f'{self.task.joints} joints, method '
             f'{self.config.method} ({self.config.matching} matching, step {step}'
             f'{sigma0_sq}), min_demos={own["min_demos"]}, demonstrations '
             f'{own["demonstrations_durability"]}')
