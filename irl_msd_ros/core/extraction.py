@@ -225,9 +225,8 @@ READING_INTERVAL = 0.1
 task and of every generated suite task, where each was measured).  A task sampled faster
 is read in intervals of :func:`reading_stride` steps: a via point's funnel and the spread's
 sampling noise span a time, not a number of steps (at 100 Hz the rules read in single
-steps reported 2-10 times as many steps as there are via points; docs/math.md section 9,
+steps reported 2-8 times as many steps as there are via points; docs/math.md section 9,
 "Other sampling rates")."""
-
 
 KINK_Z = 6.0
 """A bend of the mean acceleration must exceed this many noise levels to make a step
