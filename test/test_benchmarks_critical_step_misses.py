@@ -39,3 +39,23 @@ def test_the_bends_add_recall_to_the_funnels_on_unseen_tasks(capsys):
     funnels, both = rows['funnels'], rows['funnels and bends at 6']
     assert both[1] >= funnels[1] and both[3] >= funnels[3]    # recall, sampled and exact
     assert both[3] > funnels[3]
+
+
+def _product_line(out: str) -> str:
+    return next(line for line in out.splitlines() if line.startswith('funnels and bends'))
+
+
+def test_at_100_hz_reading_in_intervals_is_more_precise_than_single_steps(capsys):
+    # gen-103 (outside the suite): via points 81, 521 and 531 at 100 Hz (measured: 0.70
+    # against 0.36 within 5 steps, recall 0.78 against 1.00)
+    rows = {}
+    for stride in ([], ['--stride', '1']):
+        assert critical_step_misses.main(['--demos', '20', '--seeds', '3', '--z', '2.5',
+                                          '--generated', '103', '104', '--dt', '0.01',
+                                          *stride]) == 0
+        line = _product_line(capsys.readouterr().out)
+        assert "(on the via points' own steps: precision" in line
+        rows[bool(stride)] = [float(v) for v in LINE.match(line).groups()[2:]]
+    intervals, single = rows[False], rows[True]
+    assert intervals[0] > single[0] + 0.2                      # precision within 5 steps
+    assert intervals[2:] == [1.0, 1.0]                         # exact statistics
