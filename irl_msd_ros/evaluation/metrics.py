@@ -109,10 +109,11 @@ def step_tolerance(task: Task) -> int:
     Return how many steps off a via point a critical step may lie and still find it.
 
     Half a reading interval (:func:`~irl_msd_ros.core.extraction.reading_stride` // 2):
-    0 at 10 Hz, the suite's rate, where the score asks for the via point's own step; at
-    100 Hz 5 steps, the 50 ms that one step is off at 20 Hz.  The rule resolves events
-    that far apart at any rate (``extraction.merge_close_steps``), so an exact step would
-    ask for ten times its timing at 100 Hz what it asks at 10 Hz.
+    0 at 10 Hz, the suite's rate, where the score asks for the via point's own step
+    (every time within 50 ms of it rounds to that step); 5 steps (50 ms) at 100 Hz.  The
+    rule resolves events half an interval apart at any rate
+    (``extraction.merge_close_steps``); the exact step at 100 Hz would ask for ten times
+    the timing it asks for at 10 Hz.
     """
     return reading_stride(task.dt) // 2
 
