@@ -55,6 +55,18 @@ def as_float_array(value, name: str, shape: tuple) -> FloatArray:
     return array
 
 
+def positive_number(value, name: str) -> float:
+    """
+    Return ``value`` as a float when it is a finite positive number (not a bool).
+
+    :raises ValueError: ``'<name>: expected a positive number, got <value>'`` otherwise.
+    """
+    if isinstance(value, bool) or not isinstance(value, (int, float)) or \
+            not math.isfinite(value) or value <= 0:
+        raise ValueError(f'{name}: expected a positive number, got {value!r}')
+    return float(value)
+
+
 def symmetrize(matrices: FloatArray) -> FloatArray:
     """Return ``(X + X') / 2`` over the last two axes."""
     return 0.5 * (matrices + np.swapaxes(matrices, -1, -2))
@@ -135,11 +147,7 @@ class LinearGaussianDynamics:
         if np.linalg.eigvalsh(symmetrize(noise))[0] < -1e-12 * max(1.0, np.abs(noise).max()):
             raise ValueError('noise: covariance is not positive semi-definite')
         if self.dt is not None:
-            if isinstance(self.dt, bool) or not isinstance(self.dt, (int, float)) or \
-                    not math.isfinite(self.dt) or self.dt <= 0:
-                raise ValueError(f'dt: expected a positive number of seconds or None, '
-                                 f'got {self.dt!r}')
-            object.__setattr__(self, 'dt', float(self.dt))
+            object.__setattr__(self, 'dt', positive_number(self.dt, 'dt'))
         for key, value in (('A', A), ('B', B), ('b', b), ('noise', noise)):
             object.__setattr__(self, key, value)
 

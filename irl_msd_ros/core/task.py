@@ -37,11 +37,11 @@ The true reward is ``-(P x_t - g_t)' W_t (P x_t - g_t)`` at the via points and
 from dataclasses import dataclass
 import functools
 import json
-import math
 from pathlib import Path
 
 from irl_msd_ros.core.containers import (
-    as_float_array, check_positive_definite, FloatArray, LinearGaussianDynamics, QuadraticReward)
+    as_float_array, check_positive_definite, FloatArray, LinearGaussianDynamics,
+    positive_number, QuadraticReward)
 from irl_msd_ros.core.matching import influenced_coordinates
 import numpy as np
 
@@ -202,10 +202,7 @@ def task_from_dict(data: dict) -> Task:
             raise ValueError(f'task: missing field {key!r}')
     N = _integer(data, 'joints', 1)
     T = _integer(data, 'horizon', 2)
-    dt = data['dt']
-    if isinstance(dt, bool) or not isinstance(dt, (int, float)) or not math.isfinite(dt) \
-            or dt <= 0:
-        raise ValueError(f'dt: expected a positive number, got {dt!r}')
+    dt = positive_number(data['dt'], 'dt')
     action_cost = _vector(data['action_cost'], 'action_cost', N, positive=True)
     position_variance = _vector(data['position_variance'], 'position_variance', N,
                                 nonnegative=True)
@@ -243,7 +240,7 @@ def task_from_dict(data: dict) -> Task:
             weight = np.diag(_vector(item['weight'], f'{label}.weight', d))
         check_positive_definite(weight, f'{label}.weight')
         via_points.append(ViaPoint(step, goal, weight))
-    return Task(N, float(dt), T, action_cost, position_variance, velocity_variance,
+    return Task(N, dt, T, action_cost, position_variance, velocity_variance,
                 initial_mean, initial_variance, projection, tuple(via_points))
 
 
