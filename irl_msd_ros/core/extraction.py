@@ -449,6 +449,13 @@ def funnel_runs(profile: FloatArray, *, z: float = CRITICAL_Z,
     below = [math.inf] + values + [math.inf] * (longest + k)
     wall = max(int(wall), 1) * k
     half = max(k // 2, 1)
+    if k > 1:
+        # below[j:j + k] and below[j:j + half] for every j, computed once (per-step slices
+        # in the loop cost more than the rest of the rule at 100 Hz)
+        padded = np.array(below)
+        windows = np.lib.stride_tricks.sliding_window_view
+        highest = windows(padded, k).max(axis=1).tolist()
+        lowest = windows(padded, half).min(axis=1).tolist()
     runs = []
     for t in range(2 * k, T):      # 0-based index of the run's first step, t + 1 >= 2 k + 1
         top = bottom = values[t]
@@ -462,9 +469,9 @@ def funnel_runs(profile: FloatArray, *, z: float = CRITICAL_Z,
             prev, after = below[t], below[t + length + 1]
             right = after
             if k > 1:
-                right = max(below[t + length + 1:t + length + 1 + k])
-                prev = min(below[t - half + 1:t + 1])
-                after = min(below[t + length + 1:t + length + 1 + half])
+                right = highest[t + length + 1]
+                prev = lowest[t - half + 1]
+                after = lowest[t + length + 1]
             if left - values[t] > threshold and right - last > threshold and \
                     min(prev, after) > top:
                 # a gradual descent makes a funnel's last step a run of its own, inside the
