@@ -30,7 +30,9 @@ instead: the check that a rule chosen on the suite holds on tasks it was not cho
 times, noise and costs per second); the rule reads in ``reading_stride(dt)`` steps, and a
 detection finds a via point within ``step_tolerance`` steps (the suite's score), so the
 lines also give the precision and recall on the exact steps.  ``--stride 1`` reads in
-single steps at any rate (the rule before 2026-12-25, sixth session).
+single steps at any rate (the rule before 2026-12-25, sixth session); ``--noise-window 0
+--right-wall 1`` reads intervals against the global noise level with a one-interval right
+wall (the sixth session's rule).
 
     python benchmarks/critical_step_misses.py --demos 20
     python benchmarks/critical_step_misses.py --demos 20 --generated 100 130
@@ -43,6 +45,7 @@ single steps at any rate (the rule before 2026-12-25, sixth session).
     python benchmarks/critical_step_misses.py --demos 20 --next-bend-z inf
     python benchmarks/critical_step_misses.py --demos 20 --dt 0.01
     python benchmarks/critical_step_misses.py --demos 20 --dt 0.01 --stride 1
+    python benchmarks/critical_step_misses.py --demos 20 --dt 0.01 --noise-window 0 --right-wall 1
 """
 
 import argparse
@@ -52,8 +55,8 @@ from irl_msd_ros.core.expert import make_expert, sample_demonstrations
 from irl_msd_ros.core.extraction import (
     BEND_REACH, bending_funnel_steps, CRITICAL_RUN, CRITICAL_Z, DemonstratedShape,
     funnel_runs, funnel_steps, FUNNEL_WALL, kink_levels, kink_steps, KINK_Z,
-    merge_close_steps, reading_stride, reported_funnel_steps, RUN_BEND_Z, spread_profile,
-    SUPPORT_Z)
+    merge_close_steps, NOISE_WINDOW, reading_stride, reported_funnel_steps, RIGHT_WALL,
+    RUN_BEND_Z, spread_profile, SUPPORT_Z)
 from irl_msd_ros.core.inference import targets_from_states
 from irl_msd_ros.core.options import SolverConfig
 from irl_msd_ros.evaluation.metrics import matched_steps, step_tolerance
@@ -71,7 +74,7 @@ def _rule(z: float, kink_z: float | None, args):
     def rule(profile, mean, projection, stride) -> set:
         if kink_z is None:
             return set(funnel_steps(profile, z=z, longest=args.longest, flat_z=args.flat_z,
-                                    wall=args.wall, stride=stride))
+                                    wall=args.wall, stride=stride, **_at_rate(args)))
         # the product's rule (extraction.critical_steps): each flat run's last step unless
         # a bend follows within --bend-reach or at the next step by --next-bend-z (which
         # is then reported instead), its steps where the path bends by --run-bend-z, the
@@ -79,19 +82,24 @@ def _rule(z: float, kink_z: float | None, args):
         # by --support-bend-z
         # and with stride > 1 the steps within half an interval merged to one
         runs = funnel_runs(profile, z=z, longest=args.longest, flat_z=args.flat_z,
-                           wall=args.wall, stride=stride)
+                           wall=args.wall, stride=stride, **_at_rate(args))
         levels = kink_levels(mean, projection)
         found = set(reported_funnel_steps(runs, levels, z=args.run_bend_z,
                                           reach=args.bend_reach, kink_z=kink_z,
                                           next_z=args.next_bend_z, stride=stride))
         found.update(kink_steps(mean, projection, z=kink_z))
         shallow = funnel_runs(profile, z=SUPPORT_Z, longest=args.longest, wall=args.wall,
-                              stride=stride)
+                              stride=stride, **_at_rate(args))
         found.update(bending_funnel_steps(shallow, levels, z=args.support_bend_z))
         shape = DemonstratedShape(mean, None, projection, profile, levels, runs, shallow,
                                   stride)
         return set(merge_close_steps(found, shape))
     return rule
+
+
+def _at_rate(args) -> dict:
+    """Return the funnel options read only at a stride above 1 (``funnel_runs``)."""
+    return {'noise_window': args.noise_window, 'right_wall': args.right_wall}
 
 
 def _stride(suite_task: SuiteTask, args) -> int:
@@ -132,6 +140,15 @@ def main(argv=None) -> int:
                         help='steps before a funnel run whose highest spread is its left wall '
                         '(default %(default)s; 1: the step before, the rule before '
                         '2026-12-25, second session)')
+    parser.add_argument('--noise-window', type=int, default=NOISE_WINDOW,
+                        help='at a stride above 1: reading intervals either side whose noise '
+                        'level a funnel is measured against where larger than the global '
+                        'one (default %(default)s; 0: the global level, the sixth '
+                        "session's rule of 2026-12-25)")
+    parser.add_argument('--right-wall', type=int, default=RIGHT_WALL,
+                        help="at a stride above 1: reading intervals after a funnel's run "
+                        'whose highest spread is its right wall (default %(default)s; 1: '
+                        "the sixth session's rule)")
     parser.add_argument('--generated', type=int, nargs=2, metavar=('FIRST', 'STOP'),
                         help='generated tasks of seeds FIRST..STOP-1 instead of the suite')
     parser.add_argument('--dt', type=float, default=None,

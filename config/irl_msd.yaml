@@ -41,8 +41,9 @@
     # Variance of the reference policy q0 = N(0, sigma0^2 I): the regulariser of msd-reg
     # and msd-acl (the initial policy of msd-acl), in squared action units; 0 = 1000
     # times the dynamics noise in action units (velocity variance per step / dt^2: 1e5 on
-    # the built-in task), so that the answer does not depend on the units or the
-    # sampling rate [msd-reg, msd-acl] (default 0.0)
+    # the built-in task), so that the answer does not depend on the units, and the
+    # reference noise per second not on the sampling rate [msd-reg, msd-acl] (default
+    # 0.0)
     sigma0_sq: 0.0
     # Weight of the policy KL, the temperature of the soft policy [msd-reg, msd-acl]
     # (default 1.0)

@@ -17,10 +17,11 @@ import dataclasses
 
 from irl_msd_ros.core.expert import make_expert, sample_demonstrations
 from irl_msd_ros.core.extraction import (
-    critical_steps, demonstrated_extent, demonstrated_shape, DemonstratedShape, extract_goals,
-    funnel_runs, funnel_steps, GOAL_REACH, goals_from_mean, kink_steps, merge_close_steps,
-    position_terms, READING_INTERVAL, reading_stride, reported_funnel_steps, roundoff_floors,
-    spread_profile, velocity_solve)
+    critical_steps, CRITICAL_Z, demonstrated_extent, demonstrated_shape, DemonstratedShape,
+    extract_goals, funnel_runs, funnel_steps, GOAL_REACH, goals_from_mean, kink_steps,
+    merge_close_steps, NOISE_WINDOW, position_terms, READING_INTERVAL, reading_stride,
+    reported_funnel_steps, RIGHT_WALL, roundoff_floors, spread_noise_levels, spread_profile,
+    velocity_solve)
 from irl_msd_ros.core.targets import estimate_targets
 from irl_msd_ros.core.task import DEFAULT_TASK_DICT, task_from_dict
 from irl_msd_ros.evaluation.tasks import generated_task, named_task, resampled
@@ -285,29 +286,51 @@ def test_funnel_steps_from_samples_ignore_the_first_two_steps(task, expert):
     assert funnel_steps(np.array([0.0, -5.0, 1.0, 2.0, 3.0])) == ()
 
 
-def _funnel_steps_by_definition(v, z, longest=4, flat_z=None, wall=4, stride=1):
+def _noise_level_by_definition(v, step, k, window):
+    """``spread_noise_levels``' docstring at one 1-based step, window by window (plain)."""
+    T = len(v)
+    second = [v[i + k] - 2.0 * v[i] + v[i - k] for i in range(1 + k, T - k)]  # 0-based centres
+    floor = 1e-12 * max(np.abs(v[1:]).max(), 1.0)
+    level = max(1.4826 * np.median(np.abs(np.array(second) - np.median(second))), floor)
+    if k == 1 or window == 0:
+        return level
+
+    size = len(second)
+
+    def mirrored(i):                    # d c b a | a b c d | d c b a, repeated as needed
+        i %= 2 * size
+        return i if i < size else 2 * size - 1 - i
+
+    def around(values, j):              # the window of `window k` steps either side
+        return [values[mirrored(i)] for i in range(j - window * k, j + window * k + 1)]
+    deviations = [abs(second[j] - np.median(around(second, j))) for j in range(size)]
+    j = min(max(step - 1 - (1 + k), 0), size - 1)          # the nearest centre
+    return max(level, 1.4826 * np.median(around(deviations, j)))
+
+
+def _funnel_steps_by_definition(v, z, longest=4, flat_z=None, wall=4, stride=1,
+                                noise_window=NOISE_WINDOW, right_wall=RIGHT_WALL):
     """Apply the rule of ``funnel_runs``' docstring, run by run (slow, plain)."""
     T, k = len(v), stride
     if T < max(4, 2 * k + 2) or not np.all(np.isfinite(v[1:])):
         return ()
-    second = v[1 + 2 * k:] - 2.0 * v[1 + k:T - k] + v[1:T - 2 * k]
-    noise = 1.4826 * np.median(np.abs(second - np.median(second)))
-    level = max(noise, 1e-12 * max(np.abs(v[1:]).max(), 1.0))
-    threshold = z * level
-    tolerance = threshold if flat_z is None else flat_z * level
     half = max(k // 2, 1)
-    padded = np.concatenate([v, np.full(k, np.inf)])    # +inf past the last step
+    reach = right_wall * k if k > 1 else 1
+    padded = np.concatenate([v, np.full(reach, np.inf)])    # +inf past the last step
     found = set()
     for first in range(2 * k + 1, T + 1):               # 1-based steps
+        level = _noise_level_by_definition(v, first, k, noise_window)
+        threshold = z * level
+        tolerance = threshold if flat_z is None else flat_z * level
         for length in range(1, min(longest, T - first + 1) + 1):
             run = v[first - 1:first - 1 + length]
             if length > 1 and run.max() - run.min() >= tolerance:
                 break
             after = first + length - 1                  # 0-based index of the step after
             # the left wall: the highest of the `wall k` steps before the run, from step 2;
-            # the right wall: the highest of the k steps after it
+            # the right wall: the highest of the `right_wall k` steps after it (k = 1: one)
             wall_top = v[max(first - 1 - wall * k, 1):first - 1].max()
-            right = padded[after:after + k].max()
+            right = padded[after:after + reach].max()
             # below every step within half an interval either side (k = 1: the neighbours)
             left_low = v[first - 1 - half:first - 1].min()
             right_low = padded[after:after + half].min()
@@ -331,8 +354,14 @@ def test_funnel_steps_follow_their_definition_on_random_profiles():
         flat_z = [None, 1.0, 5.0][int(rng.integers(0, 3))]
         wall = int(rng.choice([1, 2, 4]))
         stride = int(rng.choice([1, 1, 2, 3, 10]))
-        expected = _funnel_steps_by_definition(v, z, flat_z=flat_z, wall=wall, stride=stride)
-        assert funnel_steps(v, z=z, flat_z=flat_z, wall=wall, stride=stride) == expected
+        # the neighbourhood's noise level and the right wall, and the rule without them
+        noise_window, right_wall = [(NOISE_WINDOW, RIGHT_WALL), (0, 1), (2, 3)][
+            int(rng.integers(0, 3))]
+        expected = _funnel_steps_by_definition(v, z, flat_z=flat_z, wall=wall, stride=stride,
+                                               noise_window=noise_window,
+                                               right_wall=right_wall)
+        assert funnel_steps(v, z=z, flat_z=flat_z, wall=wall, stride=stride,
+                            noise_window=noise_window, right_wall=right_wall) == expected
         nonempty += bool(expected)
         strided += bool(expected) and stride > 1
     assert nonempty > 200 and strided > 60
@@ -679,3 +708,64 @@ def test_steps_within_half_an_interval_are_one_event_at_the_least_spread():
     # at one step per interval nothing is merged
     single = dataclasses.replace(shape, stride=1)
     assert merge_close_steps({39, 40, 41}, single) == (39, 40, 41)
+
+
+def test_the_noise_level_at_a_faster_rate_is_the_neighbourhoods_where_that_is_larger():
+    rng = np.random.default_rng(3)
+    T, k = 600, 10
+    # a spread that grows, with wiggles 50x larger over its first 200 steps than after
+    v = np.log1p(np.arange(T, dtype=float)) + rng.normal(size=T) * np.where(
+        np.arange(T) < 200, 0.5, 0.01)
+    second = v[1 + 2 * k:] - 2.0 * v[1 + k:T - k] + v[1:T - 2 * k]
+    level = 1.4826 * np.median(np.abs(second - np.median(second)))
+    # one step per interval, or no window: the global level everywhere
+    np.testing.assert_array_equal(spread_noise_levels(v, 1), np.full(T, max(
+        1.4826 * np.median(np.abs(np.diff(v[1:], 2) - np.median(np.diff(v[1:], 2)))),
+        1e-12 * np.abs(v[1:]).max())))
+    np.testing.assert_array_equal(spread_noise_levels(v, k, window=0), np.full(T, level))
+    levels = spread_noise_levels(v, k)
+    assert levels.shape == (T,) and np.all(levels >= level)
+    # the noisy stretch's own level, many times the global one; the quiet one's the global
+    assert np.all(levels[:150] > 20 * level)
+    assert np.all(levels[350:] == level)
+    # by the definition, at a few steps
+    for step in (1, 2, 40, 199, 300, 599, 600):
+        assert levels[step - 1] == pytest.approx(
+            _noise_level_by_definition(v, step, k, NOISE_WINDOW), rel=1e-12)
+
+
+def test_at_100_hz_the_neighbourhoods_noise_keeps_the_first_seconds_wiggles_out():
+    # gen-10 at 100 Hz: one via point at 561 of 1131, after a long stretch whose sampled
+    # spread wiggles in its first second far more than on the stretch after the via point
+    task = resampled(named_task('gen-10').task, 0.01)
+    expert = make_expert(task)
+    (via,) = [v.step for v in task.via_points]
+    counts = {}
+    for seed in range(10):
+        targets = estimate_targets(sample_demonstrations(expert, 20, seed=seed).states)
+        profile = spread_profile(targets.cov, task.projection)
+        for rule, options in (('global', {'noise_window': 0, 'right_wall': 1}), ('local', {})):
+            steps = [run[-1] for run in funnel_runs(profile, stride=10, **options)]
+            hits, false = counts.get(rule, (0, 0))
+            counts[rule] = (hits + any(abs(s - via) <= 5 for s in steps),
+                            false + sum(abs(s - via) > 5 for s in steps))
+    # measured: the via point in all 10 sets with both, 13 false funnels against 2
+    assert counts['local'][0] == counts['global'][0] == 10
+    assert counts['local'][1] <= 3 and counts['global'][1] >= 10
+
+
+def test_at_a_faster_rate_the_right_wall_spans_three_intervals():
+    k = 10
+    t = np.arange(200)
+    wiggle = 0.1 * np.sin(1.7 * t)
+    v = np.linspace(0.0, 3.0, 200) + wiggle
+    v[100] = v[99] - 3.0                        # a funnel at step 101, deep on its left
+    v[101:] = v[100] + 0.03 * np.arange(1, 100) + wiggle[101:]   # and widening slowly
+    threshold = CRITICAL_Z * spread_noise_levels(v, k, window=0)[100]
+    rises = [v[101:101 + n * k].max() - v[100] for n in (1, 2, 3)]
+    # within one and two intervals it widens by less than the threshold, within three more
+    assert rises[0] < rises[1] < threshold < rises[2]
+    assert funnel_runs(v, stride=k, noise_window=0, right_wall=1) == ()
+    assert funnel_runs(v, stride=k, noise_window=0, right_wall=2) == ()
+    assert funnel_runs(v, stride=k, noise_window=0) == ((101,),) == funnel_runs(v, stride=k)
+    assert RIGHT_WALL == 3

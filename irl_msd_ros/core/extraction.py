@@ -46,6 +46,7 @@ import math
 
 from irl_msd_ros.core.containers import FloatArray, symmetrize
 import numpy as np
+from scipy.ndimage import median_filter
 
 
 @dataclass(frozen=True)
@@ -311,6 +312,33 @@ is not.  Measured against 1 (the step before, the rule until the second session 
 2026-12-25) in docs/math.md
 section 9: recall up at every number of demonstrations, precision within 3 points."""
 
+NOISE_WINDOW = 10
+"""At a faster rate than :data:`READING_INTERVAL` (``stride = k > 1``) a funnel is measured
+against the noise level of its own neighbourhood, this many reading intervals either side
+(1 s), where that is larger than the global level (:func:`spread_noise_levels`).  The
+sampling noise of the spread is far from stationary over a long task: early on and near
+via points, where the spread is small and mostly fresh noise, its second differences at
+lag ``k`` vary 100-600x more than on a long stretch after the last via point, where the
+spread is the slow sum of the past (gen-109 and gen-116 at 100 Hz, 10 sets of 20
+demonstrations against the exact statistics), and the global level, which those long
+stretches dominate, let the wiggles of the first second pass as funnels.  Measured at 100
+Hz with 20 demonstrations (docs/math.md section 9, "The noise of a funnel's
+neighbourhood"): precision 0.880 -> 0.984 on the suite resampled, 0.730 -> 0.969 and 0.693
+-> 0.963 on two sets of generated tasks outside it, recall within a point (with
+:data:`RIGHT_WALL`); 5 intervals are more precise and less complete, 20 the reverse.  At
+one step per interval the global level is kept: a window there cost recall at 10 Hz
+(0.956 -> 0.929 on the suite, 0.894 -> 0.872 outside it)."""
+
+RIGHT_WALL = 3
+"""At ``stride = k > 1`` a funnel's right wall is the highest spread within this many
+reading intervals after its run (``k`` steps per interval; at ``k = 1`` the step after
+alone).  At 100 Hz the demonstrator widens the spread over more than one interval after a
+via point (gen-109, exact statistics: by 0.3 of the log variance in the first 0.1 s, 0.9
+in 0.2 s), so against the neighbourhood's noise level (:data:`NOISE_WINDOW`) a
+one-interval wall loses via points: recall at 20 demonstrations 0.906, 0.926 and 0.825,
+0.854 on the suite and on generated tasks at 100 Hz with 1 and 3 intervals, 0.959, 0.982
+and 0.889, 0.915 at 20 Hz, for 1-2 points of precision (docs/math.md section 9)."""
+
 RUN_BEND_Z = 3.0
 """A reported flat funnel run (:func:`reported_funnel_steps`) names its last step, and its
 other steps only where the mean path bends by more than this many noise levels
@@ -392,9 +420,45 @@ def spread_sampling_sd(samples: int | None) -> float:
     return math.sqrt(2.0 / (samples - 1))
 
 
+def spread_noise_levels(profile: FloatArray, stride: int = 1,
+                        window: int = NOISE_WINDOW) -> FloatArray:
+    """
+    Return the noise level of the spread ``v`` (:func:`spread_profile`) at each step, ``(T,)``.
+
+    The robust spread (1.4826 MAD) of the second differences at lag ``k = stride``,
+    ``v_{t+k} - 2 v_t + v_{t-k}``, over steps 2..T (step 1's spread is the initial state's),
+    which sampling noise dominates and the few via points do not move; at ``k > 1`` and
+    ``window > 0`` the larger of that and the level of each step's neighbourhood
+    (:data:`NOISE_WINDOW`): each second difference's deviation from the median of those
+    within ``window k`` steps of it, and the median of those deviations within ``window k``
+    steps of the step (windows mirrored at the ends, so that they hold the first or last
+    second differences, not copies of one; steps whose second difference cannot be formed
+    take the nearest one's level).  Floored at
+    ``1e-12`` of the spread's largest magnitude (at least 1).  Needs ``T >= 2 k + 2`` and a
+    finite ``v`` from step 2 on (what :func:`funnel_runs` checks).
+    """
+    v = np.asarray(profile, dtype=np.float64)
+    T = v.size
+    k = max(int(stride), 1)
+    second = v[1 + 2 * k:] - 2.0 * v[1 + k:T - k] + v[1:T - 2 * k]
+    floor = 1e-12 * max(float(np.abs(v[1:]).max()), 1.0)
+    level = max(1.4826 * float(np.median(np.abs(second - np.median(second)))), floor)
+    levels = np.full(T, level)
+    if k > 1 and window > 0:
+        size = 2 * int(window) * k + 1
+        centred = np.abs(second - median_filter(second, size=size, mode='reflect'))
+        local = 1.4826 * median_filter(centred, size=size, mode='reflect')
+        # second[j] is centred on the 0-based step 1 + k + j
+        local = np.concatenate([np.full(1 + k, local[0]), local, np.full(k, local[-1])])
+        levels = np.maximum(levels, local)
+    return levels
+
+
 def funnel_runs(profile: FloatArray, *, z: float = CRITICAL_Z,
                 longest: int = CRITICAL_RUN, flat_z: float | None = None,
-                wall: int = FUNNEL_WALL, stride: int = 1) -> tuple[tuple[int, ...], ...]:
+                wall: int = FUNNEL_WALL, stride: int = 1,
+                noise_window: int = NOISE_WINDOW, right_wall: int = RIGHT_WALL
+                ) -> tuple[tuple[int, ...], ...]:
     """
     Return the runs of 1-based steps where the task-space spread has a significant funnel.
 
@@ -407,9 +471,10 @@ def funnel_runs(profile: FloatArray, *, z: float = CRITICAL_Z,
     both outer neighbours, and its last step lies more than ``z`` noise levels below the
     right neighbour and its first step more than ``z`` below the highest of the ``wall``
     steps before the run (:data:`FUNNEL_WALL`; 1: the left neighbour alone, the rule
-    until the second session of 2026-12-25).  The noise level is estimated from the data: the
-    robust spread (1.4826 MAD) of the second differences of ``v`` over all steps, which
-    sampling noise dominates and the few via points do not move.  The last step has no
+    until the second session of 2026-12-25).  The noise level is estimated from the data
+    (:func:`spread_noise_levels`): the robust spread (1.4826 MAD) of the second differences
+    of ``v`` over all steps, which sampling noise dominates and the few via points do not
+    move.  The last step has no
     right neighbour; the left wall alone decides there.  Steps 1 and 2 are never
     critical: no action reaches the positions there, and a left wall starts at step 2
     (step 1's spread is the initial state's).  Measured precision and recall per
@@ -423,11 +488,15 @@ def funnel_runs(profile: FloatArray, *, z: float = CRITICAL_Z,
     ``stride`` (:func:`reading_stride`; 1: the rule above) reads a faster-sampled profile
     in reading intervals of ``k = stride`` steps: the noise level from second differences
     at lag ``k`` (the spread's sampling noise is smooth over adjacent steps, so at lag 1
-    it is underestimated as the rate grows), the left wall over ``wall k`` steps, the right
-    wall the highest of the ``k`` steps after the run (the spread widens within one
-    interval, not one step), a run below every step within ``k // 2`` either side (half an
-    interval: slow wiggles of the sampled spread are local minima over a step or two), and
-    no run before step ``2 k + 1`` (the first two intervals, as steps 1 and 2 at ``k = 1``).
+    it is underestimated as the rate grows), and where larger the level of the run's first
+    step's neighbourhood, ``noise_window`` intervals either side (:data:`NOISE_WINDOW`; 0:
+    the global level alone, the rule of the sixth session of 2026-12-25), the left wall over
+    ``wall k`` steps, the right wall the highest of the ``right_wall k`` steps after the run
+    (:data:`RIGHT_WALL`; 1: one interval, the sixth session's rule), a run below every step
+    within ``k // 2`` either side (half an interval: slow wiggles of the sampled spread are
+    local minima over a step or two), and no run before step ``2 k + 1`` (the first two
+    intervals, as steps 1 and 2 at ``k = 1``).  ``noise_window`` and ``right_wall`` are not
+    read at ``k = 1``.
 
     :return: the runs in order of their first step, each the tuple of its steps.
     """
@@ -438,26 +507,25 @@ def funnel_runs(profile: FloatArray, *, z: float = CRITICAL_Z,
     k = max(int(stride), 1)
     if T < 2 * k + 2:
         return ()
-    second = v[1 + 2 * k:] - 2.0 * v[1 + k:T - k] + v[1:T - 2 * k]
-    noise = 1.4826 * float(np.median(np.abs(second - np.median(second))))
-    scale = max(noise, 1e-12 * max(float(np.abs(v[1:]).max()), 1.0))
-    threshold = z * scale
-    flat = threshold if flat_z is None else flat_z * scale
-    # padded so that below[i] is v at 1-based step i, +inf past the last step; Python
-    # floats, as the loop visits up to 4 T short runs (numpy scalars cost 10x more here)
+    # Python floats, as the loop visits up to 4 T short runs (numpy scalars cost 10x more)
+    levels = spread_noise_levels(v, k, noise_window).tolist()
+    z_flat = z if flat_z is None else flat_z
+    # padded so that below[i] is v at 1-based step i, +inf past the last step
     values = v.tolist()
-    below = [math.inf] + values + [math.inf] * (longest + k)
+    reach = max(int(right_wall), 1) * k if k > 1 else 1
+    below = [math.inf] + values + [math.inf] * (longest + reach)
     wall = max(int(wall), 1) * k
     half = max(k // 2, 1)
     if k > 1:
-        # below[j:j + k] and below[j:j + half] for every j, computed once (per-step slices
-        # in the loop cost more than the rest of the rule at 100 Hz)
+        # below[j:j + reach] and below[j:j + half] for every j, computed once (per-step
+        # slices in the loop cost more than the rest of the rule at 100 Hz)
         padded = np.array(below)
         windows = np.lib.stride_tricks.sliding_window_view
-        highest = windows(padded, k).max(axis=1).tolist()
+        highest = windows(padded, reach).max(axis=1).tolist()
         lowest = windows(padded, half).min(axis=1).tolist()
     runs = []
     for t in range(2 * k, T):      # 0-based index of the run's first step, t + 1 >= 2 k + 1
+        threshold, flat = z * levels[t], z_flat * levels[t]
         top = bottom = values[t]
         # the highest of the `wall` steps before the run, from step 2 (index 1) on
         left = max(values[max(t - wall, 1):t])
@@ -494,7 +562,9 @@ def _steps_above(levels: FloatArray, z: float) -> tuple[int, ...]:
 
 def funnel_steps(profile: FloatArray, *, z: float = CRITICAL_Z,
                  longest: int = CRITICAL_RUN, flat_z: float | None = None,
-                 wall: int = FUNNEL_WALL, stride: int = 1) -> tuple[int, ...]:
+                 wall: int = FUNNEL_WALL, stride: int = 1,
+                 noise_window: int = NOISE_WINDOW, right_wall: int = RIGHT_WALL
+                 ) -> tuple[int, ...]:
     """
     1-based steps where the demonstrated task-space spread has a significant funnel.
 
@@ -502,7 +572,8 @@ def funnel_steps(profile: FloatArray, *, z: float = CRITICAL_Z,
     support takes, where a miss costs more than a false alarm.
     """
     return _run_steps(funnel_runs(profile, z=z, longest=longest, flat_z=flat_z, wall=wall,
-                                  stride=stride))
+                                  stride=stride, noise_window=noise_window,
+                                  right_wall=right_wall))
 
 
 def reported_funnel_steps(runs, levels: FloatArray, *, z: float = RUN_BEND_Z,

@@ -153,7 +153,8 @@ PARAMETERS = (
               'squared action units; 0 = '
               f'{SIGMA0_NOISE_RATIO:g} times the dynamics noise in action units (velocity '
               'variance per step / dt^2: 1e5 on the built-in task), so that the answer does '
-              'not depend on the units or the sampling rate',
+              'not depend on the units, and the reference noise per second not on the '
+              'sampling rate',
               low=0.0, high=1e12, methods=MSD_METHODS),
     Parameter('alpha', 1.0, 'Weight of the policy KL, the temperature of the soft policy',
               low=0.0, low_open=True, high=1e6, methods=MSD_METHODS),
