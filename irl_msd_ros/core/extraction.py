@@ -318,7 +318,7 @@ against the noise level of its own neighbourhood, this many reading intervals ei
 (1 s), where that is larger than the global level (:func:`spread_noise_levels`).  The
 sampling noise of the spread is far from stationary over a long task: early on and near
 via points, where the spread is small and mostly fresh noise, its second differences at
-lag ``k`` vary 100-600x more than on a long stretch after the last via point, where the
+lag ``k`` vary up to 600x more than on a long stretch after the last via point, where the
 spread is the slow sum of the past (gen-109 and gen-116 at 100 Hz, 10 sets of 20
 demonstrations against the exact statistics), and the global level, which those long
 stretches dominate, let the wiggles of the first second pass as funnels.  Measured at 100
@@ -327,7 +327,7 @@ neighbourhood"): precision 0.880 -> 0.984 on the suite resampled, 0.730 -> 0.969
 -> 0.963 on two sets of generated tasks outside it, recall within a point (with
 :data:`RIGHT_WALL`); 5 intervals are more precise and less complete, 20 the reverse.  At
 one step per interval the global level is kept: a window there cost recall at 10 Hz
-(0.956 -> 0.929 on the suite, 0.894 -> 0.872 outside it)."""
+(0.956 -> 0.935 on the suite, 0.894 -> 0.852 outside it)."""
 
 RIGHT_WALL = 3
 """At ``stride = k > 1`` a funnel's right wall is the highest spread within this many
