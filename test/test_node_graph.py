@@ -299,15 +299,18 @@ def test_the_ready_log_names_sigma0_sq_in_effect():
 
 
 def test_the_ready_log_says_how_a_faster_task_is_read(graph, tmp_path, capfd):
-    from irl_msd_ros.nodes.inference import InferenceNode, sampling_text
-    assert sampling_text(DEFAULT_TASK) == ''
+    from irl_msd_ros.nodes.inference import InferenceNode, rate_warning, sampling_text
+    assert sampling_text(DEFAULT_TASK) == '' and rate_warning(DEFAULT_TASK) is None
     path = tmp_path / 'fast.yaml'
     path.write_text('joints: 1\ndt: 0.01\nhorizon: 30\naction_cost: 0.01\n'
                     'position_variance: 0.05\nvelocity_variance: 1.0\n'
                     'initial_variance: 0.01\nprojection: [[1.0]]\n')
     graph.add(InferenceNode, task_file=str(path))
+    err = capfd.readouterr().err
     assert 'inference ready: T=30 (dt 0.01 s: critical steps read in intervals of 10 ' \
-        'steps), 1 joints' in capfd.readouterr().err
+        'steps), 1 joint, method' in err
+    # and a warning that the defaults were chosen at 10 Hz and the bias grows above it
+    assert 'WARN' in err and 'dt 0.01 s: above 10 Hz the learned controllers' in err
 
 
 def test_sigma0_sq_0_needs_dynamics_noise_at_start_and_on_change(graph, tmp_path):

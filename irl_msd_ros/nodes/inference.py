@@ -168,6 +168,21 @@ def sampling_text(task) -> str:
     return f' (dt {task.dt:g} s: critical steps read in intervals of {stride} steps)'
 
 
+def rate_warning(task) -> str | None:
+    """
+    Return the start-up warning for a task sampled faster than 10 Hz, or ``None``.
+
+    Every default was chosen at 10 Hz, and above it IRL-MSD's own bias grows (README,
+    "Units and sampling rate"; docs/math.md section 3): a user on a fast arm should know.
+    """
+    if reading_stride(task.dt) == 1:
+        return None
+    return (f'dt {task.dt:g} s: above 10 Hz the learned controllers of msd-reg and msd-acl '
+            "were measured further from the demonstrator's than at 10 Hz, most on long "
+            'stretches before a single via point; the goals and critical steps much less '
+            "(README, 'Units and sampling rate')")
+
+
 class InferenceNode(Node):
     """Online IRL-MSD on the demonstrations it receives."""
 
@@ -225,10 +240,13 @@ class InferenceNode(Node):
             step += f' of {self.config.acl_step_in_effect:g}'
         self.get_logger().info(
             f'inference ready: T={self.task.horizon}{sampling_text(self.task)}, '
-            f'{self.task.joints} joints, method '
+            f'{self.task.joints} joint{"" if self.task.joints == 1 else "s"}, method '
             f'{self.config.method} ({self.config.matching} matching, step {step}'
             f'{sigma0_sq}), min_demos={own["min_demos"]}, demonstrations '
             f'{own["demonstrations_durability"]}')
+        warning = rate_warning(self.task)
+        if warning is not None:
+            self.get_logger().warning(warning)
 
     # --- public state (tests, benchmarks, the demo) -------------------------------------
 
