@@ -61,7 +61,7 @@ from irl_msd_ros.core.inference import targets_from_states
 from irl_msd_ros.core.options import SolverConfig
 from irl_msd_ros.evaluation.metrics import matched_steps, step_tolerance
 from irl_msd_ros.evaluation.suite import demonstration_seed
-from irl_msd_ros.evaluation.tasks import generated_task, resampled, suite_tasks, SuiteTask
+from irl_msd_ros.evaluation.tasks import at_rate, generated_task, suite_tasks, SuiteTask
 import numpy as np
 
 
@@ -162,8 +162,7 @@ def main(argv=None) -> int:
     tasks = [generated_task(seed) for seed in range(*args.generated)] if args.generated \
         else suite_tasks()
     if args.dt is not None:
-        tasks = [SuiteTask(f'{t.name}@{args.dt:g}s', resampled(t.task, args.dt),
-                           t.description) if t.task.dt > args.dt else t for t in tasks]
+        tasks = [at_rate(t, args.dt) for t in tasks]
     profiles, exact_profiles = [], []
     for suite_task in tasks:
         expert = make_expert(suite_task.task)

@@ -27,6 +27,11 @@ beside a running suite.
     python benchmarks/heldout.py
     python benchmarks/heldout.py --first 200 --stop 230 --seeds 3
     python benchmarks/heldout.py --method msd-acl --set acl_step=1 --out /tmp/acl1.json
+    python benchmarks/heldout.py --dt 0.01 --seeds 3 --out /tmp/100hz.json
+
+``--dt 0.01`` samples every task at 100 Hz (``evaluation.tasks.at_rate``: the same times,
+noise and costs per second; the tasks are named ``gen-N@0.01s`` and their demonstrations
+seeded by that name): the defaults, chosen at 10 Hz, at another rate.
 
 ``--method msd-acl`` checks MSD-ACL's defaults the same way (300 iterations, as in the
 suite); ``--set NAME=VALUE`` runs another option against them (compare two files with
@@ -41,7 +46,7 @@ import time
 from irl_msd_ros.cli import parse_overrides, UserError
 from irl_msd_ros.evaluation.report import summary_table, targets_table, task_table
 from irl_msd_ros.evaluation.suite import aggregate, check_targets, run, SuiteSpec
-from irl_msd_ros.evaluation.tasks import GENERATED_SEEDS, generated_task
+from irl_msd_ros.evaluation.tasks import at_rate, GENERATED_SEEDS, generated_task
 
 OUT = Path(__file__).resolve().parent / 'results_heldout.json'
 
@@ -56,6 +61,8 @@ def main(argv=None) -> int:
     parser.add_argument('--method', choices=('msd-reg', 'msd-acl'), default='msd-reg')
     parser.add_argument('--set', action='append', default=[], metavar='NAME=VALUE',
                         help='a solver option for every solve (repeatable)')
+    parser.add_argument('--dt', type=float, default=None,
+                        help='sample every task at dt seconds (default: as generated, 0.1 s)')
     parser.add_argument('--out', type=Path, default=OUT)
     args = parser.parse_args(argv)
     try:
@@ -66,7 +73,13 @@ def main(argv=None) -> int:
     if not seeds or any(seed in GENERATED_SEEDS for seed in seeds):
         parser.error(f'seeds {args.first}..{args.stop - 1}: empty, or overlapping the '
                      f"suite's {list(GENERATED_SEEDS)}")
-    spec = SuiteSpec(tasks=tuple(generated_task(seed) for seed in seeds), counts=(20, 50),
+    tasks = tuple(generated_task(seed) for seed in seeds)
+    if args.dt is not None:
+        try:
+            tasks = tuple(at_rate(task, args.dt) for task in tasks)
+        except ValueError as error:
+            parser.error(str(error))
+    spec = SuiteSpec(tasks=tasks, counts=(20, 50),
                      extra_cells=(), methods=(args.method,), matchings=('task', 'positions'),
                      seeds=args.seeds, overrides=tuple(sorted(overrides.items())))
     started = time.monotonic()
@@ -76,8 +89,9 @@ def main(argv=None) -> int:
     targets = [row for row in check_targets(records, spec.tasks)
                if not row['target'].startswith(('arm7', 'maxcausalent'))]
     descriptions = {t.name: t.description for t in spec.tasks}
+    rate = '' if args.dt is None else f', every {args.dt:g} s'
     print(f'\n{len(spec.tasks)} generated tasks outside the suite (seeds {args.first}-'
-          f'{args.stop - 1}), {args.seeds} seeds per cell, {len(records)} solves, '
+          f'{args.stop - 1}{rate}), {args.seeds} seeds per cell, {len(records)} solves, '
           f'{took / 60:.1f} min\n')
     print(targets_table(targets) + '\n')
     print(summary_table(summary['by_count']) + '\n')
@@ -85,7 +99,8 @@ def main(argv=None) -> int:
         print(f'{args.method}, {matching} matching, 20 demonstrations:\n')
         print(task_table(summary['cells'], descriptions, args.method, matching, 20) + '\n')
     args.out.write_text(json.dumps({
-        'seeds': [args.first, args.stop], 'sets_per_cell': args.seeds, 'minutes': took / 60,
+        'seeds': [args.first, args.stop], 'dt': args.dt, 'sets_per_cell': args.seeds,
+        'minutes': took / 60,
         'method': args.method, 'overrides': overrides,
         'targets': targets, 'by_count': summary['by_count'], 'cells': summary['cells'],
         'descriptions': descriptions}, indent=1, default=float) + '\n')

@@ -57,3 +57,17 @@ def test_msd_acl_and_an_option_against_the_defaults(tmp_path):
     with pytest.raises(SystemExit) as refused:
         heldout.main(['--set', 'acl_step=-1', '--out', str(tmp_path / 'x.json')])
     assert refused.value.code == 2 and not (tmp_path / 'x.json').exists()
+
+
+def test_the_tasks_at_another_rate(tmp_path, capsys):
+    out = tmp_path / 'fast.json'
+    assert heldout.main(['--first', '104', '--stop', '105', '--seeds', '1', '--jobs', '1',
+                         '--dt', '0.05', '--out', str(out)]) == 0
+    data = json.loads(out.read_text())
+    assert data['dt'] == 0.05 and list(data['descriptions']) == ['gen-104@0.05s']
+    assert all(row['converged'] == row['solves'] for row in data['by_count'])
+    assert 'every 0.05 s' in capsys.readouterr().out
+    with pytest.raises(SystemExit) as refused:
+        heldout.main(['--first', '104', '--stop', '105', '--dt', '0.03',
+                      '--out', str(tmp_path / 'x.json')])
+    assert refused.value.code == 2 and not (tmp_path / 'x.json').exists()

@@ -36,8 +36,8 @@ from irl_msd_ros.evaluation.metrics import matched_steps, step_tolerance, weight
 from irl_msd_ros.evaluation.report import combine, plot, QUICK_SPEC, targets_table, write_report
 from irl_msd_ros.evaluation.suite import aggregate, check_targets, run, summarize_records
 from irl_msd_ros.evaluation.tasks import (
-    builtin_at_100hz, builtin_in_millimetres, builtin_task, generated_task, resampled, rescaled,
-    suite_tasks)
+    at_rate, builtin_at_100hz, builtin_in_millimetres, builtin_task, generated_task, resampled,
+    rescaled, suite_tasks)
 import numpy as np
 import pytest
 
@@ -330,6 +330,21 @@ def test_a_resampled_task_keeps_the_times_of_its_steps():
     assert resampled(base, 0.1).horizon == base.horizon
     with pytest.raises(ValueError, match='not a whole multiple'):
         resampled(base, 0.03)
+
+
+def test_a_task_at_another_rate_is_named_by_it_and_seeded_by_that_name():
+    fast = at_rate(generated_task(4), 0.01)
+    assert fast.name == fast.seed_name == 'gen-04@0.01s'
+    expected = resampled(generated_task(4).task, 0.01)
+    assert (fast.task.dt, fast.task.horizon) == (expected.dt, expected.horizon) == (0.01, 371)
+    assert [via.step for via in fast.task.via_points] == [71, 101, 271]
+    np.testing.assert_array_equal(fast.task.velocity_variance, expected.velocity_variance)
+    assert fast.description == generated_task(4).description
+    # a task sampled at that rate or faster is as it is
+    hundred = builtin_at_100hz()
+    assert at_rate(hundred, 0.01) is hundred and at_rate(hundred, 0.05) is hundred
+    with pytest.raises(ValueError, match='not a whole multiple'):
+        at_rate(builtin_task(), 0.03)
 
 
 def test_the_suite_holds_the_units_and_rate_tasks():

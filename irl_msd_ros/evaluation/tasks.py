@@ -173,6 +173,22 @@ def resampled(task: Task, dt: float) -> Task:
         velocity_variance=task.velocity_variance * k, via_points=vias)
 
 
+def at_rate(suite_task: SuiteTask, dt: float) -> SuiteTask:
+    """
+    Return ``suite_task`` sampled every ``dt`` seconds as ``NAME@DTs``, or as it is.
+
+    A task already sampled at ``dt`` or faster is returned unchanged; otherwise
+    :func:`resampled` (the same times, noise and costs per second), its demonstrations
+    seeded by the new name.
+
+    :raises ValueError: if ``dt`` does not divide the task's step.
+    """
+    if suite_task.task.dt <= dt:
+        return suite_task
+    return SuiteTask(f'{suite_task.name}@{dt:g}s', resampled(suite_task.task, dt),
+                     suite_task.description)
+
+
 def builtin_in_millimetres() -> SuiteTask:
     """Return the built-in task with its lengths x1000 (metres to millimetres)."""
     return SuiteTask('builtin-mm', rescaled(DEFAULT_TASK, 1e3),
