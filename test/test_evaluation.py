@@ -339,7 +339,8 @@ def test_a_task_at_another_rate_is_named_by_it_and_seeded_by_that_name():
     assert (fast.task.dt, fast.task.horizon) == (expected.dt, expected.horizon) == (0.01, 371)
     assert [via.step for via in fast.task.via_points] == [71, 101, 271]
     np.testing.assert_array_equal(fast.task.velocity_variance, expected.velocity_variance)
-    assert fast.description == generated_task(4).description
+    assert fast.description == generated_task(4).description + \
+        '; at 0.01 s: T=371, via points at [71, 101, 271]'
     # a task sampled at that rate or faster is as it is
     hundred = builtin_at_100hz()
     assert at_rate(hundred, 0.01) is hundred and at_rate(hundred, 0.05) is hundred

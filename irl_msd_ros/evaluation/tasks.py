@@ -179,14 +179,18 @@ def at_rate(suite_task: SuiteTask, dt: float) -> SuiteTask:
 
     A task already sampled at ``dt`` or faster is returned unchanged; otherwise
     :func:`resampled` (the same times, noise and costs per second), its demonstrations
-    seeded by the new name.
+    seeded by the new name, its description followed by its horizon and via points in
+    the new steps.
 
     :raises ValueError: if ``dt`` does not divide the task's step.
     """
     if suite_task.task.dt <= dt:
         return suite_task
-    return SuiteTask(f'{suite_task.name}@{dt:g}s', resampled(suite_task.task, dt),
-                     suite_task.description)
+    task = resampled(suite_task.task, dt)
+    steps = [via.step for via in task.via_points]
+    return SuiteTask(f'{suite_task.name}@{dt:g}s', task,
+                     f'{suite_task.description}; at {dt:g} s: T={task.horizon}, via points '
+                     f'at {steps}')
 
 
 def builtin_in_millimetres() -> SuiteTask:
