@@ -26,7 +26,7 @@ statistics (what no amount of demonstrations improves).  12 s for the suite's ta
 
 ``--generated 100 130`` runs generated tasks the suite does not hold (seeds 100-129)
 instead: the check that a rule chosen on the suite holds on tasks it was not chosen on.
-``--dt 0.01`` samples every 10 Hz task at 100 Hz (``evaluation.tasks.resampled``: the same
+``--dt 0.01`` samples every 10 Hz task at 100 Hz (``evaluation.tasks.at_rate``: the same
 times, noise and costs per second); the rule reads in ``reading_stride(dt)`` steps, and a
 detection finds a via point within ``step_tolerance`` steps (the suite's score), so the
 lines also give the precision and recall on the exact steps.  ``--stride 1`` reads in
